@@ -1,0 +1,100 @@
+"""The friction laws at the contact, each written once as a function of the contact kinematics.
+
+A law maps the sliding velocity of the contact point (a horizontal 2-vector), the angular velocity
+about the vertical and the patch radius to the friction force and the pivot torque *per unit normal
+force*.  Everything else -- the full equations of motion, the Newton-Euler oracle, the averaged
+fields, the figures -- calls these functions, so adding a fourth law means adding one entry here.
+
+Units are the seed's dimensionless ones: velocities in R*sqrt(mga/A), angular velocities in
+sqrt(mga/A), lengths in R.  The body then feels the force (eps/alpha) * N * traction and the
+torque (eps/alpha) * N * pivot about the vertical, where N is the normal force in units of mg
+(the 1/alpha comes from the seed's scaling of eps).
+
+Dry friction is not defined at zero slip.  We regularise |v| by sqrt(|v|^2 + delta^2), with delta
+the `slip_regularisation` (default 1e-6, in velocity units).  With delta > 0 the force is smooth and
+vanishes at zero slip, so exact rolling is a steady motion; a slipping top feels the Coulomb force
+to a relative error delta^2/(2|v|^2).  The averaged theory uses delta = 0, which makes every
+first-order rate NaN on the set U = 0 where the law is not differentiable.  Contensou-Zhuravlev
+friction uses the same regularised norm for |v| and for |omega_vertical|.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import casadi as ca
+
+# The Pade constants of the Contensou-Zhuravlev law for a Hertzian pressure distribution in a circular patch.
+CONTENSOU_FORCE_SPIN_WEIGHT = 8.0 / (3.0 * ca.pi)    # |v| + (8/3pi) rho |w|
+CONTENSOU_TORQUE_SLIP_WEIGHT = 5.0                   # 5|v| + (16/3pi) rho |w|
+CONTENSOU_TORQUE_SPIN_WEIGHT = 16.0 / (3.0 * ca.pi)
+
+DEFAULT_SLIP_REGULARISATION = 1e-6
+
+
+def smooth_norm(components, delta):
+    """sqrt(sum x_i^2 + delta^2): the Euclidean norm, regularised at 0 when delta > 0."""
+    sq = delta**2
+    for x in components:
+        sq = sq + x * x
+    return ca.sqrt(sq)
+
+
+TractionFn = Callable[..., tuple]
+
+
+@dataclass(frozen=True)
+class FrictionLaw:
+    """One contact law.
+
+    traction(slip_x, slip_y, spin, rho, delta) -> (force_x, force_y, pivot_torque), per unit normal
+    force, in any horizontal orthonormal basis (all laws here are isotropic).
+    """
+
+    name: str
+    title: str
+    traction: TractionFn
+    has_pivot_torque: bool   # False: Jellett's integral survives (the contact force acts at P only)
+    smooth_at_zero_slip: bool
+
+    def __call__(self, slip_x, slip_y, spin, rho, delta=DEFAULT_SLIP_REGULARISATION):
+        return self.traction(slip_x, slip_y, spin, rho, delta)
+
+
+def _viscous(slip_x, slip_y, spin, rho, delta):
+    return -slip_x, -slip_y, 0 * spin
+
+
+def _dry(slip_x, slip_y, spin, rho, delta):
+    speed = smooth_norm((slip_x, slip_y), delta)
+    return -slip_x / speed, -slip_y / speed, 0 * spin
+
+
+def _contensou(slip_x, slip_y, spin, rho, delta):
+    speed = smooth_norm((slip_x, slip_y), delta)
+    spin_abs = smooth_norm((spin,), delta)
+    force_factor = 1.0 / (speed + CONTENSOU_FORCE_SPIN_WEIGHT * rho * spin_abs)
+    torque_factor = rho**2 / (CONTENSOU_TORQUE_SLIP_WEIGHT * speed + CONTENSOU_TORQUE_SPIN_WEIGHT * rho * spin_abs)
+    return -force_factor * slip_x, -force_factor * slip_y, -torque_factor * spin
+
+
+FRICTION_LAWS: dict[str, FrictionLaw] = {
+    "viscous": FrictionLaw("viscous", "viscous", _viscous, has_pivot_torque=False, smooth_at_zero_slip=True),
+    "dry": FrictionLaw("dry", "dry (Coulomb)", _dry, has_pivot_torque=False, smooth_at_zero_slip=False),
+    "contensou": FrictionLaw(
+        "contensou", "Contensou-Zhuravlev", _contensou, has_pivot_torque=True, smooth_at_zero_slip=False
+    ),
+}
+
+MODEL_NAMES = tuple(FRICTION_LAWS)
+
+
+def get_friction_law(model: str | FrictionLaw) -> FrictionLaw:
+    """The law for a model name; a clear error naming the allowed names otherwise."""
+    if isinstance(model, FrictionLaw):
+        return model
+    try:
+        return FRICTION_LAWS[model]
+    except (KeyError, TypeError):
+        allowed = ", ".join(repr(n) for n in FRICTION_LAWS)
+        raise ValueError(f"model must be one of {allowed}; got {model!r}") from None
