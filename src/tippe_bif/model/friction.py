@@ -55,7 +55,11 @@ class FrictionLaw:
     title: str
     traction: TractionFn
     has_pivot_torque: bool   # False: Jellett's integral survives (the contact force acts at P only)
-    smooth_at_zero_slip: bool
+    not_differentiable_at: frozenset = frozenset()  # subset of {"slip", "spin"}: where the law has a kink
+
+    @property
+    def smooth_at_zero_slip(self) -> bool:
+        return "slip" not in self.not_differentiable_at
 
     def __call__(self, slip_x, slip_y, spin, rho, delta=DEFAULT_SLIP_REGULARISATION):
         return self.traction(slip_x, slip_y, spin, rho, delta)
@@ -79,10 +83,12 @@ def _contensou(slip_x, slip_y, spin, rho, delta):
 
 
 FRICTION_LAWS: dict[str, FrictionLaw] = {
-    "viscous": FrictionLaw("viscous", "viscous", _viscous, has_pivot_torque=False, smooth_at_zero_slip=True),
-    "dry": FrictionLaw("dry", "dry (Coulomb)", _dry, has_pivot_torque=False, smooth_at_zero_slip=False),
+    "viscous": FrictionLaw("viscous", "viscous", _viscous, has_pivot_torque=False),
+    "dry": FrictionLaw("dry", "dry (Coulomb)", _dry, has_pivot_torque=False,
+                       not_differentiable_at=frozenset({"slip"})),
     "contensou": FrictionLaw(
-        "contensou", "Contensou-Zhuravlev", _contensou, has_pivot_torque=True, smooth_at_zero_slip=False
+        "contensou", "Contensou-Zhuravlev", _contensou, has_pivot_torque=True,
+        not_differentiable_at=frozenset({"slip", "spin"}),
     ),
 }
 

@@ -1,0 +1,206 @@
+"""First-order averaged (slow) vector fields of the three friction models, derived from the full equations.
+
+One procedure serves every friction law, so none of the seed's closed forms is needed (they are kept in
+`seed_formulas` as an independent check).  At fixed (u, upsilon) the frictionless top nutates about the
+regular precession (W, Theta).  To first order in eps the slow variables move by the average, over that
+nutation, of their rate of change under friction:
+
+  * (u, upsilon) at zero amplitude: the friction torques evaluated at the precession itself, then mapped to
+    (W, Theta) with D = d(u, upsilon)/d(W, Theta);
+  * the nutation energy h = E_rot - E0(u, upsilon) (E0 the energy of the precession with the same momenta) to
+    second order in the amplitude.  Its rate Q = dh/dt / eps is a function on the nutation orbit; Q and its
+    gradient vanish at the precession up to the term Q_delta, so
+      <Q> = Q_delta <delta> + (1/4) Q_deltadelta c^2 + (1/4) omega0^2 Q_OmegaOmega c^2,
+    where c is the amplitude of theta = Theta + delta and <delta> is the anharmonic mean shift of the
+    oscillator (1/2) m theta'^2 - V, which the identity <V'(theta)> = <m'(theta) theta'^2>/2 gives as
+      <delta> = c^2 (m' omega0^2 - V''') / (4 V'').
+
+The rates w.r.t. eps of the full right-hand side (d/d eps at eps = 0, by CasADi's AD) supply every friction
+term, the normal force included, so a new friction law needs no change here.  The growth rate of an amplitude
+measure a = h^k f(W, Theta) is k <Q>/h + grad(ln f) . (dW, dTheta): the measures differ because W and Theta
+drift.  Supported measures:
+
+  paper  : c~ with h = omega0^2 c~^2 / 2 (the seed's Xi formulas hold for it)
+  theta  : c with theta = Theta + c cos(nu) + O(c^2), h = m omega0^2 c^2 / 2
+  energy : h
+  action : h / omega0, the adiabatic invariant of the nutation
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import tempfile
+
+import casadi as ca
+
+from tippe_bif.model.equations import invariant_expressions, rhs_expressions
+from tippe_bif.model.evolutionary import precession_quantities, top_symbols
+from tippe_bif.model.friction import FrictionLaw, get_friction_law
+
+AMPLITUDE_MEASURES = ("paper", "theta", "energy", "action")
+OUTPUT_NAMES = ("W", "theta", "c_paper", "c_theta", "c_energy", "c_action", "U", "spin_r", "L", "L_rate", "u_rate",
+                "ups_rate", "omega0", "D")
+
+
+def averaged_expressions(law: FrictionLaw, W, theta, p) -> dict[str, ca.SX]:
+    """SX expressions of the averaged rates (all divided by eps) at the precession (W, Theta), p = (lam, alpha, mu, rho)."""
+    lam, alpha, mu, rho = ca.vertsplit(p)
+    pq = precession_quantities(W, theta, p)
+    delta, om_x, eps = ca.SX.sym("delta"), ca.SX.sym("om_x"), ca.SX.sym("eps")
+    angle = theta + delta
+    om_z = pq.u / lam
+    om_y = (pq.ups - pq.u * ca.cos(angle)) / ca.sin(angle)
+    state = ca.vertcat(0, 0, om_x, om_y, om_z, angle, 0, 0)
+    p5 = ca.vertcat(lam, alpha, mu, rho, eps)
+    xdot, _normal, _power = rhs_expressions(law, state, p5, 0.0)  # the exact law: no regularisation
+    energy, u_fn, ups_fn, _ = invariant_expressions(state, p5)
+
+    # first-order (in eps) rates of u, upsilon and of the nutation energy, along the frictionless orbit
+    x_sym = ca.SX.sym("x", 8)
+    E_x, u_x, ups_x, _ = invariant_expressions(x_sym, p5)
+    grads = [ca.substitute(ca.gradient(q, x_sym), x_sym, state) for q in (E_x, u_x, ups_x)]
+    eps_rate = ca.substitute(ca.jacobian(xdot, eps), eps, 0)
+    dE, du, dups = (ca.dot(g, eps_rate) for g in grads)
+    Q = dE - pq.dE0_du * du - pq.dE0_dups * dups
+
+    at_precession = lambda e: ca.substitute(ca.substitute(e, delta, 0), om_x, 0)  # noqa: E731
+    u_rate, ups_rate = at_precession(du), at_precession(dups)
+    Q_d = at_precession(ca.gradient(Q, delta))
+    Q_dd = at_precession(ca.hessian(Q, delta)[0])
+    Q_oo = at_precession(ca.hessian(Q, om_x)[0])
+
+    omega0_sq = pq.omega0_sq
+    mean_shift = (pq.mass_slope * omega0_sq - pq.V3) / (4 * pq.V2)
+    mean_Q = Q_d * mean_shift + 0.25 * Q_dd + 0.25 * omega0_sq * Q_oo     # per c^2
+    h_rate = mean_Q / (0.5 * pq.V2)                                         # (1/h) dh/dt / eps
+
+    J = ca.jacobian(ca.vertcat(pq.u, pq.ups), ca.vertcat(W, theta))
+    slow = ca.solve(J, ca.vertcat(u_rate, ups_rate))
+    W_rate, theta_rate = slow[0], slow[1]
+    wt = ca.vertcat(W, theta)
+    along = lambda f: ca.dot(ca.gradient(f, wt), slow)  # noqa: E731  (d/dt of a function of (W, Theta))
+    ln_omega0 = 0.5 * ca.log(omega0_sq)
+    rates = {
+        "W": W_rate,
+        "theta": theta_rate,
+        "c_energy": h_rate,
+        "c_paper": 0.5 * h_rate - along(ln_omega0),
+        "c_theta": 0.5 * h_rate - 0.5 * along(ca.log(pq.V2)),
+        "c_action": h_rate - along(ln_omega0),
+        "U": pq.slip_U,
+        "spin_r": pq.spin_r,
+        "L": pq.jellett,
+        "L_rate": ups_rate - alpha * u_rate,
+        "u_rate": u_rate,
+        "ups_rate": ups_rate,
+        "omega0": ca.sqrt(omega0_sq),
+        "D": pq.D,
+    }
+    return rates
+
+
+@dataclass(frozen=True)
+class AveragedField:
+    """CasADi Function rates(W, Theta, p) -> OUTPUT_NAMES, for one friction law, plus the law."""
+
+    law: FrictionLaw
+    function: ca.Function
+    compiled: ca.Function | None = None  # the same Function compiled to C, for evaluation on large grids
+
+    def expressions(self, W, theta, p) -> dict:
+        outs = self.function(W, theta, p)
+        return dict(zip(OUTPUT_NAMES, outs))
+
+
+_FIELDS: dict[str, AveragedField] = {}
+
+
+def _jit_or_none(name, args):
+    """Compile the field with the system C compiler for grid evaluation; None where no compiler works.
+
+    Plain -O2 without fast-math, so that NaN marks undefined points exactly as in CasADi's virtual machine.
+    """
+    try:
+        return ca.Function(f"averaged_{name}_c", *args,
+                           {"jit": True, "compiler": "shell", "jit_cleanup": True,
+                            "jit_options": {"flags": ["-O2"], "verbose": False, "directory": tempfile.gettempdir() + "/"}})
+    except Exception:  # no compiler on this machine: the virtual machine gives the same numbers, slower
+        return None
+
+
+def averaged_field(model: str | FrictionLaw) -> AveragedField:
+    law = get_friction_law(model)
+    if law.name not in _FIELDS:
+        W, theta, p = top_symbols()
+        ex = averaged_expressions(law, W, theta, p)
+        args = ([W, theta, p], [ex[n] for n in OUTPUT_NAMES], ["W_in", "Theta_in", "p"], list(OUTPUT_NAMES))
+        _FIELDS[law.name] = AveragedField(law, ca.Function(f"averaged_{law.name}", *args), _jit_or_none(law.name, args))
+    return _FIELDS[law.name]
+
+
+_MAPPED: dict = {}
+
+
+def evaluate_field(model: str, W, theta, params) -> dict:
+    """Evaluate every output of the averaged field on broadcast arrays (W, theta) with numpy in and out.
+
+    params: sequence (lam, alpha, mu, rho).  Uses CasADi's Function.map, so a grid is one call.
+    """
+    import numpy as np
+
+    field = averaged_field(model)
+    Wb, Tb = np.broadcast_arrays(np.asarray(W, dtype=float), np.asarray(theta, dtype=float))
+    shape = Wb.shape
+    n = max(Wb.size, 1)
+    key = (field.law.name, n)
+    if key not in _MAPPED:
+        if len(_MAPPED) > 16:
+            _MAPPED.clear()
+        base = field.compiled if (field.compiled is not None and n >= 1000) else field.function
+        _MAPPED[key] = base.map(n, "thread", 2) if n > 1 else base
+    with np.errstate(all="ignore"):
+        outs = _MAPPED[key](Wb.reshape(1, -1), Tb.reshape(1, -1), np.asarray(params, dtype=float).reshape(-1, 1))
+    result = {name: np.array(v).reshape(shape) for name, v in zip(OUTPUT_NAMES, outs)}
+    # Where first-order averaging does not apply, say so with NaN rather than a finite wrong number.
+    with np.errstate(all="ignore"):
+        invalid = (np.abs(np.sin(Tb)) < 1e-12) | (Wb == 0) | ~np.isfinite(Wb) | ~np.isfinite(Tb)
+        # a kink of the law (zero slip, zero vertical spin): |value| below round-off of its closed form is zero
+        roundoff = 1e-12 * (1 + np.abs(Wb) + 1 / np.abs(Wb))
+        if "slip" in field.law.not_differentiable_at:
+            invalid |= np.abs(result["U"]) <= roundoff
+        if "spin" in field.law.not_differentiable_at:
+            invalid |= np.abs(result["spin_r"]) <= roundoff
+    for name in OUTPUT_NAMES:
+        if name not in ("U", "spin_r", "L", "omega0", "D"):
+            result[name] = np.where(invalid, np.nan, result[name])
+    return result
+
+
+def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplitude="paper") -> dict:
+    """First-order averaged rates of the tippe top's slow variables, divided by eps.
+
+    model      "viscous", "dry" or "contensou"
+    W, theta   precession rate and nutation angle of the reference regular precession (floats or arrays;
+               broadcast against each other)
+    lam, alpha, mu, rho   the top (C/A, a/R, mR^2/A, sigma/R), validated as in TopParameters
+    amplitude  the nutation amplitude measure a whose growth rate is returned under "c": "paper" (c~ with
+               nutation energy h = omega0^2 c~^2/2, the seed's), "theta" (amplitude of theta's oscillation),
+               "energy" (h) or "action" (h/omega0)
+
+    Returns a dict of numpy arrays: "W" = dW/dtau / eps, "theta" = dTheta/dtau / eps,
+    "c" = (1/a) da/dtau / eps, "U" = the slip of the contact point at the precession (the Jellett constant
+    "L", its rate "L_rate" and "omega0" are included too).
+
+    Points where the first-order theory does not hold are NaN, never a wrong finite number: sin(Theta) = 0 or
+    W = 0 (the variables are singular) and, for the non-smooth laws (dry, Contensou), U = 0, where the
+    friction law is not differentiable (Contensou also at zero vertical spin).
+    """
+    from tippe_bif.model.parameters import TopParameters
+
+    if amplitude not in AMPLITUDE_MEASURES:
+        raise ValueError(f"amplitude must be one of {', '.join(map(repr, AMPLITUDE_MEASURES))}; got {amplitude!r}")
+    top = TopParameters(lam, alpha, mu, rho)
+    res = evaluate_field(model, W, theta, [top.lam, top.alpha, top.mu, top.rho])
+    out = {"W": res["W"], "theta": res["theta"], "c": res[f"c_{amplitude}"], "U": res["U"],
+           "L": res["L"], "L_rate": res["L_rate"], "omega0": res["omega0"]}
+    return out
