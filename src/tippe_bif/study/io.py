@@ -1,0 +1,174 @@
+"""Atomic file output: nothing is ever half-written.
+
+Every writer here writes to a temporary file in the destination folder, flushes and fsyncs it,
+then `os.replace`s it onto the final name (atomic on POSIX and on Windows within one volume) and
+fsyncs the folder.  A crash leaves either the old file or the new one, plus at worst a hidden
+``.<name>.tmp-*`` file that is never mistaken for a result.
+
+The runner additionally builds a whole run in a temporary sibling folder and swaps it in at the
+end (see `tippe_bif.study.runner`), so a failed run never touches the previous results.
+
+CSV files are *tidy* (one row per point, one column per variable) and deterministic: floats are
+written with ``repr`` (shortest round-trip form), rows in the order given, ``\\n`` line ends, no
+timestamps.  Timings and versions go into the JSON run record only.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import platform
+import tempfile
+from importlib import metadata
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+from tippe_bif.study.loader import OutputFolderError
+
+
+def _fsync_dir(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
+    """Write data to path atomically (temp file in the same folder, fsync, os.replace)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    _fsync_dir(path.parent)
+    return path
+
+
+def write_text_atomic(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> Path:
+    return write_bytes_atomic(path, text.encode(encoding))
+
+
+def _cell(value: Any) -> str:
+    """One CSV cell, deterministic: floats by repr, bools as true/false, None/NaN as empty."""
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    try:  # numpy scalars
+        import numpy as np
+
+        if isinstance(value, np.generic):
+            value = value.item()
+    except ImportError:  # pragma: no cover
+        pass
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        return repr(value)
+    return str(value)
+
+
+def csv_text(rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | None = None) -> str:
+    """Tidy CSV text: columns in the given order (default: order of first appearance)."""
+    if columns is None:
+        columns = []
+        seen = set()
+        for row in rows:
+            for key in row:
+                if key not in seen:
+                    seen.add(key)
+                    columns.append(key)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(columns)
+    for row in rows:
+        writer.writerow([_cell(row.get(c)) for c in columns])
+    return buf.getvalue()
+
+
+def write_csv_atomic(path: str | os.PathLike, rows: Sequence[Mapping[str, Any]],
+                     columns: Sequence[str] | None = None) -> Path:
+    return write_text_atomic(path, csv_text(rows, columns))
+
+
+def save_figure_atomic(fig, path: str | os.PathLike, *, dpi: int = 150, fmt: str | None = None) -> Path:
+    """Save a matplotlib Figure atomically; the format comes from fmt or the file suffix."""
+    path = Path(path)
+    fmt = fmt or path.suffix.lstrip(".").lower()
+    metadata_ = {"pdf": {"CreationDate": None, "ModDate": None}, "png": {"Software": None}}.get(fmt)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata_)
+    return write_bytes_atomic(path, buf.getvalue())
+
+
+def write_json_atomic(path: str | os.PathLike, data: Any) -> Path:
+    return write_text_atomic(path, json.dumps(data, indent=2, sort_keys=False, default=str) + "\n")
+
+
+def library_versions() -> dict[str, str]:
+    """Versions of the package and of the libraries that decide the numbers."""
+    out = {"python": platform.python_version()}
+    for dist in ("tippe_bif", "casadi", "numpy", "scipy", "matplotlib", "pydantic", "PyYAML"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = "not installed"
+    return out
+
+
+def write_run_record(path: str | os.PathLike, *, study: Mapping[str, Any], timings: Iterable[Mapping[str, Any]],
+                     extra: Mapping[str, Any] | None = None) -> Path:
+    """The JSON run record: the study as run (normalised), versions, platform, timings."""
+    from tippe_bif import __version__
+
+    record = {
+        "tippe_bif_version": __version__,
+        "versions": library_versions(),
+        "platform": platform.platform(),
+        "study": dict(study),
+        "timings": list(timings),
+    }
+    if extra:
+        record.update(extra)
+    return write_json_atomic(path, record)
+
+
+def prepare_output_root(folder: str | os.PathLike) -> Path:
+    """Create the output folder if needed and prove it is writable; OutputFolderError otherwise.
+
+    Called before any computation so that a long run cannot fail at the very end.
+    """
+    label = os.fspath(folder)
+    root = Path(folder)
+    if root.exists() and not root.is_dir():
+        raise OutputFolderError(f"{label}: output folder is not a folder (a file of that name exists)")
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputFolderError(f"{label}: cannot create the output folder: {exc.strerror or exc}") from None
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".tippe-bif-probe-", dir=root)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise OutputFolderError(f"{label}: output folder is not writable: {exc.strerror or exc}") from None
+    return root

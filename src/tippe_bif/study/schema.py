@@ -1,0 +1,453 @@
+"""The study file: a YAML mapping describing one analysis, validated into a `Study`.
+
+A study file looks like this (every key except ``name`` is optional; shown values are defaults
+unless marked)::
+
+    name: paper                 # required; output goes to <output.folder>/<name>/
+    description: free text      # optional
+    top:                        # the physical top (ranges from tippe_bif.model.parameters)
+      alpha: 0.2                #   a/R,        in (0, 1)
+      mu: 2.25                  #   m R^2 / A,  in (0, inf)
+      rho: 0.07                 #   sigma/R,    in [0, 1)
+      eps: 0.05                 #   friction,   in [0, inf)
+    models: [viscous, dry, contensou]     # subset of MODEL_NAMES, no repeats
+    lambdas: [0.6, 0.9, 1.1, 1.5]         # per-lambda analyses; each in (0, 2]   (no default)
+    lambda_range: {min: 0.6, max: 1.5, points: 91}   # or step: 0.01 instead of points (no default)
+    window: {W_min: -3, W_max: 3, theta_min: 0.05, theta_max: 3.0916}   # theta_max default pi - 0.05
+    compute: [phase_portraits, comparison]   # or a mapping {phase_portraits: true, ...}
+    lambda_continuation: {jellett_L: [0.5, 1.0]}   # needed by compute.lambda_continuation
+    numerics:
+      grid: [81, 81]            # (nW, ntheta) sample grid of the (W, theta) window
+      ds: 0.01                  # continuation step, ds_min <= ds <= ds_max
+      ds_min: 1.0e-05
+      ds_max: 0.05
+      max_points: 2000
+      amplitude: paper          # paper | theta | energy | action
+    output: {folder: results, formats: [png, pdf], dpi: 150}
+
+At least one of ``lambdas`` and ``lambda_range`` is required.  ``compute`` lists the outputs;
+items left unset get a default that depends on what the study provides:
+
+* per-lambda items ``phase_portraits``, ``equilibria``, ``nutation_boundaries``: on when
+  ``lambdas`` is given; ``comparison``: on when ``lambdas`` is given and there are >= 2 models;
+* ``stability_chart``: on when ``lambda_range`` is given;
+* ``lambda_continuation``: on when ``lambda_range`` and ``lambda_continuation.jellett_L`` are given;
+* ``validation`` (full simulations, expensive): off.
+
+With the list form, exactly the listed items are on.  Asking for an item whose input is missing is
+an error (e.g. ``compute.lambda_continuation`` without ``lambda_range``).
+
+Unknown keys are errors (with a "did you mean" suggestion); numbers are not parsed from strings,
+booleans are not numbers, integers are accepted where a real number is expected.
+"""
+from __future__ import annotations
+
+import math
+import re
+from typing import Any, Literal, Optional
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from tippe_bif.model.friction import MODEL_NAMES
+from tippe_bif.model.parameters import ParameterError, check_parameter, describe_range
+
+SLUG_PATTERN = r"^[A-Za-z0-9](?:[A-Za-z0-9_.-]{0,62}[A-Za-z0-9])?$"
+AMPLITUDES = ("paper", "theta", "energy", "action")
+FORMATS = ("png", "pdf")
+PER_LAMBDA_ITEMS = ("phase_portraits", "equilibria", "nutation_boundaries", "comparison", "validation")
+RANGE_ITEMS = ("lambda_continuation", "stability_chart")
+COMPUTE_ITEMS = (
+    "phase_portraits",
+    "equilibria",
+    "nutation_boundaries",
+    "lambda_continuation",
+    "stability_chart",
+    "comparison",
+    "validation",
+)
+GRID_LIMITS = (3, 2001)
+DPI_LIMITS = (20, 1200)
+MAX_POINTS_LIMIT = 1_000_000
+
+
+def _check_physical(name: str, value: float) -> float:
+    """check_parameter with the schema's message style: 'must be in (0, 1); got 1.5'."""
+    try:
+        return check_parameter(name, value)
+    except ParameterError:
+        raise ValueError(f"must be in {describe_range(name)}; got {value!r}") from None
+
+
+def _check_finite(value: float) -> float:
+    if not math.isfinite(value):
+        raise ValueError(f"must be a finite number; got {value!r}")
+    return value
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+
+
+class Top(_Section):
+    """The top's dimensionless parameters (lam is given per analysis by lambdas/lambda_range)."""
+
+    alpha: float = 0.2
+    mu: float = 2.25
+    rho: float = 0.07
+    eps: float = 0.05
+
+    @field_validator("alpha", "mu", "rho", "eps")
+    @classmethod
+    def _in_range(cls, v, info):
+        return _check_physical(info.field_name, v)
+
+
+class LambdaRange(_Section):
+    """lambda interval [min, max] for lambda-continuation, sampled by `points` or by `step`."""
+
+    min: float
+    max: float
+    points: Optional[int] = None
+    step: Optional[float] = None
+
+    @field_validator("min", "max")
+    @classmethod
+    def _lam(cls, v):
+        return _check_physical("lam", v)
+
+    @field_validator("points")
+    @classmethod
+    def _points(cls, v):
+        if v is not None and not 2 <= v <= MAX_POINTS_LIMIT:
+            raise ValueError(f"must be an integer in [2, {MAX_POINTS_LIMIT}]; got {v!r}")
+        return v
+
+    @field_validator("step")
+    @classmethod
+    def _step(cls, v):
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise ValueError(f"must be a number in (0, inf); got {v!r}")
+        return v
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if not self.min < self.max:
+            raise _KeyError("max", f"must be greater than min = {self.min!r}; got {self.max!r}")
+        if self.points is not None and self.step is not None:
+            raise _KeyError("step", "give either 'points' or 'step', not both")
+        if self.step is not None:
+            if self.step > self.max - self.min:
+                raise _KeyError("step", f"must be in (0, max - min] = (0, {self.max - self.min:g}]; got {self.step!r}")
+            if (self.max - self.min) / self.step + 1 > MAX_POINTS_LIMIT:
+                raise _KeyError("step", f"gives more than {MAX_POINTS_LIMIT} points; got {self.step!r}")
+        return self
+
+    def values(self) -> list[float]:
+        """The sample points, both ends included (with `step`, max is included when it lands on the grid)."""
+        if self.step is not None:
+            n = int(math.floor((self.max - self.min) / self.step + 1e-9)) + 1
+            vals = [self.min + i * self.step for i in range(n)]
+        else:
+            n = self.points if self.points is not None else 91
+            vals = [self.min + (self.max - self.min) * i / (n - 1) for i in range(n)]
+        return [round(v, 12) for v in vals]
+
+
+class Window(_Section):
+    """The rectangle of the (W, theta) plane that the analyses look at."""
+
+    W_min: float = -3.0
+    W_max: float = 3.0
+    theta_min: float = 0.05
+    theta_max: float = math.pi - 0.05
+
+    @field_validator("W_min", "W_max")
+    @classmethod
+    def _finite(cls, v):
+        return _check_finite(v)
+
+    @field_validator("theta_min", "theta_max")
+    @classmethod
+    def _theta(cls, v):
+        if not 0.0 <= v <= math.pi:
+            raise ValueError(f"must be in [0, pi] = [0, {math.pi:.6g}]; got {v!r}")
+        return v
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not self.W_min < self.W_max:
+            raise _KeyError("W_max", f"must be greater than W_min = {self.W_min!r}; got {self.W_max!r}")
+        if not self.theta_min < self.theta_max:
+            raise _KeyError("theta_max", f"must be greater than theta_min = {self.theta_min!r}; got {self.theta_max!r}")
+        return self
+
+    def as_tuple(self) -> tuple[float, float, float, float]:
+        """(W_min, W_max, theta_min, theta_max): the form passed to the physics functions."""
+        return (self.W_min, self.W_max, self.theta_min, self.theta_max)
+
+
+class Compute(_Section):
+    """Which outputs to produce.  None = not set by the user; Study resolves it to a default."""
+
+    phase_portraits: Optional[bool] = None
+    equilibria: Optional[bool] = None
+    nutation_boundaries: Optional[bool] = None
+    lambda_continuation: Optional[bool] = None
+    stability_chart: Optional[bool] = None
+    comparison: Optional[bool] = None
+    validation: Optional[bool] = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_list(cls, data):
+        if isinstance(data, list):
+            out = {}
+            for i, item in enumerate(data):
+                if not isinstance(item, str):
+                    raise _KeyError(f"[{i}]", f"expected an output name; got {_short(item)}", join="")
+                if item not in COMPUTE_ITEMS:
+                    raise _KeyError(f"[{i}]", f"unknown output {item!r}{_did_you_mean(item, COMPUTE_ITEMS)}; "
+                                    f"allowed: {', '.join(COMPUTE_ITEMS)}", join="")
+                if item in out:
+                    raise _KeyError(f"[{i}]", f"{item!r} is listed twice", join="")
+                out[item] = True
+            return {k: (k in out) for k in COMPUTE_ITEMS}
+        return data
+
+    def enabled(self) -> list[str]:
+        return [k for k in COMPUTE_ITEMS if getattr(self, k)]
+
+
+class LambdaContinuation(_Section):
+    """Jellett constants L at which the rolling family is continued in lambda."""
+
+    jellett_L: list[float] = Field(min_length=1)
+
+    @field_validator("jellett_L")
+    @classmethod
+    def _finite_unique(cls, v):
+        for i, x in enumerate(v):
+            if not math.isfinite(x):
+                raise _KeyError(f"[{i}]", f"must be a finite number; got {x!r}", join="")
+        if len(set(v)) != len(v):
+            raise ValueError("values must not repeat")
+        return v
+
+
+class Numerics(_Section):
+    grid: list[int] = Field(default_factory=lambda: [81, 81], min_length=2, max_length=2)
+    ds: float = 0.01
+    ds_min: float = 1e-5
+    ds_max: float = 0.05
+    max_points: int = 2000
+    amplitude: Literal["paper", "theta", "energy", "action"] = "paper"
+
+    @field_validator("grid")
+    @classmethod
+    def _grid(cls, v):
+        lo, hi = GRID_LIMITS
+        for i, n in enumerate(v):
+            if not lo <= n <= hi:
+                raise _KeyError(f"[{i}]", f"must be an integer in [{lo}, {hi}]; got {n!r}", join="")
+        return v
+
+    @field_validator("ds", "ds_min", "ds_max")
+    @classmethod
+    def _positive(cls, v):
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"must be a number in (0, inf); got {v!r}")
+        return v
+
+    @field_validator("max_points")
+    @classmethod
+    def _max_points(cls, v):
+        if not 1 <= v <= MAX_POINTS_LIMIT:
+            raise ValueError(f"must be an integer in [1, {MAX_POINTS_LIMIT}]; got {v!r}")
+        return v
+
+    @model_validator(mode="after")
+    def _steps(self):
+        if not self.ds_min <= self.ds_max:
+            raise _KeyError("ds_max", f"must be >= ds_min = {self.ds_min!r}; got {self.ds_max!r}")
+        if not self.ds_min <= self.ds <= self.ds_max:
+            raise _KeyError("ds", f"must be in [ds_min, ds_max] = [{self.ds_min!r}, {self.ds_max!r}]; got {self.ds!r}")
+        return self
+
+
+class Output(_Section):
+    folder: str = Field("results", min_length=1)
+    formats: list[Literal["png", "pdf"]] = Field(default_factory=lambda: list(FORMATS), min_length=1)
+    dpi: int = 150
+
+    @field_validator("folder")
+    @classmethod
+    def _folder(cls, v):
+        if "\x00" in v or not v.strip():
+            raise ValueError(f"must be a folder path; got {v!r}")
+        return v
+
+    @field_validator("formats")
+    @classmethod
+    def _unique(cls, v):
+        if len(set(v)) != len(v):
+            raise ValueError(f"formats must not repeat; got {v!r}")
+        return v
+
+    @field_validator("dpi")
+    @classmethod
+    def _dpi(cls, v):
+        lo, hi = DPI_LIMITS
+        if not lo <= v <= hi:
+            raise ValueError(f"must be an integer in [{lo}, {hi}]; got {v!r}")
+        return v
+
+
+class Study(_Section):
+    """One validated study.  See the module docstring for the file format."""
+
+    name: str
+    description: Optional[str] = None
+    top: Top = Field(default_factory=Top)
+    models: list[str] = Field(default_factory=lambda: list(MODEL_NAMES), min_length=1)
+    lambdas: Optional[list[float]] = Field(None, min_length=1)
+    lambda_range: Optional[LambdaRange] = None
+    window: Window = Field(default_factory=Window)
+    compute: Compute = Field(default_factory=Compute)
+    lambda_continuation: Optional[LambdaContinuation] = None
+    numerics: Numerics = Field(default_factory=Numerics)
+    output: Output = Field(default_factory=Output)
+
+    @field_validator("name")
+    @classmethod
+    def _slug(cls, v):
+        if not re.match(SLUG_PATTERN, v):
+            raise ValueError(
+                "must be a folder-safe name: 1-64 letters, digits, '_', '-', '.', starting and ending "
+                f"with a letter or digit; got {_short(v)}"
+            )
+        return v
+
+    @field_validator("models")
+    @classmethod
+    def _models(cls, v):
+        allowed = ", ".join(MODEL_NAMES)
+        for i, m in enumerate(v):
+            if m not in MODEL_NAMES:
+                raise _KeyError(f"[{i}]", f"unknown model {m!r}{_did_you_mean(m, MODEL_NAMES)}; allowed: {allowed}",
+                                join="")
+            if m in v[:i]:
+                raise _KeyError(f"[{i}]", f"model {m!r} is listed twice", join="")
+        return v
+
+    @field_validator("lambdas")
+    @classmethod
+    def _lambdas(cls, v):
+        if v is None:
+            return v
+        for i, x in enumerate(v):
+            try:
+                _check_physical("lam", x)
+            except ValueError as exc:
+                raise _KeyError(f"[{i}]", str(exc), join="") from None
+            if x in v[:i]:
+                raise _KeyError(f"[{i}]", f"lambda {x!r} is listed twice", join="")
+        return v
+
+    @model_validator(mode="after")
+    def _resolve(self):
+        if self.lambdas is None and self.lambda_range is None:
+            raise _KeyError("lambdas", "required: give 'lambdas' (a list of lambda values) and/or 'lambda_range'")
+        has_L = self.lambda_continuation is not None
+        defaults = {
+            "phase_portraits": self.lambdas is not None,
+            "equilibria": self.lambdas is not None,
+            "nutation_boundaries": self.lambdas is not None,
+            "comparison": self.lambdas is not None and len(self.models) >= 2,
+            "stability_chart": self.lambda_range is not None,
+            "lambda_continuation": self.lambda_range is not None and has_L,
+            "validation": False,
+        }
+        resolved = {k: (defaults[k] if getattr(self.compute, k) is None else getattr(self.compute, k))
+                    for k in COMPUTE_ITEMS}
+        for item in PER_LAMBDA_ITEMS:
+            if resolved[item] and self.lambdas is None:
+                raise _KeyError(f"compute.{item}", "needs a 'lambdas' list (it is a per-lambda analysis)")
+        if resolved["comparison"] and len(self.models) < 2:
+            raise _KeyError("compute.comparison", f"needs at least 2 models; got {self.models!r}")
+        if resolved["lambda_continuation"]:
+            if self.lambda_range is None:
+                raise _KeyError("compute.lambda_continuation", "needs 'lambda_range' {min, max}")
+            if not has_L:
+                raise _KeyError("compute.lambda_continuation", "needs 'lambda_continuation.jellett_L' (a list of L)")
+        if resolved["stability_chart"] and self.lambda_range is None:
+            raise _KeyError("compute.stability_chart", "needs 'lambda_range' {min, max, points or step}")
+        object.__setattr__(self, "compute", Compute(**resolved))
+        return self
+
+    # ----- conveniences for the runner
+    def enabled_outputs(self) -> list[str]:
+        return self.compute.enabled()
+
+    def range_lambdas(self) -> list[float]:
+        return self.lambda_range.values() if self.lambda_range is not None else []
+
+    def top_parameters(self, lam: float):
+        from tippe_bif.model.parameters import TopParameters
+
+        return TopParameters(lam, alpha=self.top.alpha, mu=self.top.mu, rho=self.top.rho, eps=self.top.eps)
+
+    def normalised(self) -> dict[str, Any]:
+        """The study as it will run, with every default filled in (JSON-ready)."""
+        return self.model_dump(mode="json")
+
+
+# ---------------------------------------------------------------------------------------------
+# helpers shared with the loader
+
+
+class _KeyError(ValueError):
+    """A ValueError raised inside a validator that points at a sub-key of the validated value.
+
+    `sub` is appended to the location pydantic reports: ".max" (join=".") or "[3]" (join="").
+    """
+
+    def __init__(self, sub: str, message: str, join: str = "."):
+        super().__init__(message)
+        self.sub = sub
+        self.join = join
+        self.message = message
+
+
+def _did_you_mean(word, choices) -> str:
+    import difflib
+
+    if not isinstance(word, str):
+        return ""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    if not close:
+        low = {c.lower(): c for c in choices}
+        close = difflib.get_close_matches(word.lower(), list(low), n=1, cutoff=0.6)
+        close = [low[c] for c in close]
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _short(value, limit: int = 60) -> str:
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxstring = limit
+    r.maxother = limit
+    r.maxlevel = 2
+    text = r.repr(value)
+    return text.replace("\n", " ").replace("\r", " ")
+
+
+SECTIONS: dict[str, type[BaseModel]] = {
+    "top": Top,
+    "lambda_range": LambdaRange,
+    "window": Window,
+    "compute": Compute,
+    "lambda_continuation": LambdaContinuation,
+    "numerics": Numerics,
+    "output": Output,
+}

@@ -1,0 +1,111 @@
+"""The command line in-process: help, version, argument errors, and `run` with fake tasks.
+
+The `fake_*` tasks are TEST DOUBLES injected in place of the physics registry.
+"""
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+import tippe_bif
+from tippe_bif import cli
+from tippe_bif.model.parameters import ParameterError
+from tippe_bif.study import TaskOutput, runner
+
+from test_study_helpers import run_cli, snapshot
+
+STUDY = "name: clirun\nmodels: [viscous, dry]\nlambdas: [0.6, 1.5]\ncompute: [equilibria]\noutput: {formats: [png]}\n"
+
+
+def fake_equilibria(study, model, lam):
+    """TEST DOUBLE: one deterministic row per call."""
+    return TaskOutput({"equilibria": [{"W": lam / 3.0, "theta": 1.0, "stable": True}]})
+
+
+def fake_bad_parameter(study, model, lam):
+    """TEST DOUBLE: the physics layer rejecting a parameter."""
+    raise ParameterError("lam = 1.5 is outside the allowed range (test double)")
+
+
+def fake_crash(study, model, lam):
+    """TEST DOUBLE: an unexpected failure inside a task."""
+    raise RuntimeError("singular Jacobian (test double)")
+
+
+@pytest.fixture
+def study_file(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.yaml").write_text(STUDY)
+    return "s.yaml"
+
+
+def test_help_and_version():
+    proc = run_cli("--help")
+    assert proc.returncode == 0 and "run" in proc.stdout and "validate" in proc.stdout
+    proc = run_cli("--version")
+    assert proc.returncode == 0 and proc.stdout.strip() == f"tippe-bif {tippe_bif.__version__}"
+    proc = run_cli("run", "--help")
+    assert proc.returncode == 0 and "--out" in proc.stdout and "--quiet" in proc.stdout and "--debug" in proc.stdout
+
+
+def test_console_script_is_installed():
+    exe = shutil.which("tippe-bif") or str(__import__("pathlib").Path(sys.executable).with_name("tippe-bif"))
+    proc = subprocess.run([exe, "--version"], capture_output=True, text=True)
+    assert proc.returncode == 0 and tippe_bif.__version__ in proc.stdout
+
+
+def test_usage_errors_exit_2():
+    assert run_cli().returncode == 2
+    assert run_cli("frobnicate").returncode == 2
+    assert run_cli("run").returncode == 2
+
+
+def test_run_with_fake_tasks(study_file, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(runner, "TASKS", {"equilibria": fake_equilibria})
+    assert cli.main(["run", study_file]) == 0
+    out, err = capsys.readouterr()
+    assert out.startswith("tippe-bif: wrote results/clirun (4 tasks")
+    assert err == ""  # stderr is not a TTY under pytest: no progress lines
+    csv = (tmp_path / "results" / "clirun" / "equilibria.csv").read_text()
+    assert csv.splitlines() == ["model,lam,W,theta,stable", "viscous,0.6,0.19999999999999998,1.0,true",
+                                "viscous,1.5,0.5,1.0,true", "dry,0.6,0.19999999999999998,1.0,true",
+                                "dry,1.5,0.5,1.0,true"]
+    assert cli.main(["run", study_file, "--quiet", "--out", "elsewhere"]) == 0
+    assert capsys.readouterr() == ("", "")
+    assert (tmp_path / "elsewhere" / "clirun" / "equilibria.csv").read_text() == csv
+
+
+def test_progress_on_a_tty(study_file, monkeypatch, capsys):
+    monkeypatch.setattr(runner, "TASKS", {"equilibria": fake_equilibria})
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    assert cli.main(["run", study_file]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == "[1/4] equilibria (viscous, lam=0.6) ..." and err[-1].startswith("[4/4] equilibria (dry, lam=1.5) done")
+
+
+def test_parameter_error_in_a_task_is_bad_input(study_file, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(runner, "TASKS", {"equilibria": fake_equilibria})
+    assert cli.main(["run", study_file, "--quiet"]) == 0
+    before = snapshot(tmp_path / "results")
+    monkeypatch.setattr(runner, "TASKS", {"equilibria": fake_bad_parameter})
+    assert cli.main(["run", study_file]) == 2
+    out, err = capsys.readouterr()
+    assert err.count("\n") == 1 and err.startswith("s.yaml: equilibria (viscous, lam=0.6): lam = 1.5")
+    assert snapshot(tmp_path / "results") == before
+
+
+def test_crashing_task_exits_1_without_traceback(study_file, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(runner, "TASKS", {"equilibria": fake_equilibria})
+    assert cli.main(["run", study_file, "--quiet"]) == 0
+    before = snapshot(tmp_path / "results")
+    monkeypatch.setattr(runner, "TASKS", {"equilibria": fake_crash})
+    assert cli.main(["run", study_file]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "RuntimeError: singular Jacobian" in err and "--debug" in err
+    assert snapshot(tmp_path / "results") == before
+    assert cli.main(["run", study_file, "--debug"]) == 1
+    assert "Traceback" in capsys.readouterr().err
