@@ -163,16 +163,22 @@ def evaluate_field(model: str, W, theta, params) -> dict:
     result = {name: np.array(v).reshape(shape) for name, v in zip(OUTPUT_NAMES, outs)}
     # Where first-order averaging does not apply, say so with NaN rather than a finite wrong number.
     with np.errstate(all="ignore"):
-        invalid = (np.abs(np.sin(Tb)) < 1e-12) | (Wb == 0) | ~np.isfinite(Wb) | ~np.isfinite(Tb)
+        singular = (np.abs(np.sin(Tb)) < 1e-12) | (Wb == 0) | ~np.isfinite(Wb) | ~np.isfinite(Tb)
         # a kink of the law (zero slip, zero vertical spin): |value| below round-off of its closed form is zero
         roundoff = 1e-12 * (1 + np.abs(Wb) + 1 / np.abs(Wb))
-        if "slip" in field.law.not_differentiable_at:
-            invalid |= np.abs(result["U"]) <= roundoff
-        if "spin" in field.law.not_differentiable_at:
-            invalid |= np.abs(result["spin_r"]) <= roundoff
+        at = {"slip": np.abs(result["U"]) <= roundoff, "spin": np.abs(result["spin_r"]) <= roundoff}
+    no_rates = singular.copy()      # where even the drift of (W, Theta) is undefined
+    no_growth = singular.copy()     # where the second-order expansion behind the nutation rate fails
+    for kink in field.law.discontinuous_at:
+        no_rates |= at[kink]
+    for kink in field.law.not_differentiable_at:
+        no_growth |= at[kink]
+    no_growth |= no_rates
     for name in OUTPUT_NAMES:
-        if name not in ("U", "spin_r", "L", "omega0", "D"):
-            result[name] = np.where(invalid, np.nan, result[name])
+        if name.startswith("c_"):
+            result[name] = np.where(no_growth, np.nan, result[name])
+        elif name in ("W", "theta", "L_rate", "u_rate", "ups_rate"):
+            result[name] = np.where(no_rates, np.nan, result[name])
     return result
 
 
@@ -191,9 +197,11 @@ def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplit
     "c" = (1/a) da/dtau / eps, "U" = the slip of the contact point at the precession (the Jellett constant
     "L", its rate "L_rate" and "omega0" are included too).
 
-    Points where the first-order theory does not hold are NaN, never a wrong finite number: sin(Theta) = 0 or
-    W = 0 (the variables are singular) and, for the non-smooth laws (dry, Contensou), U = 0, where the
-    friction law is not differentiable (Contensou also at zero vertical spin).
+    Points where the first-order theory does not hold are NaN, never a wrong finite number: everything at
+    sin(Theta) = 0 or W = 0 (the variables are singular); for dry friction everything at U = 0 (the force
+    jumps there: the curve is a sliding set of the slow flow, see docs/theory.md); for Contensou friction the
+    nutation rate "c" at U = 0 and at zero vertical spin, where the law has a kink (its drift of W, Theta and L
+    is continuous there and is returned).
     """
     from tippe_bif.model.parameters import TopParameters
 

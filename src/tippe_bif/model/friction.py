@@ -56,6 +56,7 @@ class FrictionLaw:
     traction: TractionFn
     has_pivot_torque: bool   # False: Jellett's integral survives (the contact force acts at P only)
     not_differentiable_at: frozenset = frozenset()  # subset of {"slip", "spin"}: where the law has a kink
+    discontinuous_at: frozenset = frozenset()       # where the force itself jumps (dry friction at zero slip)
 
     @property
     def smooth_at_zero_slip(self) -> bool:
@@ -85,7 +86,7 @@ def _contensou(slip_x, slip_y, spin, rho, delta):
 FRICTION_LAWS: dict[str, FrictionLaw] = {
     "viscous": FrictionLaw("viscous", "viscous", _viscous, has_pivot_torque=False),
     "dry": FrictionLaw("dry", "dry (Coulomb)", _dry, has_pivot_torque=False,
-                       not_differentiable_at=frozenset({"slip"})),
+                       not_differentiable_at=frozenset({"slip"}), discontinuous_at=frozenset({"slip"})),
     "contensou": FrictionLaw(
         "contensou", "Contensou-Zhuravlev", _contensou, has_pivot_torque=True,
         not_differentiable_at=frozenset({"slip", "spin"}),
