@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import tempfile
 
 import casadi as ca
+import numpy as np
 
 from tippe_bif.model.equations import invariant_expressions, rhs_expressions
 from tippe_bif.model.evolutionary import precession_quantities, top_symbols
@@ -141,25 +142,41 @@ def averaged_field(model: str | FrictionLaw) -> AveragedField:
 _MAPPED: dict = {}
 
 
+def _evaluate_compiled(field: AveragedField, W: np.ndarray, theta: np.ndarray, params: np.ndarray) -> list:
+    """The compiled field mapped over n points, reading and writing numpy memory directly (no DM copies)."""
+    n = W.size
+    key = (field.law.name, n)
+    if key not in _MAPPED:
+        if len(_MAPPED) > 8:
+            _MAPPED.clear()
+        _MAPPED[key] = field.compiled.map("grid", "serial", n, [2], [])  # the parameters are shared
+    mapped = _MAPPED[key]
+    buf, run = mapped.buffer()
+    outs = [np.empty(n) for _ in range(mapped.n_out())]
+    for i, arr in enumerate((W, theta, params)):
+        buf.set_arg(i, memoryview(arr))
+    for i, arr in enumerate(outs):
+        buf.set_res(i, memoryview(arr))
+    run()
+    return outs
+
+
 def evaluate_field(model: str, W, theta, params) -> dict:
     """Evaluate every output of the averaged field on broadcast arrays (W, theta) with numpy in and out.
 
     params: sequence (lam, alpha, mu, rho).  Uses CasADi's Function.map, so a grid is one call.
     """
-    import numpy as np
 
     field = averaged_field(model)
     Wb, Tb = np.broadcast_arrays(np.asarray(W, dtype=float), np.asarray(theta, dtype=float))
     shape = Wb.shape
     n = max(Wb.size, 1)
-    key = (field.law.name, n)
-    if key not in _MAPPED:
-        if len(_MAPPED) > 16:
-            _MAPPED.clear()
-        base = field.compiled if (field.compiled is not None and n >= 1000) else field.function
-        _MAPPED[key] = base.map(n, "thread", 2) if n > 1 else base
+    pvec = np.ascontiguousarray(np.asarray(params, dtype=float).ravel())
     with np.errstate(all="ignore"):
-        outs = _MAPPED[key](Wb.reshape(1, -1), Tb.reshape(1, -1), np.asarray(params, dtype=float).reshape(-1, 1))
+        if field.compiled is not None and n >= 1000:
+            outs = _evaluate_compiled(field, np.ascontiguousarray(Wb.ravel()), np.ascontiguousarray(Tb.ravel()), pvec)
+        else:
+            outs = field.function.map(n)(Wb.reshape(1, -1), Tb.reshape(1, -1), pvec.reshape(-1, 1))
     result = {name: np.array(v).reshape(shape) for name, v in zip(OUTPUT_NAMES, outs)}
     # Where first-order averaging does not apply, say so with NaN rather than a finite wrong number.
     with np.errstate(all="ignore"):

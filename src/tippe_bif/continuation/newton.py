@@ -1,0 +1,142 @@
+"""Correctors onto F = 0 and the tangent (null vector) of the Jacobian.
+
+The bordered corrector solves F(u) = 0 together with one linear constraint
+c.u = c_value; with c the previous tangent this is Keller's pseudo-arclength
+corrector, with c a unit coordinate vector it pins a coordinate (window
+boundary, target, grid edge), with c a chord direction it parametrises a
+branch piece for locating zeros of test functions. Failures are reported with
+a cause so that the tracer can give an honest stop reason.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+CONVERGED = "converged"
+DOMAIN = "domain"          # F or J non-finite, or domain predicate false
+SINGULAR = "singular"      # bordered matrix exactly singular, or rank-deficient J at the result
+DIVERGED = "diverged"      # Newton steps stopped contracting
+MAX_ITER = "max_iterations"
+TOO_FAR = "too_far"        # the iterate wandered beyond the allowed distance
+STAGNATED = "stagnated"    # steps at roundoff level but |F| > ftol: ftol unreachable here
+
+
+@dataclass
+class NewtonResult:
+    status: str
+    iterations: int
+    u: np.ndarray | None = None
+    F: np.ndarray | None = None
+    J: np.ndarray | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.status == CONVERGED
+
+
+def bordered_newton(problem, u0, c, c_value, *, ftol, xtol, max_iter, max_distance=np.inf,
+                    polish=0) -> NewtonResult:
+    """Newton on [F(u); c.u - c_value] = 0 starting at u0.
+
+    Converged when max|F| <= ftol at an iterate reached by a step with
+    max|du| <= xtol, so the returned point is certified by an evaluation of F
+    at that very point. ``polish`` extra iterations are then taken while the
+    steps keep shrinking: next to a branch point F is tiny over a whole
+    neighbourhood of the curve, so |F| <= ftol alone does not pin the point
+    accurately enough for a good tangent there."""
+    u = np.array(u0, dtype=float)
+    c = np.asarray(c, dtype=float)
+    last_step = np.inf
+    small_fails = 0
+    good: NewtonResult | None = None
+    for k in range(max_iter + polish + 1):
+        ev = problem.eval_FJ(u)
+        if ev is None:
+            return good or NewtonResult(DOMAIN, k)
+        F, J = ev
+        fnorm = float(np.max(np.abs(F)))
+        if good is None and last_step <= xtol and fnorm > ftol:
+            # Roundoff-sized steps that do not reduce |F| below ftol.
+            small_fails += 1
+            if small_fails >= 2:
+                return NewtonResult(STAGNATED, k)
+        if good is not None:
+            if np.max(np.abs(F)) > ftol:
+                return good
+            good = NewtonResult(CONVERGED, k, u, F, J)
+            if k >= good_at + polish:
+                return good
+        elif np.max(np.abs(F)) <= ftol and last_step <= xtol:
+            good = NewtonResult(CONVERGED, k, u, F, J)
+            good_at = k
+            if polish == 0:
+                return good
+        if k == max_iter and good is None:
+            return NewtonResult(MAX_ITER, k)
+        M = np.vstack([J, c[None, :]])
+        r = np.concatenate([F, [c @ u - c_value]])
+        try:
+            du = np.linalg.solve(M, -r)
+        except np.linalg.LinAlgError:
+            du = None
+        if du is None or not np.all(np.isfinite(du)):
+            # Exactly singular (e.g. a trial point sitting on a branch point of a
+            # one-equation problem, where J = 0): the least-squares step is still
+            # meaningful and is zero when the point already solves the system.
+            du = np.linalg.lstsq(M, -r, rcond=None)[0]
+            if not np.all(np.isfinite(du)):
+                return good or NewtonResult(SINGULAR, k)
+        step = float(np.max(np.abs(du)))
+        if good is not None and (step >= last_step or step == 0.0):
+            return good
+        # A Newton step larger than the previous one (above roundoff level) means
+        # we are outside the basin; better to shrink the continuation step.
+        if k >= 1 and step > 10.0 * xtol and step > last_step:
+            return NewtonResult(DIVERGED, k + 1)
+        u = u + du
+        if np.linalg.norm(u - u0) > max_distance:
+            return good or NewtonResult(TOO_FAR, k + 1)
+        last_step = step
+    return good or NewtonResult(MAX_ITER, max_iter)
+
+
+def min_norm_newton(problem, u0, *, ftol, xtol, max_iter) -> NewtonResult:
+    """Gauss-Newton with the Moore-Penrose pseudo-inverse (Allgower-Georg):
+    moves a rough start point to a nearby point of F = 0 orthogonally."""
+    u = np.array(u0, dtype=float)
+    last_step = np.inf
+    small_fails = 0
+    for k in range(max_iter + 1):
+        ev = problem.eval_FJ(u)
+        if ev is None:
+            return NewtonResult(DOMAIN, k)
+        F, J = ev
+        fnorm = float(np.max(np.abs(F)))
+        if fnorm <= ftol and last_step <= xtol:
+            return NewtonResult(CONVERGED, k, u, F, J)
+        if last_step <= xtol:
+            small_fails += 1
+            if small_fails >= 2:
+                return NewtonResult(STAGNATED, k)
+        if k == max_iter:
+            return NewtonResult(MAX_ITER, k)
+        du = np.linalg.lstsq(J, -F, rcond=None)[0]
+        if not np.all(np.isfinite(du)):
+            return NewtonResult(SINGULAR, k)
+        step = float(np.max(np.abs(du)))
+        if k >= 1 and step > 10.0 * xtol and step > last_step:
+            return NewtonResult(DIVERGED, k + 1)
+        u = u + du
+        last_step = step
+    return NewtonResult(MAX_ITER, max_iter)
+
+
+def null_vector(J: np.ndarray, rank_tol: float) -> tuple[np.ndarray, bool]:
+    """Unit vector spanning ker J (J is n x (n+1)) and whether J is numerically
+    rank deficient (then the kernel is at least 2-D and the vector arbitrary)."""
+    _, s, vt = np.linalg.svd(J, full_matrices=True)
+    t = vt[-1].copy()
+    smax = s[0] if s.size else 0.0
+    singular = bool(s.size == 0 or s[-1] <= rank_tol * max(1.0, smax))
+    return t, singular

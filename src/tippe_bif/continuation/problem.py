@@ -1,0 +1,232 @@
+"""The continuation problem: F: R^(n+1) -> R^n as a CasADi Function, its AD Jacobian,
+test functions, the box window, an optional domain predicate and coordinate scales.
+
+Everything the tracer does happens in scaled coordinates u = x / scale, so that
+arclength, step sizes and tolerances can be expressed in units natural for each
+coordinate; callers only ever see original coordinates x (tangents are mapped back).
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, Union
+
+import casadi as ca
+import numpy as np
+
+from .branch import RESERVED_LABELS
+
+TestFunctionSpec = Union[Mapping[str, Any], Sequence[tuple[str, Any]], None]
+
+
+def _numel_in(f: ca.Function) -> int:
+    return int(f.size1_in(0) * f.size2_in(0))
+
+
+def _numel_out(f: ca.Function) -> int:
+    return int(f.size1_out(0) * f.size2_out(0))
+
+
+def bordered_det(J: np.ndarray, t: np.ndarray) -> float:
+    """det([J; t^T]): zero exactly where J loses rank along the curve (a branch
+    point) and continuous in t, so with a consistently oriented tangent it changes
+    sign at simple branch points but not at folds. It is deliberately not
+    normalised by the size of J: at a branch point of a one-equation problem J
+    itself vanishes, and any such normalisation would turn the zero into a jump."""
+    return float(np.linalg.det(np.vstack([J, t[None, :]])))
+
+
+class ContinuationProblem:
+    """F(x) = 0 with x in R^(n+1), plus everything a tracer needs to know about it.
+
+    Parameters
+    ----------
+    F : casadi.Function
+        One input (n+1 entries), one output (n entries).
+    test_functions : mapping label -> g, or sequence of (label, g)
+        Each g: R^(n+1) -> R, a CasADi Function (plain Python callables returning
+        a float are accepted too). A sign change between two consecutive points
+        yields a special point with that label. "LP", "BP", "EP" are reserved.
+    parameter_index : int or None
+        Coordinate for the built-in fold test LP (the tangent component t[i]).
+        None switches LP off.
+    detect_bp : bool
+        Built-in branch-point test BP = det([J; t^T]) in scaled coordinates.
+    bounds : (lower, upper) or None
+        Box window in original coordinates; entries may be +-inf.
+    domain : callable x -> bool, or None
+        Extra domain predicate; a False value is treated like F = NaN.
+    scale : array of n+1 positive numbers, or None
+        Internal coordinates are u = x / scale (arclength is measured in u).
+    """
+
+    def __init__(
+        self,
+        F: ca.Function,
+        test_functions: TestFunctionSpec = None,
+        *,
+        parameter_index: int | None = None,
+        detect_bp: bool = True,
+        bounds: tuple[Sequence[float], Sequence[float]] | None = None,
+        domain: Callable[[np.ndarray], bool] | None = None,
+        scale: Sequence[float] | None = None,
+    ) -> None:
+        if not isinstance(F, ca.Function):
+            raise TypeError("F must be a casadi.Function")
+        if F.n_in() != 1 or F.n_out() != 1:
+            raise ValueError(f"F must have exactly one input and one output, got {F.n_in()} and {F.n_out()}")
+        dim = _numel_in(F)
+        n = _numel_out(F)
+        if n < 1 or dim != n + 1:
+            raise ValueError(f"F must map R^(n+1) -> R^n, got R^{dim} -> R^{n}")
+        self.F = F
+        self.n = n
+        self.dim = dim
+
+        self.scale = np.ones(dim) if scale is None else np.asarray(scale, dtype=float).reshape(-1)
+        if self.scale.shape != (dim,) or not np.all(np.isfinite(self.scale)) or np.any(self.scale <= 0):
+            raise ValueError("scale must hold n+1 finite positive numbers")
+
+        if parameter_index is not None:
+            parameter_index = int(parameter_index)
+            if not 0 <= parameter_index < dim:
+                raise ValueError(f"parameter_index {parameter_index} out of range for dimension {dim}")
+        self.parameter_index = parameter_index
+        self.detect_bp = bool(detect_bp)
+
+        if bounds is None:
+            lower = np.full(dim, -np.inf)
+            upper = np.full(dim, np.inf)
+        else:
+            lower = np.asarray(bounds[0], dtype=float).reshape(-1)
+            upper = np.asarray(bounds[1], dtype=float).reshape(-1)
+            if lower.shape != (dim,) or upper.shape != (dim,):
+                raise ValueError("bounds must be two arrays of length n+1")
+            if np.any(np.isnan(lower)) or np.any(np.isnan(upper)) or np.any(lower > upper):
+                raise ValueError("bounds must satisfy lower <= upper (no NaN)")
+        self.lower = lower
+        self.upper = upper
+        self.lower_u = lower / self.scale
+        self.upper_u = upper / self.scale
+        self.domain = domain
+
+        u = ca.MX.sym("u", dim)
+        x = u * ca.DM(self.scale)
+        y = F(ca.reshape(x, F.size1_in(0), F.size2_in(0)))
+        y = ca.reshape(y, n, 1)
+        fj = ca.Function("FJ_scaled", [u], [y, ca.jacobian(y, u)])
+        try:
+            # SX evaluation is much cheaper per call; not every MX graph expands.
+            fj = fj.expand()
+        except Exception:  # noqa: BLE001 - any expansion failure just means "keep MX"
+            pass
+        self._fj = fj
+
+        self._user_labels, self._user_funcs = self._parse_test_functions(test_functions)
+        ca_funcs = [(k, g) for k, g in enumerate(self._user_funcs) if isinstance(g, ca.Function)]
+        self._py_funcs = [(k, g) for k, g in enumerate(self._user_funcs) if not isinstance(g, ca.Function)]
+        self._ca_index = [k for k, _ in ca_funcs]
+        if ca_funcs:
+            outs = []
+            for _, g in ca_funcs:
+                if g.n_in() != 1 or _numel_in(g) != dim or _numel_out(g) != 1:
+                    raise ValueError("each CasADi test function must map R^(n+1) -> R")
+                outs.append(ca.reshape(g(ca.reshape(x, g.size1_in(0), g.size2_in(0))), 1, 1))
+            self._G = ca.Function("G_scaled", [u], [ca.vertcat(*outs)])
+        else:
+            self._G = None
+
+        labels = []
+        oriented = []
+        if self.parameter_index is not None:
+            labels.append("LP")
+            oriented.append(True)
+        if self.detect_bp:
+            labels.append("BP")
+            oriented.append(True)
+        labels += self._user_labels
+        oriented += [False] * len(self._user_labels)
+        self.labels: list[str] = labels
+        # Test values that flip sign with the tangent orientation (needed when a
+        # backward half-branch is reversed and joined to the forward half).
+        self.oriented = np.array(oriented, dtype=bool)
+        # Sign changes of built-in tests whose neighbouring values are all below
+        # this level are roundoff, not bifurcations: LP is a unit-tangent
+        # component (absolute floor), BP has the scale of J (floor relative to
+        # the largest |BP| on the branch).
+        floor_abs, floor_rel = [], []
+        for lab in labels:
+            floor_abs.append(1e-10 if lab == "LP" else 0.0)
+            floor_rel.append(1e-10 if lab == "BP" else 0.0)
+        self.noise_floor_abs = np.array(floor_abs)
+        self.noise_floor_rel = np.array(floor_rel)
+
+    @staticmethod
+    def _parse_test_functions(spec: TestFunctionSpec) -> tuple[list[str], list[Any]]:
+        if spec is None:
+            return [], []
+        items = list(spec.items()) if isinstance(spec, Mapping) else list(spec)
+        labels, funcs = [], []
+        for item in items:
+            label, g = item
+            label = str(label)
+            if label in RESERVED_LABELS:
+                raise ValueError(f"test-function label {label!r} is reserved")
+            if label in labels:
+                raise ValueError(f"duplicate test-function label {label!r}")
+            if not (isinstance(g, ca.Function) or callable(g)):
+                raise TypeError(f"test function {label!r} is neither a casadi.Function nor callable")
+            labels.append(label)
+            funcs.append(g)
+        return labels, funcs
+
+    # -- coordinates -------------------------------------------------------
+    def to_internal(self, x: Sequence[float]) -> np.ndarray:
+        return np.asarray(x, dtype=float).reshape(-1) / self.scale
+
+    def to_external(self, u: np.ndarray) -> np.ndarray:
+        return np.asarray(u, dtype=float) * self.scale
+
+    def tangent_to_external(self, t: np.ndarray) -> np.ndarray:
+        v = np.asarray(t, dtype=float) * self.scale
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+    def inside(self, u: np.ndarray) -> bool:
+        return bool(np.all(u >= self.lower_u) and np.all(u <= self.upper_u))
+
+    # -- evaluation --------------------------------------------------------
+    def eval_FJ(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """(F, J) at u in scaled coordinates, or None outside the domain
+        (non-finite values or the domain predicate says no)."""
+        if not np.all(np.isfinite(u)):
+            return None
+        if self.domain is not None and not self.domain(self.to_external(u)):
+            return None
+        Fv, Jv = self._fj(u)
+        Fv = np.asarray(Fv.full()).reshape(-1)
+        Jv = np.asarray(Jv.full())
+        if not (np.all(np.isfinite(Fv)) and np.all(np.isfinite(Jv))):
+            return None
+        return Fv, Jv
+
+    def residual(self, x: Sequence[float]) -> float:
+        """max |F(x)| in original coordinates (NaN/inf propagate)."""
+        xv = np.asarray(x, dtype=float).reshape(-1)
+        return float(np.max(np.abs(np.asarray(self.F(xv)).reshape(-1))))
+
+    def test_values(self, u: np.ndarray, J: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """All test-function values at a point, in the order of ``self.labels``."""
+        vals = []
+        if self.parameter_index is not None:
+            vals.append(float(t[self.parameter_index]))
+        if self.detect_bp:
+            vals.append(bordered_det(J, t))
+        if self._user_funcs:
+            user = np.empty(len(self._user_funcs))
+            if self._G is not None:
+                user[self._ca_index] = np.asarray(self._G(u).full()).reshape(-1)
+            if self._py_funcs:
+                x = self.to_external(u)
+                for k, g in self._py_funcs:
+                    user[k] = float(np.asarray(g(x)).reshape(-1)[0])
+            vals.extend(user.tolist())
+        return np.asarray(vals, dtype=float)
