@@ -4,11 +4,27 @@ Layers, importing downward only:
   model/         parameters, friction laws, full equations, evolutionary variables, averaged fields (CasADi, no I/O)
   continuation/  a continuation core that knows nothing of tops
   analysis/      the top's curves and simulations, built from the two above
-  study/, cli    study files, data files, figures, the command line
+  plots, study/, cli   figures, study files, data files, the command line
+
+Public API (numpy in, numpy out):
+  averaged_rates, equilibrium_branches, nutation_boundaries, organising_curves, lambda_continuation,
+  stability_chart, vertical_thresholds, simulate, invert
 """
 from tippe_bif.model.parameters import ParameterError, TopParameters
 from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, get_friction_law
+from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
+from tippe_bif.analysis.curves import (
+    DEFAULT_WINDOW, equilibrium_branches, lambda_continuation, nutation_boundaries, organising_curves,
+    stability_chart,
+)
+from tippe_bif.analysis.simulation import simulate
+from tippe_bif.analysis.vertical import vertical_thresholds
+from tippe_bif.analysis.inversion import invert
 
 __version__ = "0.1.0"
 
-__all__ = ["ParameterError", "TopParameters", "FRICTION_LAWS", "MODEL_NAMES", "get_friction_law", "__version__"]
+__all__ = [
+    "ParameterError", "TopParameters", "FRICTION_LAWS", "MODEL_NAMES", "AMPLITUDE_MEASURES", "get_friction_law",
+    "averaged_rates", "equilibrium_branches", "nutation_boundaries", "organising_curves", "lambda_continuation",
+    "stability_chart", "vertical_thresholds", "simulate", "invert", "DEFAULT_WINDOW", "__version__",
+]

@@ -33,7 +33,23 @@ def top_symbols():
 
 def momenta(W, theta):
     """(u, upsilon) of the regular precession (W, Theta), the seed's (3.6)."""
-    return W * ca.cos(theta) - 1 / W, W - ca.cos(theta) / W
+    return momenta_from_cos(W, ca.cos(theta))
+
+
+def momenta_from_cos(W, cos_theta):
+    """(u, upsilon) as functions of (W, cos Theta): smooth through the vertical states cos Theta = +-1."""
+    return W * cos_theta - 1 / W, W - cos_theta / W
+
+
+def rolling_residual_from_cos(W, cos_theta, lam, alpha):
+    """U / sin Theta = Omega_z0 - (cos Theta - alpha) W: zero on the rolling precessions."""
+    u, _ = momenta_from_cos(W, cos_theta)
+    return u / lam - (cos_theta - alpha) * W
+
+
+def jellett_from_cos(W, cos_theta, alpha):
+    u, ups = momenta_from_cos(W, cos_theta)
+    return ups - alpha * u
 
 
 def effective_potential(angle, u, ups, lam):
@@ -54,6 +70,7 @@ class PrecessionQuantities:
     omega_y0: ca.SX
     omega_z0: ca.SX
     slip_U: ca.SX
+    rolling_residual: ca.SX  # U / sin(Theta), smooth through Theta = 0 and pi: zero on the rolling precessions
     spin_r: ca.SX
     omega0_sq: ca.SX
     mass: ca.SX
@@ -70,7 +87,8 @@ def precession_quantities(W, theta, p) -> PrecessionQuantities:
     u, ups = momenta(W, theta)
     omega_z0 = u / lam
     omega_y0 = W * ca.sin(theta)
-    slip_U = ca.sin(theta) * (omega_z0 - (ca.cos(theta) - alpha) * W)
+    rolling_residual = rolling_residual_from_cos(W, ca.cos(theta), lam, alpha)
+    slip_U = ca.sin(theta) * rolling_residual
     spin_r = W * ca.sin(theta) ** 2 + omega_z0 * ca.cos(theta)
     # V and m are differentiated in the angle at frozen momenta: a fresh symbol, then substitute Theta.
     ang, us, vs = ca.SX.sym("ang"), ca.SX.sym("us"), ca.SX.sym("vs")
@@ -84,7 +102,8 @@ def precession_quantities(W, theta, p) -> PrecessionQuantities:
     mt, m1t = sub(m), sub(ca.gradient(m, ang))
     D = ca.det(ca.jacobian(ca.vertcat(u, ups), ca.vertcat(W, theta)))
     return PrecessionQuantities(
-        u=u, ups=ups, jellett=ups - alpha * u, omega_y0=omega_y0, omega_z0=omega_z0, slip_U=slip_U, spin_r=spin_r,
+        u=u, ups=ups, jellett=ups - alpha * u, omega_y0=omega_y0, omega_z0=omega_z0, slip_U=slip_U,
+        rolling_residual=rolling_residual, spin_r=spin_r,
         omega0_sq=V2t / mt, mass=mt, V2=V2t, V3=V3t, mass_slope=m1t, D=D,
         dE0_du=sub(ca.gradient(V, us)), dE0_dups=sub(ca.gradient(V, vs)),
     )

@@ -1,0 +1,380 @@
+"""The curves of the averaged system: equilibria, nutation boundaries, lam-continuation and the (lam, L) chart.
+
+Built on the generic continuation core (tippe_bif.continuation) with the slow functions of
+`slow_functions`.  What each curve is:
+
+* equilibria (viscous, dry): the rolling precessions U = 0.  Stability on every point from the transverse
+  index sigma (eigenvalue of the (W, Theta) flow across the curve; for dry friction, Filippov attractivity
+  of the sliding set) and, for viscous friction, the sign of the nutation growth rate.  Special points:
+  LP where sigma changes sign (fold of the rolling family at fixed Jellett constant L), HB where the
+  nutation growth rate changes sign, EP at branch ends.  For dry friction the nutation rate diverges to
+  -infinity as U -> 0 (the seed's Xi1/|U| with Xi1 < 0), so near the sliding set the nutation is damped
+  and the stability of the set is its attractivity alone.
+* Contensou: the slow flow has no equilibria in the plane (docs/theory.md), so `equilibrium_branches`
+  returns no branch; `organising_curves` traces what organises that flow instead: the no-slip curve U = 0
+  and the nullclines dW/dtau = 0 and dTheta/dtau = 0.
+* nutation boundaries: every component of {(1/a) da/dtau = 0} in the window.  `stable` on a boundary point
+  says that the slow flow there carries the state into the region where the nutation decays.  Special
+  points: HB where a boundary crosses the equilibrium curve (UZ where it crosses the no-slip curve of a law
+  with pivot torque), BP where two boundary components cross, EP at ends.
+* lam-continuation at fixed L: the rolling family (rolling = 0, L = L0) in (W, Theta, lam).  Theta = 0 and
+  Theta = pi are the vertical states: the family ends there on a BP (it meets the branch of vertical
+  spinning states); folds in lam are LP; nutation stability changes HB.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from tippe_bif.analysis.slow_functions import slow_functions, vertical_chart_functions
+from tippe_bif.continuation import ContinuationProblem, ContinuationSettings, continue_branch, find_curve_components
+from tippe_bif.model.friction import get_friction_law
+from tippe_bif.model.parameters import TopParameters
+
+DEFAULT_WINDOW = (-3.0, 3.0, 0.05, np.pi - 0.05)
+DEFAULT_GRID = (81, 81)
+
+
+@dataclass
+class CurvePoint:
+    """A labelled point: AUTO label, position, the test-function value there, and a note."""
+
+    label: str
+    W: float
+    theta: float
+    test_value: float = 0.0
+    note: str = ""
+    lam: float | None = None
+    L: float | None = None
+
+
+@dataclass
+class CurveBranch:
+    """One traced curve of the slow plane (or of the lam-continuation) with per-point stability."""
+
+    kind: str
+    model: str
+    W: np.ndarray
+    theta: np.ndarray
+    stable: np.ndarray
+    special_points: list
+    stop_reasons: list
+    closed: bool = False
+    lam: np.ndarray | None = None
+    params: dict = field(default_factory=dict)
+    indicators: dict = field(default_factory=dict)  # per-point sigma, growth, ... used for `stable`
+
+    def __len__(self):
+        return len(self.W)
+
+
+def _window(window):
+    w = tuple(float(v) for v in (window if window is not None else DEFAULT_WINDOW))
+    if len(w) != 4 or not (w[0] < w[1] and w[2] < w[3]):
+        raise ValueError(f"window must be (W_min, W_max, theta_min, theta_max) with min < max; got {window!r}")
+    if w[2] < 0 or w[3] > np.pi:
+        raise ValueError(f"window theta range must lie in [0, pi]; got {w[2]:g} .. {w[3]:g}")
+    return w
+
+
+def _top(lam, alpha, mu, rho):
+    top = TopParameters(lam, alpha, mu, rho)
+    return top, {"lam": top.lam, "alpha": top.alpha, "mu": top.mu, "rho": top.rho}
+
+
+def _evaluate(sf, name, X):
+    fn = sf[name].map(len(X))
+    with np.errstate(all="ignore"):
+        return np.array(fn(X.T)).ravel()
+
+
+def _relabel(core_branch, rename, lam_index=None):
+    pts = []
+    for sp in core_branch.special_points:
+        label = rename.get(sp.label, sp.label)
+        pts.append(CurvePoint(label, float(sp.x[0]), float(sp.x[1]), float(sp.test_value), sp.note,
+                              lam=float(sp.x[lam_index]) if lam_index is not None else None))
+    return pts
+
+
+def equilibrium_branches(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID,
+                         amplitude="paper") -> list[CurveBranch]:
+    """Regular-precession equilibria of the averaged (W, Theta) flow in the window, with stability.
+
+    window = (W_min, W_max, theta_min, theta_max), default (-3, 3, 0.05, pi - 0.05).  For viscous and dry
+    friction these are the rolling precessions; for Contensou friction there are none (an empty list: see
+    `organising_curves`).  Each branch has arrays W, theta, stable, special points (LP, HB, EP) and stop
+    reasons for both ends.
+    """
+    law = get_friction_law(model)
+    w = _window(window)
+    top, params = _top(lam, alpha, mu, rho)
+    if law.has_pivot_torque:
+        return []
+    sf = slow_functions(law.name, lam=top.lam, alpha=top.alpha, mu=top.mu, rho=top.rho, amplitude=amplitude)
+    nutation_known = "slip" not in law.discontinuous_at
+    tests = {"FOLD_L": sf["fold"]}
+    if nutation_known:
+        tests["HB"] = sf["growth"]
+    raw = find_curve_components(sf["rolling"], w, grid, test_functions=tests, parameter_index=None, detect_bp=True)
+    out = []
+    for br in raw:
+        X = br.x
+        sigma = _evaluate(sf, "sigma", X)
+        growth = _evaluate(sf, "growth", X) if nutation_known else np.full(len(X), -np.inf)
+        stable = (sigma < 0) & (growth < 0)
+        out.append(CurveBranch("equilibria", law.name, X[:, 0].copy(), X[:, 1].copy(), stable,
+                               _relabel(br, {"FOLD_L": "LP"}), list(br.stop_reasons), br.closed, None, params,
+                               {"sigma": sigma, "growth": growth}))
+    return out
+
+
+def nutation_boundaries(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID,
+                        amplitude="paper") -> list[CurveBranch]:
+    """Every component of the curve (1/a) da/dtau = 0 in the window (the borders of the regions where the
+    nutation amplitude a grows), for the amplitude measure `amplitude` ("paper", "theta", "energy", "action").
+    """
+    law = get_friction_law(model)
+    w = _window(window)
+    top, params = _top(lam, alpha, mu, rho)
+    sf = slow_functions(law.name, lam=top.lam, alpha=top.alpha, mu=top.mu, rho=top.rho, amplitude=amplitude)
+    crossing_label = "UZ" if law.has_pivot_torque else "HB"
+    # U W vanishes with U but, unlike U, does not change sign through the pole of U at W = 0
+    z2 = ca.SX.sym("z", 2)
+    slip_times_W = ca.Function("UW", [z2], [sf["U"](z2) * z2[0]])
+    raw = find_curve_components(sf["growth"], w, grid, test_functions={crossing_label: slip_times_W},
+                                parameter_index=None, detect_bp=True)
+    z = ca.SX.sym("z", 2)
+    into_decay = ca.Function("into_decay", [z], [ca.dot(ca.gradient(sf["growth"](z), z),
+                                                        ca.vertcat(sf["dW"](z), sf["dtheta"](z)))])
+    out = []
+    for br in raw:
+        X = br.x
+        flux = np.array(into_decay.map(len(X))(X.T)).ravel()
+        out.append(CurveBranch("nutation boundary", law.name, X[:, 0].copy(), X[:, 1].copy(), flux < 0,
+                               _relabel(br, {}), list(br.stop_reasons), br.closed, None, params, {"flux": flux}))
+    return out
+
+
+def organising_curves(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID):
+    """The no-slip curve U = 0 and the nullclines dW/dtau = 0, dTheta/dtau = 0 of the slow flow.
+
+    For Contensou friction these organise the phase portrait in place of equilibria; `stable` is True where
+    the flow crosses the curve towards decreasing U (no special meaning for the nullclines: all False).
+    """
+    law = get_friction_law(model)
+    w = _window(window)
+    top, params = _top(lam, alpha, mu, rho)
+    sf = slow_functions(law.name, lam=top.lam, alpha=top.alpha, mu=top.mu, rho=top.rho)
+    out = []
+    for kind, name in (("no-slip curve", "rolling"), ("nullcline dW=0", "dW"), ("nullcline dTheta=0", "dtheta")):
+        for br in find_curve_components(sf[name], w, grid, detect_bp=False):
+            X = br.x
+            flags = _evaluate(sf, "sigma", X) < 0 if name == "rolling" else np.zeros(len(X), bool)
+            out.append(CurveBranch(kind, law.name, X[:, 0].copy(), X[:, 1].copy(), flags, _relabel(br, {}),
+                                   list(br.stop_reasons), br.closed, None, params))
+    return out
+
+
+LAMBDA_CONTINUATION_SETTINGS = ContinuationSettings(initial_step=0.01, max_step=0.05, min_step=1e-9,
+                                                     max_points=5000)
+
+
+def lambda_continuation(model, *, L, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, rho=0.07, W_max=20.0,
+                        amplitude="paper", seeds_per_lambda=61, lambda_seeds=13) -> list[CurveBranch]:
+    """The rolling-precession family at fixed Jellett constant L, continued in lam over lam_range.
+
+    Equations rolling = 0 and L(W, Theta, lam) = L, solved in the unknowns (W, cos Theta, lam): in cos Theta
+    the family reaches the vertical states cos Theta = +-1 transversally (in Theta it would turn back there
+    by the reflection Theta -> -Theta).  An end on the vertical is labelled BP: there the family meets the
+    branch of vertical spinning states.  Folds in lam are LP, nutation stability changes HB.  Only laws
+    without pivot torque have rolling equilibria; for Contensou friction this raises ValueError.
+    """
+    law = get_friction_law(model)
+    if law.has_pivot_torque:
+        raise ValueError(f"model {law.name!r} has no rolling equilibria to continue (no Jellett integral)")
+    lo, hi = _lam_range(lam_range, alpha, mu, rho)
+    params = {"alpha": alpha, "mu": mu, "rho": rho, "L": float(L)}
+    sf = slow_functions(law.name, lam=None, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
+    vc = vertical_chart_functions(alpha)
+    y = ca.SX.sym("y", 3)
+    F = ca.Function("F", [y], [ca.vertcat(vc["rolling"](y), vc["L"](y) - L)])
+    nutation_known = "slip" not in law.discontinuous_at
+    tests = {}
+    if nutation_known:
+        growth = sf["growth"]
+        tests["HB"] = lambda yy: float(growth([yy[0], np.arccos(np.clip(yy[1], -1, 1)), yy[2]]))
+    problem = ContinuationProblem(F, tests, parameter_index=2, detect_bp=True,
+                                  bounds=([-W_max, -1.0, lo], [W_max, 1.0, hi]), scale=[1.0, 0.2, 0.2])
+    seeds = [np.array([W, np.cos(t), lam]) for W, t, lam in _family_seeds(sf, L, lo, hi, seeds_per_lambda,
+                                                                          lambda_seeds, W_max)]
+    branches, traced = [], []
+    for seed in seeds:
+        if any(np.min(np.linalg.norm((Y - seed) / [1, 0.2, 0.2], axis=1)) < 0.05 for Y in traced):
+            continue
+        try:
+            br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
+        except ValueError:
+            continue
+        if len(br) < 2:
+            continue
+        traced.append(br.x)
+        Y = br.x
+        X = np.column_stack([Y[:, 0], np.arccos(np.clip(Y[:, 1], -1, 1)), Y[:, 2]])
+        sigma = _evaluate(sf, "sigma", X)
+        growth_vals = _evaluate(sf, "growth", X) if nutation_known else np.full(len(X), -np.inf)
+        pts = []
+        for sp in br.special_points:
+            label, x_cos = sp.label, float(sp.x[1])
+            at_vertical = abs(abs(x_cos) - 1) < 1e-12
+            if label == "HB" and abs(abs(x_cos) - 1) < 1e-6:
+                continue  # the growth rate's zero at the vertical state belongs to the BP there
+            if label == "EP" and at_vertical:
+                label = "BP"
+                note = "meets the upright vertical state" if x_cos > 0 else "meets the inverted vertical state"
+            else:
+                note = sp.note
+            pts.append(CurvePoint(label, float(sp.x[0]), float(np.arccos(np.clip(x_cos, -1, 1))),
+                                  float(sp.test_value), note, lam=float(sp.x[2]), L=float(L)))
+        branches.append(CurveBranch("rolling family", law.name, X[:, 0].copy(), X[:, 1].copy(),
+                                    (sigma < 0) & (growth_vals < 0), pts, list(br.stop_reasons), br.closed,
+                                    X[:, 2].copy(), params, {"sigma": sigma, "growth": growth_vals}))
+    return branches
+
+
+def _lam_range(lam_range, alpha, mu, rho):
+    lo, hi = (float(v) for v in lam_range)
+    if not (0 < lo < hi <= 2):
+        raise ValueError(f"lam_range must satisfy 0 < min < max <= 2; got {lam_range!r}")
+    TopParameters(lo, alpha, mu, rho), TopParameters(hi, alpha, mu, rho)
+    return lo, hi
+
+
+def _family_seeds(sf, L, lo, hi, n_theta, n_lam, W_max):
+    """Points of the rolling family with Jellett constant L, found on a (lam, Theta) grid, both signs of W."""
+    seeds = []
+    Lfn = sf["L"]
+    for lam in np.linspace(lo, hi, n_lam):
+        th = np.linspace(1e-3, np.pi - 1e-3, n_theta)
+        alpha = sf.params["alpha"]
+        den = (1 - lam) * np.cos(th) + lam * alpha  # no slip: W^2 = 1/den (only used to seed Newton)
+        for sign in (1.0, -1.0):
+            with np.errstate(all="ignore"):
+                W = sign / np.sqrt(den)
+            ok = np.isfinite(W) & (np.abs(W) < W_max)
+            vals = np.full(len(th), np.nan)
+            if ok.any():
+                Z = np.column_stack([W, th, np.full(len(th), lam)])[ok]
+                vals[ok] = np.array(Lfn.map(len(Z))(Z.T)).ravel() - L
+            for k in range(len(th) - 1):
+                a, b = vals[k], vals[k + 1]
+                if np.isfinite(a) and np.isfinite(b) and a * b <= 0 and a != b:
+                    t = th[k] + (th[k + 1] - th[k]) * a / (a - b)
+                    seeds.append((sign / np.sqrt((1 - lam) * np.cos(t) + lam * alpha), t, lam))
+    return seeds
+
+
+@dataclass
+class Locus:
+    """A curve of special points in the (lam, L) plane, with the (W, Theta) it passes through."""
+
+    label: str
+    lam: np.ndarray
+    L: np.ndarray
+    W: np.ndarray
+    theta: np.ndarray
+    stop_reasons: list
+    note: str = ""
+
+
+def stability_chart(model, *, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, rho=0.07, W_max=20.0,
+                    amplitude="paper", lambda_seeds=19):
+    """Two-parameter continuation of the rolling family's special points in the (lam, L) plane.
+
+    Loci: "BP0" where the family meets upright spinning (Theta = 0), "BPpi" where it meets inverted spinning
+    (Theta = pi), "LP" folds of the family (sigma = 0), "HB" changes of nutation stability (viscous only).
+    Returns (loci, points): points are the codimension-2 ends of LP/HB loci on a BP locus, labelled "LP-BP" /
+    "HB-BP", as CurvePoint objects with lam and L set.
+    """
+    law = get_friction_law(model)
+    if law.has_pivot_torque:
+        raise ValueError(f"model {law.name!r} has no rolling equilibria (no Jellett integral): no stability chart")
+    lo, hi = _lam_range(lam_range, alpha, mu, rho)
+    sf = slow_functions(law.name, lam=None, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
+    loci = []
+    # BP loci: rolling(W, Theta_v, lam) = 0 in (W, lam) at Theta_v = 0 and pi
+    for label, theta_v in (("BP0", 0.0), ("BPpi", np.pi)):
+        y = ca.SX.sym("y", 2)
+        z = ca.vertcat(y[0], theta_v, y[1])
+        F = ca.Function("F", [y], [sf["rolling"](z)])
+        problem = ContinuationProblem(F, None, parameter_index=1, detect_bp=False,
+                                      bounds=([-W_max, lo], [W_max, hi]), scale=[1.0, 0.2])
+        for sign in (1.0, -1.0):
+            seed = _vertical_seed(sf, theta_v, sign, lo, hi, alpha)
+            if seed is None:
+                continue
+            br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
+            Z = np.column_stack([br.x[:, 0], np.full(len(br), theta_v), br.x[:, 1]])
+            loci.append(Locus(label, Z[:, 2].copy(), _evaluate(sf, "L", Z), Z[:, 0].copy(), Z[:, 1].copy(),
+                              list(br.stop_reasons), f"W {'>' if sign > 0 else '<'} 0"))
+    # LP locus: (rolling, fold) = 0 in (W, cos Theta, lam); HB locus: (rolling, growth) = 0 in (W, Theta, lam)
+    vc = vertical_chart_functions(alpha)
+    y = ca.SX.sym("y", 3)
+    kinds = [("LP", ca.Function("F", [y], [ca.vertcat(vc["rolling"](y), vc["fold"](y))]), True)]
+    if "slip" not in law.discontinuous_at:
+        kinds.append(("HB", ca.Function("F", [y], [ca.vertcat(sf["rolling"](y), sf["growth"](y))]), False))
+    points = []
+    for label, F, in_cos in kinds:
+        lower = [-W_max, -1.0 if in_cos else 0.0, lo]
+        upper = [W_max, 1.0 if in_cos else np.pi, hi]
+        problem = ContinuationProblem(F, None, parameter_index=2, detect_bp=False, bounds=(lower, upper),
+                                      scale=[1.0, 0.2, 0.2])
+        traced = []
+        for lam in np.linspace(lo, hi, lambda_seeds):
+            for eq in equilibrium_branches(law.name, lam=float(lam), alpha=alpha, mu=mu, rho=rho,
+                                           window=(-W_max, W_max, 1e-3, np.pi - 1e-3), grid=(121, 121),
+                                           amplitude=amplitude):
+                for sp in eq.special_points:
+                    if sp.label != label:
+                        continue
+                    seed = np.array([sp.W, np.cos(sp.theta) if in_cos else sp.theta, lam])
+                    if any(np.min(np.linalg.norm((Y - seed) / [1, 0.2, 0.2], axis=1)) < 0.05 for Y in traced):
+                        continue
+                    try:
+                        br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
+                    except ValueError:
+                        continue
+                    if len(br) < 2:
+                        continue
+                    traced.append(br.x)
+                    Y = br.x
+                    theta = np.arccos(np.clip(Y[:, 1], -1, 1)) if in_cos else Y[:, 1]
+                    X = np.column_stack([Y[:, 0], theta, Y[:, 2]])
+                    locus = Locus(label, X[:, 2].copy(), _evaluate(sf, "L", X), X[:, 0].copy(), theta.copy(),
+                                  list(br.stop_reasons))
+                    loci.append(locus)
+                    for end in (0, -1):
+                        vertical = in_cos and abs(abs(Y[end, 1]) - 1) < 1e-12
+                        if vertical:
+                            where = "upright" if Y[end, 1] > 0 else "inverted"
+                            points.append(CurvePoint(f"{label}-BP", float(X[end, 0]), float(theta[end]), 0.0,
+                                                     f"codimension 2: the {label} locus ends on the {where} BP "
+                                                     f"locus", lam=float(X[end, 2]), L=float(locus.L[end])))
+    return loci, points
+
+
+def _vertical_seed(sf, theta_v, sign, lo, hi, alpha):
+    """A point (W, lam) of the rolling family at the vertical state theta_v, for the sign of W, if any."""
+    c = np.cos(theta_v)
+    for lam in np.linspace(lo, hi, 41):
+        den = (1 - lam) * c + lam * alpha
+        if den > 0:
+            return np.array([sign / np.sqrt(den), lam])
+    return None
+
+
+def nutation_boundary_family(model, lams, **kwargs):
+    """The nutation boundaries at each lam of `lams`: a list of (lam, branches), for drawing how they move."""
+    return [(float(lam), nutation_boundaries(model, lam=float(lam), **kwargs)) for lam in lams]
