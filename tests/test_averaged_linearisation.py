@@ -63,3 +63,28 @@ def test_growth_rate_equals_linearised_nutation_eigenvalue(lam):
                 assert 0.5 * float(ev[key]) == pytest.approx(limit, abs=1e-6)
             checked += 1
     assert checked >= 6
+
+
+@pytest.mark.parametrize("lam", SEED_LAMBDAS)
+def test_transverse_index_is_the_real_eigenvalue_of_the_full_linearisation(lam):
+    """sigma, the transverse eigenvalue of the averaged flow across the rolling curve, is the real non-zero
+    eigenvalue of the full equations at the rolling precession (divided by eps, eps -> 0)."""
+    from tippe_bif.analysis.slow_functions import slow_functions
+    J = corotating_jacobian("viscous")
+    sf = slow_functions("viscous", lam=lam, alpha=ALPHA, mu=MU, rho=RHO)
+    checked = 0
+    for theta in np.linspace(0.3, np.pi - 0.3, 7):
+        denom = (1 - lam) * np.cos(theta) + lam * ALPHA
+        if denom <= 0.05:
+            continue
+        for W in (1 / np.sqrt(denom), -1 / np.sqrt(denom)):
+            state = [0, 0, 0, W * np.sin(theta), (W * np.cos(theta) - 1 / W) / lam, theta]
+            sigma = sf.value("sigma", [W, theta])
+            reals = []
+            for eps in (1e-5, 2e-5):
+                eig = np.linalg.eigvals(np.array(J(state, [lam, ALPHA, MU, RHO, eps])))
+                real = eig[np.abs(eig.imag) < 1e-9]
+                reals.append(real[np.argmax(np.abs(real))].real / eps)  # the other real one is the family's 0
+            assert 2 * reals[0] - reals[1] == pytest.approx(sigma, abs=1e-6)
+            checked += 1
+    assert checked >= 6

@@ -13,7 +13,8 @@ Built on the generic continuation core (tippe_bif.continuation) with the slow fu
 * Contensou: the slow flow has no equilibria in the plane (docs/theory.md), so `equilibrium_branches`
   returns no branch; `organising_curves` traces what organises that flow instead: the no-slip curve U = 0
   and the nullclines dW/dtau = 0 and dTheta/dtau = 0.
-* nutation boundaries: every component of {(1/a) da/dtau = 0} in the window.  `stable` on a boundary point
+* nutation boundaries: every component of {(1/a) da/dtau = 0} in the window, traced on the rate times a
+  positive factor that removes its poles (see `slow_functions`).  `stable` on a boundary point
   says that the slow flow there carries the state into the region where the nutation decays.  Special
   points: HB where a boundary crosses the equilibrium curve (UZ where it crosses the no-slip curve of a law
   with pivot torque), BP where two boundary components cross, EP at ends.
@@ -144,7 +145,7 @@ def nutation_boundaries(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None
     # U W vanishes with U but, unlike U, does not change sign through the pole of U at W = 0
     z2 = ca.SX.sym("z", 2)
     slip_times_W = ca.Function("UW", [z2], [sf["U"](z2) * z2[0]])
-    raw = find_curve_components(sf["growth"], w, grid, test_functions={crossing_label: slip_times_W},
+    raw = find_curve_components(sf["growth_scaled"], w, grid, test_functions={crossing_label: slip_times_W},
                                 parameter_index=None, detect_bp=True)
     z = ca.SX.sym("z", 2)
     into_decay = ca.Function("into_decay", [z], [ca.dot(ca.gradient(sf["growth"](z), z),

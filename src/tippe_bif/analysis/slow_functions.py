@@ -16,6 +16,10 @@ remaining top parameters fixed numbers:
             fold of the rolling family at fixed L.  Written in cos Theta, it has no trivial zero at the
             vertical states (in Theta both curves meet Theta = 0 at right angles, a degenerate tangency)
   growth    (1/a) da/dtau / eps for an amplitude measure (on equilibria all measures share its sign)
+  growth_scaled  growth * V''(Theta)^2 * W^2 * sin^2(Theta): the same zero set inside the plane, without the
+            poles of the first-order rate at omega0 = 0 (where W = +-1 meets Theta = pi), at W = 0 and at
+            sin(Theta) = 0 (D is proportional to sin Theta); the nutation boundaries are traced on it,
+            so that the corrector can reach its tolerance right up to those singular points
   flow      (dW/dtau, dTheta/dtau) / eps
 """
 from __future__ import annotations
@@ -47,6 +51,7 @@ def _expressions(model: str, W, theta, p, amplitude: str):
         "L": pq.jellett,
         "sigma": sigma,
         "growth": av[f"c_{amplitude}"],
+        "growth_scaled": av[f"c_{amplitude}"] * pq.V2**2 * W**2 * ca.sin(theta) ** 2,
         "dW": av["W"],
         "dtheta": av["theta"],
         "spin_r": pq.spin_r,

@@ -119,8 +119,9 @@ def _refine_edge(problem, settings, f2, pa, pb, va, vb, axis):
 
 
 def find_curve_seeds(problem: ContinuationProblem, f2: ca.Function, window, grid,
-                     settings: ContinuationSettings) -> np.ndarray:
-    """Certified points of f = 0 on grid edges (and exact zeros at nodes), in grid order."""
+                     settings: ContinuationSettings, edge_refinement: int = 1) -> np.ndarray:
+    """Certified points of f = 0 on grid edges (and exact zeros at nodes), in grid order, then the zeros on
+    the window's sides sampled `edge_refinement` times finer."""
     xs, ys, V = _sample(f2, window, grid)
     ny, nx = V.shape
     finite = np.isfinite(V)
@@ -141,7 +142,33 @@ def find_curve_seeds(problem: ContinuationProblem, f2: ca.Function, window, grid
                     x = _refine_edge(problem, settings, f2, p, q, V[j, i], V[jj, ii], axis)
                     if x is not None:
                         seeds.append(x)
+    seeds.extend(_boundary_seeds(problem, f2, xs, ys, settings, edge_refinement))
     return np.array(seeds).reshape(-1, 2)
+
+
+def _boundary_seeds(problem, f2, xs, ys, settings, refinement):
+    """Zeros on the window's four sides, sampled `refinement` times finer than the grid.
+
+    A component that dips into the window and out again between two grid nodes crosses no grid edge
+    inside, but it does cross the window's side twice: sampling the sides finely catches it.
+    """
+    if refinement <= 1:
+        return []
+    out = []
+    fine_x = np.linspace(xs[0], xs[-1], refinement * (len(xs) - 1) + 1)
+    fine_y = np.linspace(ys[0], ys[-1], refinement * (len(ys) - 1) + 1)
+    sides = [(np.column_stack([fine_x, np.full_like(fine_x, y)]), 0) for y in (ys[0], ys[-1])]
+    sides += [(np.column_stack([np.full_like(fine_y, x), fine_y]), 1) for x in (xs[0], xs[-1])]
+    for pts, axis in sides:
+        with np.errstate(all="ignore"):
+            vals = np.asarray(f2.map(len(pts))(pts.T).full()).ravel()
+        for k in range(len(pts) - 1):
+            va, vb = vals[k], vals[k + 1]
+            if np.isfinite(va) and np.isfinite(vb) and va * vb < 0:
+                x = _refine_edge(problem, settings, f2, pts[k], pts[k + 1], va, vb, axis)
+                if x is not None:
+                    out.append(x)
+    return out
 
 
 def find_curve_components(
@@ -155,6 +182,7 @@ def find_curve_components(
     parameter_index: int | None = None,
     detect_bp: bool = True,
     cover_radius: float = 1.0,
+    edge_refinement: int = 8,
 ) -> list[Branch]:
     """All components of {f = 0} in window = (x_min, x_max, y_min, y_max).
 
@@ -164,6 +192,8 @@ def find_curve_components(
     settings : continuation settings in cell units (default DEFAULT_CURVE_SETTINGS).
     test_functions, parameter_index, detect_bp : as for ContinuationProblem, in (x, y).
     cover_radius : seeds closer than this many cells to a traced branch are covered.
+    edge_refinement : the window's sides are also searched for zeros on a grid this many times finer, so
+        that components dipping into the window between two grid nodes are found too.
 
     Returns branches in the order their first seed appears in the grid scan
     (rows of increasing y, then increasing x); deterministic. Components that
@@ -181,7 +211,7 @@ def find_curve_components(
         f2, test_functions, parameter_index=parameter_index, detect_bp=detect_bp,
         bounds=([x0, y0], [x1, y1]), scale=cell,
     )
-    seeds = find_curve_seeds(problem, f2, (x0, x1, y0, y1), (nx, ny), s)
+    seeds = find_curve_seeds(problem, f2, (x0, x1, y0, y1), (nx, ny), s, edge_refinement)
     seeds_u = seeds / cell if len(seeds) else seeds
     covered = np.zeros(len(seeds), dtype=bool)
     branches: list[Branch] = []
