@@ -15,7 +15,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from tippe_bif.analysis.inversion import initial_state
-from tippe_bif.model.newton_euler import newton_euler_model, simulate_newton_euler
+from tippe_bif.analysis.simulation import simulate_newton_euler
+from tippe_bif.model.newton_euler import newton_euler_model
 from tippe_bif.model.parameters import TopParameters
 
 LAM, ALPHA, MU, RHO, EPS = 0.9, 0.2, 2.25, 0.07, 0.05

@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tippe_bif.analysis.simulation import simulate
+from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
 from tippe_bif.model.equations import full_model, regular_precession_state
 from tippe_bif.model.newton_euler import (
     N_STATE,
@@ -22,7 +22,6 @@ from tippe_bif.model.newton_euler import (
     from_euler_state,
     newton_euler_model,
     rotation_matrices,
-    simulate_newton_euler,
     to_euler_angles,
 )
 from tippe_bif.model.parameters import TopParameters

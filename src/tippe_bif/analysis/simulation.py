@@ -48,6 +48,37 @@ def _integrator(model: str, rtol: float, atol: float, max_steps: int):
     return _INTEGRATORS[key]
 
 
+def integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check, renormalise=None):
+    """CVODES over t_grid in chunks of `chunk` outputs, checking the domain after each chunk.
+
+    check(out) -> (index of the first bad row or None, reason); renormalise(x) is applied to the last state of
+    each chunk before the next starts (e.g. a quaternion's norm).  Returns (states, stop reason): the states
+    up to the last good output, so a run that leaves the domain stops there and says why.
+    """
+    xs = [x0 if renormalise is None else renormalise(x0)]
+    reason = "reached end"
+    i = 0
+    while i < len(t_grid) - 1:
+        j = min(i + chunk, len(t_grid) - 1)
+        sub = t_grid[i : j + 1]
+        integ = ca.integrator("sim", "cvodes", dae, float(sub[0]), list(sub[1:]), opts)
+        try:
+            out = np.array(integ(x0=xs[-1], p=pvec)["xf"]).T
+        except RuntimeError as exc:
+            reason = f"integrator failed: {str(exc).splitlines()[0][:120]}"
+            break
+        bad, why = check(out)
+        if bad is not None:
+            xs.extend(out[:bad])
+            reason = why
+            break
+        if renormalise is not None:
+            out[-1] = renormalise(out[-1])
+        xs.extend(out)
+        i = j
+    return np.array(xs), reason
+
+
 def simulate(
     model: str,
     x0,
@@ -71,32 +102,70 @@ def simulate(
     fm = full_model(model)
     _, dae, opts = _integrator(model, rtol, atol, max_steps)
     pvec = np.array(params.vector() + [delta])
-    xs = [x0]
-    reason = "reached end"
-    i = 0
-    while i < len(t_grid) - 1:
-        j = min(i + chunk, len(t_grid) - 1)
-        sub = t_grid[i : j + 1]
-        integ = ca.integrator("sim", "cvodes", dae, float(sub[0]), list(sub[1:]), opts)
-        try:
-            out = np.array(integ(x0=xs[-1], p=pvec)["xf"]).T
-        except RuntimeError as exc:
-            reason = f"integrator failed: {str(exc).splitlines()[0][:120]}"
-            break
-        ok = np.all(np.isfinite(out), axis=1)
-        ok &= np.abs(np.sin(out[:, 5])) > 1e-6
-        normal = np.array([float(fm.normal(row, params.vector(), delta)) for row in out])
-        ok &= normal > 0
-        if not ok.all():
-            bad = int(np.argmin(ok))
-            xs.extend(out[:bad])
-            reason = "left the domain: contact lost (N <= 0)" if normal[bad] <= 0 else "left the domain: sin(theta) = 0"
-            break
-        xs.extend(out)
-        i = j
-    x = np.array(xs)
+
+    def check(out):
+        normal = np.array(fm.normal.map(len(out))(out.T, params.vector(), delta)).ravel()
+        ok = np.all(np.isfinite(out), axis=1) & (np.abs(np.sin(out[:, 5])) > 1e-6) & (normal > 0)
+        if ok.all():
+            return None, ""
+        bad = int(np.argmin(ok))
+        why = "left the domain: contact lost (N <= 0)" if normal[bad] <= 0 else "left the domain: sin(theta) = 0"
+        return bad, why
+
+    xs, reason = integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check)
+    x = xs
     t = t_grid[: len(x)]
     inv = fm.invariants.map(len(x))(x.T, params.vector())
     normal = np.array(fm.normal.map(len(x))(x.T, params.vector(), delta)).ravel()
     energy, u, upsilon, jel = (np.array(v).ravel() for v in inv)
     return Trajectory(t, x, energy, u, upsilon, jel, normal, reason, params.as_dict() | {"model": model})
+
+
+def simulate_newton_euler(
+    model,
+    x0_ne,
+    params,
+    t_grid,
+    *,
+    delta: float = DEFAULT_SLIP_REGULARISATION,
+    rtol: float = 1e-11,
+    atol: float = 1e-12,
+    max_steps: int = 200000,
+    chunk: int = 50,
+):
+    """Integrate the Newton-Euler (quaternion) equations with CVODES from x0_ne over t_grid.
+
+    params: a TopParameters or a sequence (lam, alpha, mu, rho, eps).  The quaternion is renormalised at the
+    start and at every chunk boundary; the run stops at the last good output with a recorded reason if
+    contact is lost (N <= 0), the state stops being finite or the integrator fails.  There is no attitude
+    singularity to stop at, so this is the simulator for tops that pass near the vertical.
+    """
+    from tippe_bif.model import newton_euler as ne
+
+    nem = ne.newton_euler_model(model)
+    t_grid = np.asarray(t_grid, dtype=float)
+    pvec, pdict = ne.param_vector(params)
+    x, p, d = ne.symbols()
+    dae = {"x": x, "p": ca.vertcat(p, d), "ode": nem.rhs(x, p, d)}
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": max_steps}
+
+    def normalised(state):
+        state = np.array(state, dtype=float)
+        state[ne.QUATERNION] /= np.linalg.norm(state[ne.QUATERNION])
+        return state
+
+    def check(out):
+        normal = np.array(nem.normal.map(len(out))(out.T, pvec, delta)).ravel()
+        ok = np.all(np.isfinite(out), axis=1) & (normal > 0)
+        if ok.all():
+            return None, ""
+        bad = int(np.argmin(ok))
+        return bad, "left the domain: contact lost (N <= 0)" if normal[bad] <= 0 else "state not finite"
+
+    x0 = np.asarray(x0_ne, dtype=float).reshape(ne.N_STATE)
+    xarr, reason = integrate_in_chunks(dae, opts, x0, np.array(pvec + [delta]), t_grid, chunk, check, normalised)
+    t = t_grid[: len(xarr)]
+    energy, u, upsilon, jel = (np.array(v).ravel() for v in nem.invariants.map(len(xarr))(xarr.T, pvec))
+    normal = np.array(nem.normal.map(len(xarr))(xarr.T, pvec, delta)).ravel()
+    return ne.NewtonEulerTrajectory(t, xarr, energy, u, upsilon, jel, normal, reason,
+                                    pdict | {"model": nem.law.name})

@@ -39,7 +39,7 @@ N) and c = -I^-1 (omega x I omega); the vertical Newton equation mu a_GZ = (N - 
 Quaternion norm.  The exact flow keeps |q| = 1; numerically it drifts.  Two independent safeguards, neither
 of which alters the motion: (i) the radial term gamma (1 - |q|^2) q (gamma = QUATERNION_STABILISATION)
 pulls |q| back to 1 exponentially and is orthogonal to the physical (tangential) flow; (ii)
-`simulate_newton_euler` renormalises q at every chunk boundary.  Since R(q) only depends on q/|q|, the
+`tippe_bif.analysis.simulation.simulate_newton_euler` renormalises q at every chunk boundary.  Since R(q) only depends on q/|q|, the
 motion of the body does not depend on either.
 
 Invariants (the same quantities as `equations.invariant_expressions`, so they are directly comparable):
@@ -321,7 +321,7 @@ class NewtonEulerTrajectory:
         return to_euler_angles(self.x)
 
 
-def _param_vector(params):
+def param_vector(params):
     if hasattr(params, "vector"):
         return list(params.vector()), params.as_dict()
     vec = [float(v) for v in params]
@@ -330,70 +330,9 @@ def _param_vector(params):
     return vec, dict(zip(PARAM_NAMES, vec))
 
 
-def _normalised(x):
-    x = np.array(x, dtype=float)
-    x[QUATERNION] /= np.linalg.norm(x[QUATERNION])
-    return x
-
-
-def simulate_newton_euler(
-    model: str | FrictionLaw,
-    x0_ne,
-    params,
-    t_grid,
-    *,
-    delta: float = DEFAULT_SLIP_REGULARISATION,
-    rtol: float = 1e-11,
-    atol: float = 1e-12,
-    max_steps: int = 200000,
-    chunk: int = 50,
-) -> NewtonEulerTrajectory:
-    """Integrate the Newton-Euler equations with CVODES from x0_ne over t_grid (increasing; t_grid[0] = start).
-
-    params: a TopParameters or a sequence (lam, alpha, mu, rho, eps).  The grid is integrated in chunks of
-    `chunk` output times; the quaternion is renormalised at the start and at every chunk boundary, and the run
-    stops at the last good output with a recorded reason if contact is lost (N <= 0), the state stops being
-    finite or the integrator fails.  There is no attitude singularity to stop at.
-    """
-    nem = newton_euler_model(model)
-    t_grid = np.asarray(t_grid, dtype=float)
-    pvec, pdict = _param_vector(params)
-    x, p, d = symbols()
-    dae = {"x": x, "p": ca.vertcat(p, d), "ode": nem.rhs(x, p, d)}
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": max_steps}
-    pfull = np.array(pvec + [delta])
-    xs = [_normalised(np.asarray(x0_ne, dtype=float).reshape(N_STATE))]
-    reason = "reached end"
-    i = 0
-    while i < len(t_grid) - 1:
-        j = min(i + chunk, len(t_grid) - 1)
-        sub = t_grid[i : j + 1]
-        integ = ca.integrator("ne_sim", "cvodes", dae, float(sub[0]), list(sub[1:]), opts)
-        try:
-            out = np.array(integ(x0=xs[-1], p=pfull)["xf"]).T
-        except RuntimeError as exc:
-            reason = f"integrator failed: {str(exc).splitlines()[0][:120]}"
-            break
-        ok = np.all(np.isfinite(out), axis=1)
-        normal = np.array(nem.normal.map(len(out))(out.T, pvec, delta)).ravel()
-        ok &= normal > 0
-        if not ok.all():
-            bad = int(np.argmin(ok))
-            xs.extend(out[:bad])
-            reason = "left the domain: contact lost (N <= 0)" if normal[bad] <= 0 else "state not finite"
-            break
-        xs.extend(out[:-1])
-        xs.append(_normalised(out[-1]))
-        i = j
-    xarr = np.array(xs)
-    t = t_grid[: len(xarr)]
-    energy, u, upsilon, jel = (np.array(v).ravel() for v in nem.invariants.map(len(xarr))(xarr.T, pvec))
-    normal = np.array(nem.normal.map(len(xarr))(xarr.T, pvec, delta)).ravel()
-    return NewtonEulerTrajectory(t, xarr, energy, u, upsilon, jel, normal, reason, pdict | {"model": nem.law.name})
-
-
 __all__ = [
     "STATE_NAMES", "PARAM_NAMES", "N_STATE", "QUATERNION_STABILISATION", "NewtonEulerModel", "NewtonEulerTrajectory",
     "newton_euler_model", "rhs_expressions", "invariant_expressions", "attitude_matrix", "symmetry_axis",
-    "rotation_matrices", "quaternion_from_euler", "from_euler_state", "to_euler_angles", "simulate_newton_euler",
+    "rotation_matrices", "quaternion_from_euler", "from_euler_state", "to_euler_angles", "NewtonEulerTrajectory",
+    "param_vector",
 ]
