@@ -211,17 +211,8 @@ def lambda_continuation(model, *, L, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, r
                                   bounds=([-W_max, -1.0, lo], [W_max, 1.0, hi]), scale=[1.0, 0.2, 0.2])
     seeds = [np.array([W, np.cos(t), lam]) for W, t, lam in _family_seeds(sf, L, lo, hi, seeds_per_lambda,
                                                                           lambda_seeds, W_max)]
-    branches, traced = [], []
-    for seed in seeds:
-        if any(np.min(np.linalg.norm((Y - seed) / [1, 0.2, 0.2], axis=1)) < 0.05 for Y in traced):
-            continue
-        try:
-            br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
-        except ValueError:
-            continue
-        if len(br) < 2:
-            continue
-        traced.append(br.x)
+    branches = []
+    for br in _trace_new_branches(problem, seeds, []):
         Y = br.x
         X = np.column_stack([Y[:, 0], np.arccos(np.clip(Y[:, 1], -1, 1)), Y[:, 2]])
         sigma = _evaluate(sf, "sigma", X)
@@ -243,6 +234,21 @@ def lambda_continuation(model, *, L, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, r
                                     (sigma < 0) & (growth_vals < 0), pts, list(br.stop_reasons), br.closed,
                                     X[:, 2].copy(), params, {"sigma": sigma, "growth": growth_vals}))
     return branches
+
+
+def _trace_new_branches(problem, seeds, traced, scale=(1.0, 0.2, 0.2), cover=0.05):
+    """Trace each seed not already within `cover` (scaled) of a branch in `traced`; `traced` grows in place."""
+    for seed in seeds:
+        if any(np.min(np.linalg.norm((Y - seed) / np.asarray(scale), axis=1)) < cover for Y in traced):
+            continue
+        try:
+            br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
+        except ValueError:
+            continue  # the seed could not be corrected onto the curve: nothing to trace from it
+        if len(br) < 2:
+            continue
+        traced.append(br.x)
+        yield br
 
 
 def _lam_range(lam_range, alpha, mu, rho):
@@ -337,19 +343,9 @@ def stability_chart(model, *, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, rho=0.07
             for eq in equilibrium_branches(law.name, lam=float(lam), alpha=alpha, mu=mu, rho=rho,
                                            window=(-W_max, W_max, 1e-3, np.pi - 1e-3), grid=(121, 121),
                                            amplitude=amplitude):
-                for sp in eq.special_points:
-                    if sp.label != label:
-                        continue
-                    seed = np.array([sp.W, np.cos(sp.theta) if in_cos else sp.theta, lam])
-                    if any(np.min(np.linalg.norm((Y - seed) / [1, 0.2, 0.2], axis=1)) < 0.05 for Y in traced):
-                        continue
-                    try:
-                        br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
-                    except ValueError:
-                        continue
-                    if len(br) < 2:
-                        continue
-                    traced.append(br.x)
+                seeds = [np.array([sp.W, np.cos(sp.theta) if in_cos else sp.theta, lam])
+                         for sp in eq.special_points if sp.label == label]
+                for br in _trace_new_branches(problem, seeds, traced):
                     Y = br.x
                     theta = np.arccos(np.clip(Y[:, 1], -1, 1)) if in_cos else Y[:, 1]
                     X = np.column_stack([Y[:, 0], theta, Y[:, 2]])
