@@ -133,3 +133,19 @@ def test_contensou_has_no_interior_equilibria(lam):
     rg = evaluate_field("contensou", Wg, Tg, [lam, ALPHA, MU, RHO])
     speed = np.hypot(rg["W"], rg["theta"])
     assert np.nanmin(speed) > 1e-4
+
+
+def test_slow_state_recovers_precession_amplitude_and_phase():
+    """A state built on the nutation of (W, Theta) with amplitude c and phase nu maps back to them (to O(c^2))."""
+    from tippe_bif.analysis.projection import slow_state
+    lam, W, T, c = 0.9, 1.4, 1.1, 1e-4
+    ev = evaluate_field("viscous", W, T, [lam, ALPHA, MU, RHO])
+    omega0 = float(ev["omega0"])
+    u, ups = W * np.cos(T) - 1 / W, W - np.cos(T) / W
+    for nu in np.linspace(-3, 3, 7):
+        angle = T + c * np.cos(nu)
+        state = [0, 0, -c * omega0 * np.sin(nu), (ups - u * np.cos(angle)) / np.sin(angle), u / lam, angle, 0, 0]
+        got = slow_state(state, {"lam": lam, "alpha": ALPHA, "mu": MU, "rho": RHO}, W_guess=W)
+        assert got["W"] == pytest.approx(W, abs=1e-12) and got["theta"] == pytest.approx(T, abs=1e-12)
+        assert got["c"] == pytest.approx(c, rel=1e-3)
+        assert np.angle(np.exp(1j * (got["nu"] - nu))) == pytest.approx(0, abs=1e-3)

@@ -107,3 +107,28 @@ def measured_slow_rates(traj, W0: float, eps: float) -> dict:
     for name, y in zip(names, logs):
         out[f"c_{name}"] = fitted_initial_rate(t, y) / eps
     return out
+
+
+def slow_state(x, params: dict, W_guess: float | None = None) -> dict:
+    """(W, Theta, c, nu) of one full Euler-angle state near a regular precession.
+
+    (u, upsilon) of the state give the reference precession (W, Theta) (the one nearest W_guess, or the one
+    with the smallest nutation energy); c is the `theta` amplitude (h = m omega0^2 c^2 / 2) and nu the phase
+    in theta = Theta + c cos(nu), Omega_x = -c omega0 sin(nu), both to leading order in c.
+    """
+    lam, alpha, mu = params["lam"], params["alpha"], params["mu"]
+    _vx, _vy, om_x, om_y, om_z, theta = (float(v) for v in x[:6])
+    u = lam * om_z
+    ups = om_y * np.sin(theta) + lam * om_z * np.cos(theta)
+    options = precession_from_momenta(u, ups)
+    if not options:
+        raise ValueError("no regular precession has the momenta of this state")
+    if W_guess is not None:
+        W, Theta = min(options, key=lambda wt: abs(wt[0] - W_guess))
+    else:
+        W, Theta = min(options, key=lambda wt: nutation_energy(theta, om_x, u, ups, wt[0], wt[1], lam, alpha, mu))
+    h = max(nutation_energy(theta, om_x, u, ups, W, Theta, lam, alpha, mu), 0.0)
+    w2, V2, _m = (float(v) for v in _precession_fn()(W, Theta, [lam, alpha, mu, params.get("rho", 0.0)]))
+    omega0 = np.sqrt(w2)
+    return {"W": W, "theta": Theta, "c": float(np.sqrt(2 * h / V2)),
+            "nu": float(np.arctan2(-om_x / omega0, theta - Theta)), "h": h, "omega0": float(omega0)}
