@@ -111,3 +111,12 @@ def test_contensou_frozen_spin_thresholds_are_an_eps_correction_of_the_viscous_o
         th = vertical_thresholds("contensou", lam=lam, eps=eps)
         shifts.append(abs(th["upright"] - ref["upright"][0]) + abs(th["inverted"] - ref["inverted"][0]))
     assert 0 < shifts[0] < shifts[1] < 0.02
+
+
+@pytest.mark.parametrize("model", ["viscous", "dry"])
+def test_threshold_on_a_scan_point_is_still_found(model):
+    """At lam = 1.17 the upright threshold (1 - alpha)/sqrt(1 - lam + lam alpha) = sqrt(10) is a scan point."""
+    lam, a = 1.17, 0.2
+    got = vertical_thresholds(model, lam=lam)
+    assert got["upright"] == pytest.approx((1 - a) / np.sqrt(1 - lam + lam * a), abs=1e-9)
+    assert got["inverted"] == pytest.approx((1 + a) / np.sqrt(lam * (1 + a) - 1), abs=1e-9)

@@ -40,6 +40,13 @@ _SPECIAL_STYLE = {         # marker, size, annotate?
 }
 
 
+_CURVE_STYLE = {           # kind -> colour, width, dashes, legend label (organising curves, see phase_portrait)
+    "no-slip curve": ("black", 1.1, (0, (6, 1.5, 1.5, 1.5)), "no-slip curve U = 0"),
+    "nullcline dW=0": ("#0072B2", 0.9, (0, (3.0, 1.5)), "nullcline dW/dτ = 0"),
+    "nullcline dTheta=0": ("#D55E00", 0.9, (0, (1.0, 1.0)), "nullcline dΘ/dτ = 0"),
+}
+
+
 # ----------------------------------------------------------------------------------------------- helpers
 def _get(obj, name, default=None):
     """Attribute or mapping key: the inputs may be dataclasses, namedtuples or dicts."""
@@ -124,7 +131,7 @@ def _draw_branches(ax, branches, xattr, yattr, *, color, lw=1.6, labels=("stable
     return handles
 
 
-def _draw_special_points(ax, branches, xattr, yattr, *, color, annotate=True):
+def _draw_special_points(ax, branches, xattr, yattr, *, color, annotate=True, skip=()):
     """Markers by AUTO label; labels annotated, except where the same label already sits close by."""
     # shared by every call on this axes, so that overlaid models do not stack the same label three times
     placed: list[tuple[str, float, float]] = ax.__dict__.setdefault("_tippe_placed_labels", [])
@@ -132,6 +139,8 @@ def _draw_special_points(ax, branches, xattr, yattr, *, color, annotate=True):
     for br in branches or ():
         for sp in _get(br, "special_points", ()) or ():
             label = str(_get(sp, "label", ""))
+            if label in skip:
+                continue
             x, y = _get(sp, xattr), _get(sp, yattr)
             try:
                 x, y = float(x), float(y)
@@ -232,7 +241,7 @@ def _unit_axes_direction(dW, dT, window):
 
 # ------------------------------------------------------------------------------------------ phase portrait
 def phase_portrait(ax=None, model="viscous", *, lam, alpha=0.2, mu=2.25, rho=0.07, window=DEFAULT_WINDOW,
-                   equilibria=(), boundaries=(), grid=(300, 300), amplitude="paper", flow="auto",
+                   equilibria=(), boundaries=(), curves=(), grid=(300, 300), amplitude="paper", flow="auto",
                    rolling_curve=None, jellett_levels=12, title=True, legend=True, figsize=(6.4, 4.6)) -> Figure:
     """The slow (W, Θ) dynamics of one model at one λ.
 
@@ -241,11 +250,14 @@ def phase_portrait(ax=None, model="viscous", *, lam, alpha=0.2, mu=2.25, rho=0.0
     window       (W_min, W_max, theta_min, theta_max)
     equilibria   branch objects (W, theta, stable, special_points) of the slow flow's equilibria
     boundaries   branch objects of the nutation boundaries (dc/dτ = 0), drawn thin
+    curves       other traced curves (objects with kind, W, theta): "no-slip curve", "nullcline dW=0",
+                 "nullcline dTheta=0" (the organising curves of a law without equilibria), drawn thin
     grid         (nW, nΘ) samples of the averaged field for the shading and the flow lines
     flow         "jellett": Jellett level curves L = const with arrows of the slow motion (viscous, dry: L is
                  conserved, so these curves are the orbits); "arrows": normalised (dW, dΘ) arrows on a coarse
                  grid; "auto": "jellett" where L is conserved, "arrows" otherwise (Contensou); "none"
-    rolling_curve  draw U = 0; default: only if no equilibria are given
+    rolling_curve  draw U = 0 from the sampled field; default: only if neither equilibria nor a traced
+                 "no-slip curve" are given
     jellett_levels number of level curves (int, placed at quantiles of L in the window) or explicit levels
 
     Shading marks where the nutation grows, (1/c) dc/dτ > 0.  Returns the Figure.
@@ -324,7 +336,7 @@ def phase_portrait(ax=None, model="viscous", *, lam, alpha=0.2, mu=2.25, rho=0.0
 
     # rolling curve U = 0 (for viscous friction the equilibria; drawn when no equilibria are supplied)
     if rolling_curve is None:
-        rolling_curve = not equilibria
+        rolling_curve = not equilibria and not any(_get(c, "kind") == "no-slip curve" for c in curves or ())
     if rolling_curve:
         U = np.where(singular, np.nan, rates["U"])
         drew = False
@@ -335,6 +347,19 @@ def phase_portrait(ax=None, model="viscous", *, lam, alpha=0.2, mu=2.25, rho=0.0
             handles.append(Line2D([], [], color="black", lw=1.1, ls=(0, (6, 1.5, 1.5, 1.5)),
                                   label="U = 0 (rolling)"))
 
+    drawn_kinds = []
+    for cv in curves or ():
+        kind = str(_get(cv, "kind", ""))
+        color, lw, ls, label = _CURVE_STYLE.get(kind, ("0.4", 0.8, "-", kind))
+        for _flag, idx in _finite_runs(_get(cv, "W"), _get(cv, "theta")):
+            ax.plot(np.asarray(cv.W, float)[idx], np.asarray(cv.theta, float)[idx], color=color, lw=lw, ls=ls,
+                    zorder=4 if kind == "no-slip curve" else 3)
+            if kind not in drawn_kinds:
+                drawn_kinds.append(kind)
+    for kind in sorted(drawn_kinds, key=lambda k: list(_CURVE_STYLE).index(k) if k in _CURVE_STYLE else 99):
+        color, lw, ls, label = _CURVE_STYLE.get(kind, ("0.4", 0.8, "-", kind))
+        handles.append(Line2D([], [], color=color, lw=lw, ls=ls, label=label))
+
     bnd_color = "#7A3E9D"
     drew_b = False
     for br in boundaries or ():
@@ -343,7 +368,8 @@ def phase_portrait(ax=None, model="viscous", *, lam, alpha=0.2, mu=2.25, rho=0.0
                     zorder=3)
             drew_b = True
     if drew_b:
-        _draw_special_points(ax, boundaries, "W", "theta", color=bnd_color)
+        # a boundary ends where it leaves the window or runs into W = 0: its EPs carry no dynamics
+        _draw_special_points(ax, boundaries, "W", "theta", color=bnd_color, skip=("EP",))
         handles.append(Line2D([], [], color=bnd_color, lw=0.9, label="nutation boundary dc/dτ = 0"))
 
     handles += _draw_branches(ax, equilibria, "W", "theta", color="black",
@@ -411,6 +437,11 @@ def comparison_grid(portrait_data: Mapping, models: Sequence[str], lams: Sequenc
     if suptitle:
         fig.suptitle(suptitle, fontsize=10)
     if handles:
+        order = ["c grows", "L = const, slow motion →", "direction of (dW, dΘ)", "equilibria, stable",
+                 "equilibria, unstable", "U = 0 (rolling)", "no-slip curve U = 0", "nullcline dW/dτ = 0",
+                 "nullcline dΘ/dτ = 0", "nutation boundary dc/dτ = 0"]
+        ranked = sorted(handles, key=lambda lb: order.index(lb) if lb in order else len(order))
+        handles = {lb: handles[lb] for lb in ranked}
         fig.legend(handles=list(handles.values()), loc="outside lower center", ncol=min(len(handles), 4),
                    fontsize=8, frameon=False)
     return fig
@@ -430,14 +461,19 @@ def overlay_models(lam: float, data: Mapping[str, Mapping], *, alpha=None, mu=No
     ax.set_xlim(window[0], window[1])
     ax.set_ylim(window[2], window[3])
     model_handles = []
+    eq_models = [m for m, d in data.items() if list(_get(d, "equilibria", ()) or ())]
     for k, (model, d) in enumerate(data.items()):
         color = _model_color(model, k)
         for br in _get(d, "boundaries", ()) or ():
             for _flag, idx in _finite_runs(_get(br, "W"), _get(br, "theta")):
                 ax.plot(np.asarray(br.W, float)[idx], np.asarray(br.theta, float)[idx], color=color, lw=0.8,
                         ls=(0, (1.0, 1.2)), zorder=3)
-        _draw_special_points(ax, _get(d, "boundaries", ()), "W", "theta", color=color)
-        _draw_branches(ax, _get(d, "equilibria", ()), "W", "theta", color=color, lw=1.8)
+        _draw_special_points(ax, _get(d, "boundaries", ()), "W", "theta", color=color, skip=("EP",))
+        # the rolling equilibria of viscous and dry friction coincide (U = 0 for both): later models are drawn
+        # thinner on top of the earlier ones, so that every model stays visible where they overlap
+        rank = eq_models.index(model) if model in eq_models else 0
+        _draw_branches(ax, _get(d, "equilibria", ()), "W", "theta", color=color,
+                       lw=1.8 + 2.2 * (len(eq_models) - 1 - rank), zorder=4 + rank)
         model_handles.append(Patch(color=color, label=_model_title(model)))
     style_handles = [Line2D([], [], color="0.2", lw=1.8, ls="-", label="equilibria, stable"),
                      Line2D([], [], color="0.2", lw=1.8, ls=(0, (4.0, 2.5)), label="equilibria, unstable"),
@@ -469,9 +505,17 @@ def bifurcation_diagram(branches_by_model: Mapping[str, Sequence], *, L: float, 
         _draw_branches(ax_t, branches, "lam", "theta", color=color)
         _draw_branches(ax_w, branches, "lam", "W", color=color)
         model_handles.append(Line2D([], [], color=color, lw=1.6, label=_model_title(model)))
+    window = None
+    if alpha is not None and 0 < alpha < 1:
+        # where inverted spinning can be stable and upright spinning unstable: 1/(1+α) < λ < 1/(1−α)
+        window = (1.0 / (1.0 + alpha), 1.0 / (1.0 - alpha))
     for ax in (ax_t, ax_w):
         ax.set_xlim(*lam_range)
-        ax.axvline(1.0, color="0.75", lw=0.6, zorder=0)   # λ = 1: the inversion threshold C = A
+        if window is not None:
+            ax.axvspan(*window, color="0.92", lw=0, zorder=0)
+        else:
+            ax.axvline(1.0, color="0.75", lw=0.6, zorder=0)   # λ = 1: C = A
+        ax.margins(y=0.1)   # room for the special-point labels at the top and bottom of the branches
         ax.tick_params(labelsize=8)
     ax_t.set_ylabel(THETA_LABEL)
     ax_w.set_ylabel(W_LABEL)
@@ -480,8 +524,11 @@ def bifurcation_diagram(branches_by_model: Mapping[str, Sequence], *, L: float, 
     fig.suptitle(f"rolling precessions at Jellett constant L = {L:g}" + (f" ({extra})" if extra else ""), fontsize=10)
     style = [Line2D([], [], color="0.2", lw=1.6, ls="-", label="stable"),
              Line2D([], [], color="0.2", lw=1.6, ls=(0, (4.0, 2.5)), label="unstable")]
-    fig.legend(handles=model_handles + style, loc="outside lower center", ncol=len(model_handles) + 2, fontsize=8,
-               frameon=False)
+    if window is not None and window[0] < lam_range[1] and window[1] > lam_range[0]:
+        style.append(Patch(facecolor="0.92", edgecolor="none",
+                           label=f"inversion window {window[0]:.3g} < λ < {window[1]:.3g}"))
+    fig.legend(handles=model_handles + style, loc="outside lower center", ncol=len(model_handles) + len(style),
+               fontsize=8, frameon=False)
     return fig
 
 
@@ -489,12 +536,14 @@ _LOCUS_STYLE = {"BP": ("#0072B2", "-"), "LP": ("#D55E00", (0, (5, 2))), "HB": ("
 
 
 def stability_chart(loci: Sequence, *, points: Sequence = (), regions: Sequence = (), lam_range=None, L_range=None,
-                    title=None, alpha=None, mu=None, rho=None, ax=None, figsize=(6.4, 4.6)) -> Figure:
+                    title=None, alpha=None, mu=None, rho=None, thresholds=None, ax=None, figsize=(6.4, 4.6)) -> Figure:
     """The (λ, L) plane: loci of special points continued in two parameters, codimension-2 points, regions.
 
     loci     objects or dicts with label (e.g. "BP Θ=0", "LP", "HB") and arrays lam, L
     points   objects or dicts with label, lam, L (codimension-2 points), marked and annotated
     regions  objects or dicts with text (or label), lam, L: annotations placed at (lam, L)
+    thresholds  optional {"upright": (lam, L), "inverted": (lam, L)}: the stability thresholds of the vertical
+             states from the full equations (as Jellett values), drawn as small markers (a check of the loci)
     """
     if ax is None:
         fig = Figure(figsize=figsize, layout="constrained")
@@ -514,6 +563,13 @@ def stability_chart(loci: Sequence, *, points: Sequence = (), regions: Sequence 
             ax.plot(np.asarray(_get(locus, "lam"), float)[idx], np.asarray(_get(locus, "L"), float)[idx], color=color,
                     ls=ls, lw=1.6, label=label if first else None)
             first = False
+    for state, marker in (("upright", "o"), ("inverted", "s")):
+        lam_t, L_t = (thresholds or {}).get(state, ((), ()))
+        lam_t, L_t = np.asarray(lam_t, float), np.asarray(L_t, float)
+        ok = np.isfinite(lam_t) & np.isfinite(L_t)
+        if ok.any():
+            ax.plot(lam_t[ok][::3], L_t[ok][::3], marker=marker, ls="none", ms=3.0, mfc="none", mec="0.2", mew=0.6,
+                    zorder=5, label=f"{state} threshold, full equations")
     for pt in points:
         lab, x, y = str(_get(pt, "label", "")), _get(pt, "lam"), _get(pt, "L")
         try:

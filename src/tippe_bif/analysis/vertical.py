@@ -226,10 +226,12 @@ def _threshold(model, state, kw, n_min=N_MIN, n_max=N_MAX, n_scan=N_SCAN, xtol=1
         k -= 1
     if k == 0:
         return float("nan")  # the asymptotic behaviour already at n_min: no threshold in the scanned range
-    a, b = grid[k - 1], grid[k]
-    fa = growth_rate(model, a, state=state, **kw)
-    if fa == 0.0:
-        return float(a)
+    # bracket from the last scan point of definite opposite sign: a scan point can land exactly on the
+    # threshold, where the growth rate is zero to rounding and has no usable sign
+    below = np.nonzero(sign[:k] == -want_above)[0]
+    if len(below) == 0:
+        return float(grid[k - 1])
+    a, b = grid[below[-1]], grid[k]
     return float(brentq(lambda n: growth_rate(model, n, state=state, **kw), a, b, xtol=xtol, rtol=4 * np.finfo(float).eps,
                         maxiter=500))
 

@@ -11,6 +11,7 @@ scope              called                          model / lam received
 ``model_lambda``   once per model and per lambda   a model name / a value of ``study.lambdas``
 ``model``          once per model                  a model name / None (the task uses lambda_range)
 ``lambda``         once per lambda                 None (the task loops over study.models) / lambda
+``study``          once per run, after the others  None / None (the task loops over both itself)
 =================  ==============================  ===============================================
 
 `TaskOutput.tables` maps a table name to tidy rows (a list of flat dicts, one per point); the
@@ -18,11 +19,18 @@ runner prepends the ``model`` and ``lam`` columns it passed (unless the rows alr
 and concatenates the rows of all calls into ``<table>.csv``.  `TaskOutput.figures` maps a figure
 file stem (a slug, unique in the run) to a zero-argument callable returning a matplotlib Figure;
 the runner saves it as ``figures/<stem>.<fmt>`` for every format in ``study.output.formats``.
+`TaskOutput.notes` are one-line remarks (a model without equilibria, points dropped because they
+were not finite, ...) collected into ``run.json`` under ``notes``.
 A task may also return a ``(rows, figures)`` pair; the rows then form the table named after the task.
 
-The physics (``tippe_bif.averaged_rates``, ``equilibrium_branches``, ``nutation_boundaries``,
-``lambda_continuation``) is imported lazily inside the task functions, so the runner, the CLI and
-the study files work, and are tested, without it (tests inject a registry of fake tasks).
+No NaN or infinity reaches a CSV: a non-finite number left in a row by a task is written as an
+empty cell and counted in a note (the tasks themselves filter non-finite points and say so).
+
+The real tasks live in `tippe_bif.study.tasks` (registry `TASKS`); they import the physics lazily,
+so the runner, the CLI and the study files work, and are tested, without it (tests inject a
+registry of fake tasks).  ``TaskSpec.requires`` names what a task needs: ``"name"`` for
+``tippe_bif.name``, or ``"package.module:name"``; `check_physics` checks every planned task's
+needs before anything is computed.
 
 Output layout and atomicity
 ---------------------------
@@ -41,7 +49,7 @@ Files: ``<table>.csv`` (deterministic: identical runs give byte-identical CSVs),
 from __future__ import annotations
 
 import hashlib
-import inspect
+import math
 import os
 import re
 import shutil
@@ -63,7 +71,7 @@ from tippe_bif.study.io import (
 from tippe_bif.study.loader import OutputFolderError
 from tippe_bif.study.schema import COMPUTE_ITEMS, Study
 
-Scope = Literal["model_lambda", "model", "lambda"]
+Scope = Literal["model_lambda", "model", "lambda", "study"]
 _STEM = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.=-]*$")
 
 
@@ -84,13 +92,14 @@ class TaskError(RuntimeError):
 class TaskOutput:
     tables: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
     figures: dict[str, Callable[[], Any]] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
 class TaskSpec:
     fn: Callable[[Study, Optional[str], Optional[float]], Any]
     scope: Scope = "model_lambda"
-    requires: tuple[str, ...] = ()   # names of tippe_bif functions the task calls (checked before computing)
+    requires: tuple[str, ...] = ()   # what the task calls: "name" (tippe_bif.name) or "pkg.module:name"
 
 
 @dataclass(frozen=True)
@@ -115,6 +124,7 @@ class RunResult:
     tables: dict[str, int]
     timings: list[dict[str, Any]]
     seconds: float
+    notes: list[str] = field(default_factory=list)
 
 
 def task_label(task: str, model: Optional[str], lam: Optional[float]) -> str:
@@ -142,6 +152,7 @@ def plan_tasks(study: Study, tasks: Mapping[str, TaskSpec | Callable]) -> list[t
         plan += [(n, s, model, None) for n, s in specs.items() if s.scope == "model"]
     for lam in lambdas:
         plan += [(n, s, None, lam) for n, s in specs.items() if s.scope == "lambda"]
+    plan += [(n, s, None, None) for n, s in specs.items() if s.scope == "study"]
     return plan
 
 
@@ -165,6 +176,22 @@ def _prefixed(rows: Sequence[Mapping[str, Any]], model: Optional[str], lam: Opti
         head.update(row)
         out.append(head)
     return out
+
+
+def _finite_cells(table: str, rows: list[dict]) -> Optional[str]:
+    """Replace non-finite floats by None (an empty cell) in place; a note if there were any."""
+    bad = 0
+    for row in rows:
+        for k, v in row.items():
+            if isinstance(v, float) or type(v).__module__ == "numpy":
+                try:
+                    fv = float(v)
+                except (TypeError, ValueError):
+                    continue
+                if not math.isfinite(fv):
+                    row[k] = None
+                    bad += 1
+    return f"{table}.csv: {bad} non-finite value(s) written as empty cells" if bad else None
 
 
 def _union_columns(rows: Sequence[Mapping[str, Any]]) -> list[str]:
@@ -222,6 +249,7 @@ def run_study(
     plan = plan_tasks(study, registry)
     final = check_output(study, out_dir)
     check_physics(plan)
+    _clear_task_caches()
     started = datetime.now(timezone.utc)
     t_run = time.perf_counter()
     tmp = final.parent / f".{study.name}.partial-{uuid.uuid4().hex[:8]}"
@@ -230,6 +258,7 @@ def run_study(
         tables: dict[str, list[dict]] = {}
         figure_files: list[str] = []
         timings: list[dict[str, Any]] = []
+        notes: list[str] = []
         total = len(plan)
         for i, (name, spec, model, lam) in enumerate(plan, start=1):
             if progress:
@@ -241,6 +270,7 @@ def run_study(
                     tables.setdefault(table, []).extend(_prefixed(rows, model, lam))
                 for stem, make in out.figures.items():
                     figure_files += _save_figure(tmp, stem, make, study, figure_files)
+                notes += [f"{task_label(name, model, lam)}: {n}" for n in out.notes]
             except (KeyboardInterrupt, PhysicsUnavailable, OutputFolderError):
                 raise
             except Exception as exc:
@@ -254,6 +284,9 @@ def run_study(
             if not _STEM.match(table):
                 raise ValueError(f"table name {table!r} is not a safe file name")
             rows = tables[table]
+            note = _finite_cells(table, rows)
+            if note:
+                notes.append(note)
             write_csv_atomic(tmp / f"{table}.csv", rows, _union_columns(rows))
             files.append(f"{table}.csv")
         files += figure_files
@@ -263,6 +296,7 @@ def run_study(
             "total_seconds": round(seconds, 6),
             "files": files + ["run.json"],
             "tables": {t: len(r) for t, r in sorted(tables.items())},
+            "notes": notes,
         }
         if study_file is not None:
             extra["study_file"] = os.fspath(study_file)
@@ -276,7 +310,9 @@ def run_study(
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    return RunResult(final, files, {t: len(r) for t, r in tables.items()}, timings, seconds)
+    finally:
+        _clear_task_caches()
+    return RunResult(final, files, {t: len(r) for t, r in tables.items()}, timings, seconds, notes)
 
 
 def _save_figure(tmp: Path, stem: str, make: Callable[[], Any], study: Study, existing: list[str]) -> list[str]:
@@ -299,270 +335,58 @@ def _save_figure(tmp: Path, stem: str, make: Callable[[], Any], study: Study, ex
     return written
 
 
+
+
 # ---------------------------------------------------------------------------------------------
-# the real tasks (physics imported lazily)
+# physics availability
+
+
+def _clear_task_caches() -> None:
+    tasks = sys.modules.get("tippe_bif.study.tasks")
+    if tasks is not None:
+        tasks.clear_cache()
+
+
+def resolve_requirement(req: str) -> Callable:
+    """The callable named by a TaskSpec requirement; PhysicsUnavailable (one line) if it is missing.
+
+    "name" is ``tippe_bif.name``; "pkg.module:name" is imported from that module.
+    """
+    import importlib
+
+    module_name, _, attr = req.rpartition(":") if ":" in req else ("tippe_bif", ":", req)
+    dotted = f"{module_name}.{attr}"
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name and (module_name == exc.name or module_name.startswith(exc.name + ".")):
+            raise PhysicsUnavailable(f"this version of the package does not provide {dotted} "
+                                     f"(no module {module_name})") from None
+        raise PhysicsUnavailable(f"{module_name} could not be imported: {type(exc).__name__}: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - a broken module is reported, not raised as a traceback
+        raise PhysicsUnavailable(f"{module_name} could not be imported: {type(exc).__name__}: {exc}") from None
+    fn = getattr(module, attr, None)
+    if fn is None:
+        raise PhysicsUnavailable(f"this version of the package does not provide {dotted}")
+    return fn
 
 
 def check_physics(plan) -> None:
     """PhysicsUnavailable, before anything is computed, if a planned task needs a missing function."""
-    import tippe_bif
-
-    missing = sorted({r for _, spec, _, _ in plan for r in spec.requires if getattr(tippe_bif, r, None) is None})
+    missing, broken = [], []
+    for req in dict.fromkeys(r for _, spec, _, _ in plan for r in spec.requires):
+        try:
+            resolve_requirement(req)
+        except PhysicsUnavailable as exc:
+            name = req.replace(":", ".") if ":" in req else f"tippe_bif.{req}"
+            (broken if "could not be imported" in str(exc) else missing).append((name, str(exc)))
+    if broken:
+        raise PhysicsUnavailable(broken[0][1] + ", needed by the study")
     if missing:
-        names = ", ".join(f"tippe_bif.{m}" for m in missing)
+        names = ", ".join(n for n, _ in missing)
         raise PhysicsUnavailable(f"this version of the package does not provide {names}, needed by the study")
 
 
-def _physics(name: str) -> Callable:
-    import tippe_bif
+from tippe_bif.study.tasks import TASKS  # noqa: E402  (the registry of real tasks; imports runner's types)
 
-    fn = getattr(tippe_bif, name, None)
-    if fn is None:
-        raise PhysicsUnavailable(f"tippe_bif.{name} is not available in this version of the package")
-    return fn
-
-
-def _call(fn: Callable, *args, optional: Mapping[str, Any] | None = None, **kwargs):
-    """Call fn(*args, **kwargs), adding the `optional` keywords that fn's signature names."""
-    if optional:
-        try:
-            params = inspect.signature(fn).parameters
-        except (TypeError, ValueError):
-            params = {}
-        kwargs.update({k: v for k, v in optional.items() if k in params})
-    return fn(*args, **kwargs)
-
-
-def _top_kwargs(study: Study, lam: float | None = None) -> dict[str, float]:
-    out = {"alpha": study.top.alpha, "mu": study.top.mu, "rho": study.top.rho}
-    if lam is not None:
-        study.top_parameters(lam)  # validates the full parameter set once more
-        out = {"lam": lam, **out}
-    return out
-
-
-def _continuation_options(study: Study) -> dict[str, Any]:
-    n = study.numerics
-    return {"ds": n.ds, "ds_min": n.ds_min, "ds_max": n.ds_max, "max_points": n.max_points,
-            "grid": tuple(n.grid), "eps": study.top.eps}
-
-
-def _stem(kind: str, model: Optional[str], lam: Optional[float]) -> str:
-    parts = [kind] + ([model] if model else []) + ([f"lam{lam:g}"] if lam is not None else [])
-    return "_".join(parts)
-
-
-def _branch_rows(branches, coords: Sequence[str], extra: Mapping[str, Any] | None = None):
-    """Tidy rows of a list of branch objects: points, special points, and one summary row per branch."""
-    import numpy as np
-
-    extra = dict(extra or {})
-    points, specials, summary = [], [], []
-    for b_idx, br in enumerate(branches):
-        arrays = [np.asarray(getattr(br, c), dtype=float) for c in coords]
-        stable = np.asarray(getattr(br, "stable"), dtype=bool)
-        for k in range(len(arrays[0])):
-            row = {**extra, "branch": b_idx, "point": k}
-            row.update({c: float(a[k]) for c, a in zip(coords, arrays)})
-            row["stable"] = bool(stable[k]) if k < len(stable) else None
-            points.append(row)
-        for sp in getattr(br, "special_points", ()) or ():
-            row = {**extra, "branch": b_idx, "label": str(getattr(sp, "label", ""))}
-            for c in coords:
-                row[c] = float(getattr(sp, c)) if getattr(sp, c, None) is not None else None
-            tv = getattr(sp, "test_value", None)
-            if tv is not None:
-                row["test_value"] = float(tv)
-            specials.append(row)
-        reasons = getattr(br, "stop_reasons", ()) or ()
-        if isinstance(reasons, str):
-            reasons = [reasons]
-        summary.append({**extra, "branch": b_idx, "points": len(arrays[0]), "stop_reasons": ";".join(map(str, reasons))})
-    return points, specials, summary
-
-
-def _branch_figure(title: str, series, xlabel: str, ylabel: str, window=None):
-    """series: list of (label, branches, xattr, yattr, color)."""
-    def make():
-        import numpy as np
-        from matplotlib.figure import Figure
-
-        fig = Figure(figsize=(6.0, 4.5))
-        ax = fig.add_subplot()
-        for label, branches, xa, ya, color in series:
-            first = True
-            for br in branches:
-                x = np.asarray(getattr(br, xa), dtype=float)
-                y = np.asarray(getattr(br, ya), dtype=float)
-                st = np.asarray(br.stable, dtype=bool)
-                ax.plot(np.where(st, x, np.nan), np.where(st, y, np.nan), "-", color=color,
-                        label=label if first else None)
-                ax.plot(np.where(~st, x, np.nan), np.where(~st, y, np.nan), "--", color=color)
-                first = False
-                for sp in getattr(br, "special_points", ()) or ():
-                    ax.plot(getattr(sp, xa), getattr(sp, ya), "o", color=color, ms=4)
-                    ax.annotate(str(sp.label), (getattr(sp, xa), getattr(sp, ya)), fontsize=7)
-        if window is not None:
-            ax.set_xlim(window.W_min, window.W_max)
-            ax.set_ylim(window.theta_min, window.theta_max)
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel(ylabel)
-        ax.set_title(title)
-        if any(lbl for lbl, *_ in series):
-            ax.legend(fontsize=8)
-        fig.tight_layout()
-        return fig
-
-    return make
-
-
-_COLORS = {"viscous": "tab:blue", "dry": "tab:red", "contensou": "tab:green"}
-
-
-def task_phase_portraits(study: Study, model: str, lam: float) -> TaskOutput:
-    """The averaged (W, theta) field on the numerics.grid sampling of the window."""
-    import numpy as np
-
-    averaged_rates = _physics("averaged_rates")
-    w = study.window
-    nW, nth = study.numerics.grid
-    Ws = np.linspace(w.W_min, w.W_max, nW)
-    ths = np.linspace(w.theta_min, w.theta_max, nth)
-    WW, TT = np.meshgrid(Ws, ths)
-    r = averaged_rates(model, WW, TT, **_top_kwargs(study, lam), amplitude=study.numerics.amplitude)
-    rate_W, rate_th = np.asarray(r["W"], float), np.asarray(r["theta"], float)
-    c, U = np.asarray(r["c"], float), np.asarray(r["U"], float)
-    rows = [
-        {"W": float(WW.flat[k]), "theta": float(TT.flat[k]), "rate_W": float(rate_W.flat[k]),
-         "rate_theta": float(rate_th.flat[k]), "c": float(c.flat[k]), "U": float(U.flat[k])}
-        for k in range(WW.size)
-    ]
-
-    def make():
-        from matplotlib.figure import Figure
-
-        fig = Figure(figsize=(6.0, 4.5))
-        ax = fig.add_subplot()
-        ax.streamplot(Ws, ths, np.ma.masked_invalid(rate_W), np.ma.masked_invalid(rate_th), density=1.2,
-                      linewidth=0.6, color="0.3")
-        if np.isfinite(U).any() and np.nanmin(U) < 0 < np.nanmax(U):
-            ax.contour(Ws, ths, U, levels=[0.0], colors="tab:orange", linewidths=1.0)
-            ax.plot([], [], color="tab:orange", label="U = 0 (rolling)")
-            ax.legend(fontsize=8, loc="upper right")
-        ax.set_xlabel("W")
-        ax.set_ylabel("theta")
-        ax.set_title(f"{model}, lambda = {lam:g} (amplitude: {study.numerics.amplitude})")
-        fig.tight_layout()
-        return fig
-
-    return TaskOutput({"phase_portraits": rows}, {_stem("phase_portrait", model, lam): make})
-
-
-def _curves_task(kind: str, fn_name: str):
-    def task(study: Study, model: str, lam: float) -> TaskOutput:
-        fn = _physics(fn_name)
-        branches = _call(fn, model, **_top_kwargs(study, lam), window=study.window.as_tuple(),
-                         optional=_continuation_options(study))
-        points, specials, summary = _branch_rows(branches, ("W", "theta"))
-        fig = _branch_figure(f"{kind.replace('_', ' ')}: {model}, lambda = {lam:g}",
-                             [(None, branches, "W", "theta", _COLORS.get(model, "k"))], "W", "theta", study.window)
-        return TaskOutput({kind: points, f"{kind}_special_points": specials, f"{kind}_branches": summary},
-                          {_stem(kind, model, lam): fig})
-
-    task.__name__ = f"task_{kind}"
-    task.__doc__ = f"{fn_name} in the (W, theta) window at one lambda."
-    return task
-
-
-task_equilibria = _curves_task("equilibria", "equilibrium_branches")
-task_nutation_boundaries = _curves_task("nutation_boundaries", "nutation_boundaries")
-
-
-def task_lambda_continuation(study: Study, model: str, lam: None = None) -> TaskOutput:
-    """The rolling family continued in lambda over lambda_range, at each Jellett constant L."""
-    fn = _physics("lambda_continuation")
-    lr = study.lambda_range
-    tables: dict[str, list] = {"lambda_continuation": [], "lambda_continuation_special_points": [],
-                               "lambda_continuation_branches": []}
-    series = []
-    colors = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
-    for i, L in enumerate(study.lambda_continuation.jellett_L):
-        branches = _call(fn, model, L=L, lam_range=(lr.min, lr.max), **_top_kwargs(study),
-                         optional=_continuation_options(study))
-        points, specials, summary = _branch_rows(branches, ("lam", "W", "theta"), {"L": L})
-        tables["lambda_continuation"] += points
-        tables["lambda_continuation_special_points"] += specials
-        tables["lambda_continuation_branches"] += summary
-        series.append((f"L = {L:g}", branches, "lam", "theta", colors[i % len(colors)]))
-    fig = _branch_figure(f"lambda-continuation: {model}", series, "lambda", "theta")
-    return TaskOutput(tables, {_stem("lambda_continuation", model, None): fig})
-
-
-def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutput:
-    """Equilibria and their stability at each lambda of lambda_range: a (lambda, theta) chart."""
-    import numpy as np
-
-    fn = _physics("equilibrium_branches")
-    rows = []
-    for lam_k in study.range_lambdas():
-        branches = _call(fn, model, **_top_kwargs(study, lam_k), window=study.window.as_tuple(),
-                         optional=_continuation_options(study))
-        points, _, _ = _branch_rows(branches, ("W", "theta"), {"lam": lam_k})
-        rows += points
-
-    def make():
-        from matplotlib.figure import Figure
-
-        fig = Figure(figsize=(6.0, 4.5))
-        ax = fig.add_subplot()
-        lam_a = np.array([r["lam"] for r in rows], float)
-        th_a = np.array([r["theta"] for r in rows], float)
-        st_a = np.array([bool(r["stable"]) for r in rows], bool)
-        ax.scatter(lam_a[st_a], th_a[st_a], s=3, c="tab:blue", label="stable")
-        ax.scatter(lam_a[~st_a], th_a[~st_a], s=3, c="tab:red", label="unstable")
-        ax.set_xlabel("lambda")
-        ax.set_ylabel("theta")
-        ax.set_title(f"stability chart: {model}")
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        return fig
-
-    return TaskOutput({"stability_chart": rows}, {_stem("stability_chart", model, None): make})
-
-
-def task_comparison(study: Study, model: None, lam: float) -> TaskOutput:
-    """The equilibrium branches of all models of the study at one lambda, overlaid."""
-    fn = _physics("equilibrium_branches")
-    rows, series = [], []
-    for m in study.models:
-        branches = _call(fn, m, **_top_kwargs(study, lam), window=study.window.as_tuple(),
-                         optional=_continuation_options(study))
-        points, _, _ = _branch_rows(branches, ("W", "theta"), {"model": m})
-        rows += points
-        series.append((m, branches, "W", "theta", _COLORS.get(m, "k")))
-    fig = _branch_figure(f"comparison of friction models, lambda = {lam:g}", series, "W", "theta", study.window)
-    return TaskOutput({"comparison": rows}, {_stem("comparison", None, lam): fig})
-
-
-def task_validation(study: Study, model: str, lam: float) -> TaskOutput:
-    """Full simulations against the averaged prediction.
-
-    Needs ``tippe_bif.validate_averaging(model, *, lam, alpha, mu, rho, eps, window)`` returning a
-    list of flat row dicts (an interface proposed to the physics layer; not part of it yet).
-    """
-    fn = _physics("validate_averaging")
-    rows = _call(fn, model, **_top_kwargs(study, lam), eps=study.top.eps, window=study.window.as_tuple(),
-                 optional={"amplitude": study.numerics.amplitude})
-    return TaskOutput({"validation": [dict(r) for r in rows]}, {})
-
-
-TASKS: dict[str, TaskSpec] = {
-    "phase_portraits": TaskSpec(task_phase_portraits, "model_lambda", ("averaged_rates",)),
-    "equilibria": TaskSpec(task_equilibria, "model_lambda", ("equilibrium_branches",)),
-    "nutation_boundaries": TaskSpec(task_nutation_boundaries, "model_lambda", ("nutation_boundaries",)),
-    "lambda_continuation": TaskSpec(task_lambda_continuation, "model", ("lambda_continuation",)),
-    "stability_chart": TaskSpec(task_stability_chart, "model", ("equilibrium_branches",)),
-    "comparison": TaskSpec(task_comparison, "lambda", ("equilibrium_branches",)),
-    "validation": TaskSpec(task_validation, "model_lambda", ("validate_averaging",)),
-}
 assert set(TASKS) == set(COMPUTE_ITEMS)
