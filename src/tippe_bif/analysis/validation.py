@@ -88,7 +88,8 @@ def _stepper(model: str, amplitude: str, rtol: float, atol: float):
         pp = ca.SX.sym("p", 6)              # lam, alpha, mu, rho, eps, T
         rates, _ = _rates_sx(model, amplitude, y, pp[:4])
         dae = {"x": y, "p": pp, "ode": pp[5] * pp[4] * rates}
-        opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 20000, "disable_internal_warnings": True}
+        opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 1000, "linear_multistep_method": "adams",
+                "disable_internal_warnings": True}
         _STEPPERS[key] = ca.integrator(f"averaged_{model}_{amplitude}", "cvodes", dae, 0.0, 1.0, opts)
     return _STEPPERS[key]
 
@@ -105,7 +106,7 @@ def _grid_dae(model: str, amplitude: str):
 
 
 def _diagnostics(model: str, amplitude: str):
-    """Function (W, Theta, p4) -> rates (3), U, dU/d(W, Theta), L, E0, V2, omega0^2."""
+    """Function (W, Theta, p4) -> rates (3), U, dU/d(W, Theta), L, E0, V2, omega0^2, vertical spin."""
     key = (model, amplitude)
     if key not in _DIAG:
         W, T, p = top_symbols()
@@ -114,7 +115,8 @@ def _diagnostics(model: str, amplitude: str):
         E0 = effective_potential(T, pq.u, pq.ups, p[0])
         U = pq.slip_U
         _DIAG[key] = ca.Function("avg_diag", [W, T, p],
-                                 [rates, U, ca.gradient(U, ca.vertcat(W, T)), pq.jellett, E0, pq.V2, pq.omega0_sq])
+                                 [rates, U, ca.gradient(U, ca.vertcat(W, T)), pq.jellett, E0, pq.V2, pq.omega0_sq,
+                                  pq.spin_r])
     return _DIAG[key]
 
 
@@ -126,7 +128,7 @@ def _h_from_amplitude(amplitude, a, V2, omega0_sq):
 
 # ------------------------------------------------------------------------------------------ integration
 def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps, t_grid,
-                       amplitude="theta", sliding="rest", rtol=1e-12, atol=1e-13) -> AveragedSolution:
+                       amplitude="theta", sliding="rest", guard=None, rtol=1e-12, atol=1e-13) -> AveragedSolution:
     """Integrate the first-order averaged slow system from (W0, Theta0, a = c0) over t_grid (increasing).
 
     c0 is the initial value of the amplitude measure `amplitude` ("theta", "paper", "energy" or "action", see
@@ -139,6 +141,9 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
     the amplitude is NaN (undefined there); sliding="stop" stops instead.  The stop reason starts with
     "reached the sliding set U = 0" either way.  Crossings that the field pushes through are continued and
     listed in `events`.
+
+    guard: optional dict of tighter limits that also stop the run (reason "left the guarded region: ..."):
+    "sin_theta" (min |sin Theta|), "U" (min |U|), "spin" (min |vertical spin|), "c_theta" (max theta amplitude).
     """
     if amplitude not in AMPLITUDE_MEASURES:
         raise ValueError(f"amplitude must be one of {AMPLITUDE_MEASURES}; got {amplitude!r}")
@@ -154,7 +159,9 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
         raise ValueError(f"c0 must be a positive amplitude; got {c0!r}")
     step = _stepper(law.name, amplitude, rtol, atol)
     grid_dae = _grid_dae(law.name, amplitude)
-    grid_opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 20000, "linear_multistep_method": "adams",
+    # A few hundred Adams steps cover a thousand smooth output intervals; chattering on a discontinuity of the
+    # dry field exhausts any budget, so keep it small and let the event location below take over.
+    grid_opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 3000, "linear_multistep_method": "adams",
                  "disable_internal_warnings": True}
     diag = _diagnostics(law.name, amplitude)
     jump_at_slip = "slip" in law.discontinuous_at   # dry friction: the slow field has the factor U/|U|
@@ -164,8 +171,23 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
         return np.array(step(x0=y, p=pvec + [dt])["xf"]).ravel()
 
     def info(y):
-        rates, U, gU, L, E0, V2, w2 = diag(y[0], y[1], p4)
+        rates, U, gU, L, E0, V2, w2, _spin = diag(y[0], y[1], p4)
         return np.array(rates).ravel(), float(U), np.array(gU).ravel(), float(L), float(E0), float(V2), float(w2)
+
+    guard = dict(guard or {})
+
+    def guarded(W, T, la, U, V2, w2, spin):
+        """Boolean array: inside the guard (vectorised over rows)."""
+        ok = np.ones(np.broadcast(W, T, la, U, V2, w2, spin).shape, dtype=bool)
+        if "sin_theta" in guard:
+            ok &= np.abs(np.sin(T)) >= guard["sin_theta"]
+        if "U" in guard:
+            ok &= np.abs(U) >= guard["U"]
+        if "spin" in guard:
+            ok &= np.abs(spin) >= guard["spin"]
+        if "c_theta" in guard:
+            ok &= np.sqrt(2 * _h_from_amplitude(amplitude, np.exp(la), V2, w2) / V2) <= guard["c_theta"]
+        return ok
 
     def bad(y):
         if not np.all(np.isfinite(y)):
@@ -174,20 +196,26 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
             return "left the domain: sin(Theta) = 0"
         if abs(y[0]) < W_MIN:
             return "left the domain: W = 0"
-        if not np.all(np.isfinite(info(y)[0])):
+        r, U, _g, _L, _E0, V2, w2, spin = (np.array(v).ravel() for v in diag(y[0], y[1], p4))
+        if not np.all(np.isfinite(r)):
             return "left the domain: averaged rates not finite"
+        with np.errstate(all="ignore"):
+            if guard and not guarded(y[0], y[1], y[2], U, V2, w2, spin).all():
+                return f"left the guarded region {guard}"
         return None
 
     def first_event(y_start, rows):
-        """Index of the first output row that leaves the domain or lies across U = 0 from its predecessor."""
+        """Index of the first output row that leaves the domain or lies across U = 0 from the start."""
         sign = np.sign(info(y_start)[1])
-        for j, row in enumerate(rows):
-            if bad(row) is not None:
-                return j
-            s_row = np.sign(info(row)[1])
-            if s_row != sign:
-                return j
-        return len(rows)
+        with np.errstate(all="ignore"):
+            outs = diag.map(len(rows))(rows[:, 0].reshape(1, -1), rows[:, 1].reshape(1, -1), np.reshape(p4, (-1, 1)))
+            rates, U = np.array(outs[0]), np.array(outs[1]).ravel()
+            ok = (np.all(np.isfinite(rows), axis=1) & (np.abs(np.sin(rows[:, 1])) >= SIN_THETA_MIN)
+                  & (np.abs(rows[:, 0]) >= W_MIN) & np.all(np.isfinite(rates), axis=0) & (np.sign(U) == sign))
+            if guard:
+                V2, w2, spin = (np.array(outs[i]).ravel() for i in (5, 6, 7))
+                ok &= guarded(rows[:, 0], rows[:, 1], rows[:, 2], U, V2, w2, spin)
+        return int(np.argmin(ok)) if not ok.all() else len(rows)
 
     def careful(y, t_now, t_next):
         """One output interval with event location: ("ok", y), ("cross", y, t), ("slide", y, t), ("fail", why, t)."""
@@ -204,16 +232,29 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
         z = fine(dt)
         if z is not None:
             return ("ok", z)
-        lo, hi = 0.0, dt
-        for _ in range(80):   # bisection on the interval length for the last good time
-            mid = 0.5 * (lo + hi)
-            if fine(mid) is not None:
-                lo = mid
+        # last good time: safeguarded Newton on U(t) (U'(t) = grad U . field is at hand), bisection where the
+        # Newton step leaves the bracket; a failed trial costs a full CVODES budget, so few trials matter
+        lo, hi, y_lo = 0.0, dt, y
+        for _ in range(100):
+            r_lo, U_lo, g_lo, *_ = info(y_lo)
+            # |U| ~ 1e-9: on the rolling curve to far better than the averaged theory itself can tell
+            if abs(U_lo) < 1e-9 or hi - lo < 1e-13 * max(1.0, abs(t_now)):
+                break
+            dU = top.eps * float(np.dot(g_lo, r_lo[:2]))   # the rates are per eps
+            newton = lo - U_lo / dU if dU != 0 else np.nan
+            mid = newton if lo < newton < hi else 0.5 * (lo + hi)
+            z = fine(mid)
+            if z is not None:
+                lo, y_lo = mid, z
             else:
                 hi = mid
-            if hi - lo < 1e-13 * max(1.0, abs(t_now)):
-                break
-        y_c = advance(y, lo) if lo > 0 else y
+                if mid == newton:   # overshot: fall back to the midpoint next time
+                    z = fine(0.5 * (lo + hi))
+                    if z is not None:
+                        lo, y_lo = 0.5 * (lo + hi), z
+                    else:
+                        hi = 0.5 * (lo + hi)
+        y_c = y_lo
         t_c = t_now + lo
         _r, U_c, gU, *_ = info(y_c)
         if abs(U_c) > 1e-6:      # not at the rolling curve: a genuine exit from the domain
@@ -253,6 +294,14 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
             # fast path: one CVODES run over many output times (keeps its step history); on failure halve
             # the span, and at a single interval locate the event
             m = min(span, len(t) - 1 - k)
+            if jump_at_slip:
+                # heading for U = 0, where the dry field jumps: stop the fast run short of the predicted
+                # arrival instead of letting CVODES chatter there
+                r_now, U_now, g_now, *_ = info(y)
+                dU = top.eps * float(np.dot(g_now, r_now[:2]))
+                if U_now * dU < 0:
+                    t_hit = t_now - 0.8 * U_now / dU
+                    m = min(m, max(1, int(np.searchsorted(t, t_hit)) - 1 - k))
             try:
                 integ = ca.integrator("avg_grid", "cvodes", grid_dae, t_now, list(t[k + 1:k + 1 + m]), grid_opts)
                 rows = np.array(integ(x0=y, p=pvec)["xf"]).T
@@ -286,10 +335,8 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
 
     # derived quantities along the solution
     n = len(t)
-    L, E0, V2, w2, U = (np.full(n, np.nan) for _ in range(5))
-    for i in range(n):
-        if np.all(np.isfinite(Y[i, :2])):
-            _r, U[i], _g, L[i], E0[i], V2[i], w2[i] = info(Y[i])
+    outs = diag.map(n)(Y[:, 0].reshape(1, -1), Y[:, 1].reshape(1, -1), np.reshape(p4, (-1, 1)))
+    U, L, E0, V2, w2 = (np.array(outs[i]).ravel() for i in (1, 3, 4, 5, 6))
     with np.errstate(all="ignore"):
         a = np.exp(Y[:, 2])
         h = _h_from_amplitude(amplitude, a, V2, w2)
@@ -319,53 +366,74 @@ class ValidationResult:
 _CANDIDATE_W = (-2.6, -1.8, -1.1, -0.7, 0.7, 1.1, 1.8, 2.6)
 _CANDIDATE_THETA = (0.35, 0.8, 1.25, 1.7, 2.15, 2.6)
 DEFAULT_C0 = 0.05
+C_RESOLVED = 10.0          # ln c is compared where both amplitudes exceed C_RESOLVED * eps (see _compare_one)
 DEFAULT_T_MAX_SLOW = 3.0   # t_max = this / eps: a few slow time units
 
 
+def valid_until(model, sol: AveragedSolution, *, lam, alpha=0.2, mu=2.25, rho=0.07) -> float:
+    """Time up to which an averaged solution stays where the comparison with the full motion is meaningful.
+
+    Beyond it: a stop (domain exit, sliding set), |sin Theta| < 0.15 (the nutation of amplitude c must not
+    reach the vertical), a theta amplitude above 0.3 (first order in c), and for laws with a kink |U| < 0.2
+    (the slip oscillates by O(c) with the nutation; the law must not see its kink within a period) and, for
+    Contensou, a vertical spin below 0.2 likewise.
+    """
+    law = get_friction_law(model)
+    ok = np.isfinite(sol.W) & np.isfinite(sol.theta) & np.isfinite(sol.log_a)
+    with np.errstate(invalid="ignore"):
+        ok &= (np.abs(np.sin(sol.theta)) >= 0.15) & (sol.c_theta <= 0.3)
+        if law.not_differentiable_at:
+            ok &= np.abs(sol.U) >= 0.2
+        if "spin" in law.not_differentiable_at:
+            ok &= np.abs(evaluate_field(law.name, sol.W, sol.theta, [lam, alpha, mu, rho])["spin_r"]) >= 0.2
+    if not ok[0]:
+        return float(sol.t[0])
+    last = len(ok) - 1 if ok.all() else int(np.argmin(ok)) - 1
+    return float(sol.t[last])
+
+
+def _guard(law):
+    g = {"sin_theta": 0.15, "c_theta": 0.3}
+    if law.not_differentiable_at:
+        g["U"] = 0.2
+    if "spin" in law.not_differentiable_at:
+        g["spin"] = 0.2
+    return g
+
+
 def default_starts(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, t_max=None, c0=DEFAULT_C0,
-                   amplitude="theta", n=3) -> list[tuple[float, float, float]]:
+                   n=3) -> list[tuple[float, float, float]]:
     """n starts (W0, Theta0, c0) spread over the window whose averaged motion stays in the theory's domain.
 
-    Admissible: the averaged motion reaches t_max without a stop; along it |sin Theta| > 0.15, the theta
-    amplitude stays below 0.3 (small nutation) and, for laws with a kink at zero slip, |U| > 0.2 (the slip
-    oscillates with the nutation; the law must not see its kink within a period) and, for Contensou, the
-    vertical spin stays away from zero too; the nutation frequency is kept away from |W| (there the turning
-    velocity of G resonates with the nutation).  The first start is the one that moves furthest in (W, Theta);
-    the others are the farthest from those already chosen.
+    Candidates on a grid over W in [-2.6, 2.6], Theta in [0.35, 2.6] (the nutation frequency kept away from
+    |W|, where the turning velocity of G resonates with the nutation) are ranked by `valid_until` of their
+    averaged motion over t_max; the first start is the longest-valid one, the others are the farthest (in
+    (W/3, Theta/pi)) from those already chosen among the candidates valid at least half as long.
     """
     law = get_friction_law(model)
     t_max = DEFAULT_T_MAX_SLOW / eps if t_max is None else float(t_max)
-    grid = np.linspace(0.0, t_max, 201)
-    admissible = []
+    grid = np.linspace(0.0, t_max, 61)
+    scored = []
     for W0 in _CANDIDATE_W:
         for th0 in _CANDIDATE_THETA:
             ev = evaluate_field(law.name, W0, th0, [lam, alpha, mu, rho])
-            if not all(np.isfinite(float(ev[k])) for k in ("W", "theta", f"c_{amplitude}", "omega0")):
+            if not all(np.isfinite(float(ev[k])) for k in ("W", "theta", "c_theta", "omega0")):
                 continue
             if abs(abs(W0) - float(ev["omega0"])) < 0.15:
                 continue
             sol = integrate_averaged(law.name, W0, th0, c0, lam=lam, alpha=alpha, mu=mu, rho=rho, eps=eps,
-                                     t_grid=grid, amplitude="theta")
-            if sol.stop_reason != "reached end" or sol.events:
-                continue
-            if np.min(np.abs(np.sin(sol.theta))) < 0.15 or np.max(sol.c_theta) > 0.3:
-                continue
-            if law.not_differentiable_at and np.min(np.abs(sol.U)) < 0.2:
-                continue
-            if "spin" in law.not_differentiable_at:
-                spin = evaluate_field(law.name, sol.W, sol.theta, [lam, alpha, mu, rho])["spin_r"]
-                if np.min(np.abs(spin)) < 0.2:
-                    continue
-            move = np.hypot((sol.W[-1] - W0) / 3.0, (sol.theta[-1] - th0) / np.pi)
-            admissible.append((W0, th0, move))
-    if not admissible:
+                                     t_grid=grid, amplitude="theta", sliding="stop", guard=_guard(law))
+            scored.append((W0, th0, valid_until(law.name, sol, lam=lam, alpha=alpha, mu=mu, rho=rho)))
+    best = max((s[2] for s in scored), default=0.0)
+    if best <= 0:
         return []
-    chosen = [max(admissible, key=lambda s: s[2])]
+    pool = [s for s in scored if s[2] >= 0.5 * best]
+    chosen = [max(pool, key=lambda s: s[2])]
     scale = np.array([1 / 3.0, 1 / np.pi])
-    while len(chosen) < min(n, len(admissible)):
+    while len(chosen) < min(n, len(pool)):
         def gap(s):
             return min(np.linalg.norm((np.array(s[:2]) - np.array(c[:2])) * scale) for c in chosen)
-        chosen.append(max((s for s in admissible if s not in chosen), key=gap))
+        chosen.append(max((s for s in pool if s not in chosen), key=gap))
     return [(float(W0), float(th0), float(c0)) for W0, th0, _ in chosen]
 
 
@@ -392,18 +460,29 @@ def _compare_one(model, top, W0, th0, c0, t_max, amplitude, samples_per_period):
     # fine, so linear interpolation adds ~(eps dt)^2, far below what is measured
     ok_avg = np.isfinite(sol.W) & np.isfinite(sol.log_a)
     t_end_avg = sol.t[ok_avg][-1] if ok_avg.any() else 0.0
-    mask = (ts <= t_end_avg) & np.isfinite(Ws) & np.isfinite(Ts) & np.isfinite(las)
+    # (W, Theta) are compared wherever both exist; ln c where the projected nutation energy is positive too
+    # (it is clipped at 0 once the free nutation has decayed into the O(eps) forced motion)
+    mask = (ts <= t_end_avg) & np.isfinite(Ws) & np.isfinite(Ts)
     row = {"W0": W0, "theta0": th0, "c0": c0, "eps": top.eps, "omega0": omega0, "n_samples": int(mask.sum())}
     if mask.any():
         dW = Ws[mask] - np.interp(ts[mask], sol.t[ok_avg], sol.W[ok_avg])
         dT = Ts[mask] - np.interp(ts[mask], sol.t[ok_avg], sol.theta[ok_avg])
         dl = las[mask] - np.interp(ts[mask], sol.t[ok_avg], sol.log_a[ok_avg])
+        dl = np.where(np.isfinite(dl), dl, np.nan)
         row |= {"t_end": float(ts[mask][-1]), "max_dW": float(np.max(np.abs(dW))),
-                "max_dTheta": float(np.max(np.abs(dT))), "max_dlnc": float(np.max(np.abs(dl))),
+                "max_dTheta": float(np.max(np.abs(dT))), "max_dlnc": float(np.nanmax(np.abs(dl))),
                 "final_dW": float(dW[-1]), "final_dTheta": float(dT[-1]), "final_dlnc": float(dl[-1])}
+        # The nutation seen in the full motion carries an O(eps) forced part (friction moves the centre Theta
+        # of the oscillation), so first-order averaging predicts ln c only to O(eps/c): where c has decayed
+        # to a few eps the comparison says nothing about the theory.  Resolved: both amplitudes >= 10 eps.
+        c_f = np.nan_to_num(np.exp(las[mask]), nan=0.0)
+        c_a = np.exp(np.interp(ts[mask], sol.t[ok_avg], sol.log_a[ok_avg]))
+        res = (np.minimum(c_f, c_a) >= C_RESOLVED * top.eps) if amplitude in ("theta", "paper") else np.ones_like(c_f, bool)
+        row |= {"t_resolved": float(ts[mask][res][-1]) if res.any() else float(ts[mask][0]),
+                "max_dlnc_resolved": float(np.nanmax(np.abs(dl[res]))) if res.any() else np.nan}
     else:
         row |= {k: np.nan for k in ("t_end", "max_dW", "max_dTheta", "max_dlnc", "final_dW", "final_dTheta",
-                                    "final_dlnc")}
+                                    "final_dlnc", "t_resolved", "max_dlnc_resolved")}
     # how much the slow state actually moved: the errors only mean something against this
     row |= {"W_excursion": float(np.nanmax(np.abs(Ws - W0))) if len(Ws) else np.nan,
             "theta_excursion": float(np.nanmax(np.abs(Ts - th0))) if len(Ts) else np.nan,
