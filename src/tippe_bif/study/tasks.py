@@ -37,6 +37,8 @@ into its branch, and empty elsewhere.  Non-finite points are dropped and counted
 from __future__ import annotations
 
 import math
+
+import numpy as np
 from typing import Any, Callable, Iterable, Mapping, Optional, Sequence
 
 from tippe_bif.study.runner import PhysicsUnavailable, TaskOutput, TaskSpec, resolve_requirement
@@ -526,8 +528,10 @@ def task_validation(study: Study, model: str, lam: float) -> TaskOutput:
         pass
     result = fn(model, **wanted)
     figures = {}
+    if hasattr(result, "series") and result.series:
+        figures = _validation_figures(study, model, lam, result.series)
     if hasattr(result, "rows"):
-        figures = dict(getattr(result, "figures", {}) or {})
+        figures.update(dict(getattr(result, "figures", {}) or {}))
         result = result.rows
     if isinstance(result, Mapping) and all(isinstance(v, (list, tuple)) for v in result.values()):
         tables = {str(k): [dict(r) for r in v] for k, v in result.items()}
@@ -536,6 +540,54 @@ def task_validation(study: Study, model: str, lam: float) -> TaskOutput:
     else:
         raise TypeError(f"validate_averaging returned {type(result).__name__}; expected rows (a list of dicts)")
     return TaskOutput(tables, figures)
+
+
+def _validation_figures(study: Study, model: str, lam: float, series: list) -> dict:
+    """The full motions projected on (W, Theta) over the phase portrait, and Theta, c, E, L against time."""
+    from tippe_bif import plots
+
+    def overlay():
+        fig = plots.phase_portrait(None, model, lam=lam, **_top(study), window=study.window.as_tuple(),
+                                   equilibria=equilibria_of(study, model, lam),
+                                   boundaries=boundaries_of(study, model, lam),
+                                   curves=organising_of(study, model, lam), amplitude=study.numerics.amplitude)
+        ax = fig.axes[0]
+        for k, s in enumerate(series):
+            ok = np.isfinite(s["W_full"]) & np.isfinite(s["theta_full"])
+            ax.plot(np.asarray(s["W_full"])[ok], np.asarray(s["theta_full"])[ok], color="#D55E00", lw=1.2,
+                    label="full equations (ε = %g)" % study.top.eps if k == 0 else None)
+            ok = np.isfinite(s["W_avg"]) & np.isfinite(s["theta_avg"])
+            ax.plot(np.asarray(s["W_avg"])[ok], np.asarray(s["theta_avg"])[ok], color="black", lw=1.5,
+                    ls=(0, (4, 2)), label="averaged equations" if k == 0 else None)
+            ax.plot([s["W_full"][0]], [s["theta_full"][0]], "o", color="#D55E00", ms=4)
+        ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
+        return fig
+
+    figures = {f"validation_{model}_lam{lam:g}": overlay}
+    for k, s in enumerate(series):
+        def ts(s=s, k=k):
+            # theta itself (the nutation seen in full), against the slow quantities sampled once per period
+            t_raw = np.asarray(s["t_raw"])
+            slow_t = np.asarray(s["t_full"])
+
+            def on_raw(name):
+                y = np.asarray(s[name], dtype=float)
+                ok = np.isfinite(y)
+                if ok.sum() < 2:
+                    return np.full(len(t_raw), np.nan)
+                inside = (t_raw >= slow_t[ok][0]) & (t_raw <= slow_t[ok][-1])
+                return np.where(inside, np.interp(t_raw, slow_t[ok], y[ok]), np.nan)
+
+            L0 = float(np.asarray(s["L_avg"])[0])
+            full = {"theta": np.asarray(s["theta_raw"]), "c": on_raw("c_full"), "E": on_raw("E_full"),
+                    "L": on_raw("L_full") - L0}
+            avg = {"theta": np.asarray(s["theta_avg"]), "c": np.asarray(s["c_avg"]), "E": np.asarray(s["E_avg"]),
+                   "L": np.asarray(s["L_avg"]) - L0}
+            return plots.time_series(t_raw, full, averaged=avg, t_averaged=s["t_avg"],
+                                     labels={"theta": "ϑ, Θ (rad)", "L": "L − L(0)"},
+                                     title=f"{_title(model)}, λ = {lam:g}, start {k + 1}")
+        figures[f"validation_{model}_lam{lam:g}_start{k + 1}"] = ts
+    return figures
 
 
 TASKS: dict[str, TaskSpec] = {
