@@ -262,3 +262,15 @@ def test_time_series(tmp_path):
     assert len(s0) == 2                       # full and averaged drawn in two styles
     assert [t.get_text() for t in fig.legends[0].get_texts()] == ["full equations", "averaged"]
     assert_png(fig, tmp_path / "ts.png")
+
+
+def test_boundary_family(tmp_path):
+    family = [(lam, fake_boundary()) for lam in (0.6, 1.0, 1.5)]
+    fig = plots.boundary_family(family, model="viscous", window=WINDOW, alpha=0.2, mu=2.25, rho=0.07)
+    ax = fig.axes[0]
+    assert ax.get_xlabel() and ax.get_ylabel()
+    lines = ax.get_lines()
+    assert len(lines) == 3 and len({tuple(line.get_color()) for line in lines}) == 3  # one colour per lam
+    for line in lines:
+        assert np.all(np.isfinite(line.get_xydata()))
+    assert_png(fig, tmp_path / "family.png")

@@ -643,3 +643,33 @@ def time_series(t, series: Mapping[str, np.ndarray], *, averaged: Mapping[str, n
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
+
+
+def boundary_family(family, *, model, window=DEFAULT_WINDOW, alpha=None, mu=None, rho=None,
+                    figsize=(6.4, 4.6)) -> Figure:
+    """How the nutation boundaries move with λ: family = [(λ, branches)], one colour per λ (viridis)."""
+    import matplotlib
+    from matplotlib import cm, colors
+
+    from tippe_bif.model.friction import get_friction_law
+
+    fig = Figure(figsize=figsize, layout="constrained")
+    ax = fig.subplots()
+    lams = [lam for lam, _ in family]
+    norm = colors.Normalize(vmin=min(lams), vmax=max(lams)) if lams else colors.Normalize(0, 1)
+    cmap = matplotlib.colormaps["viridis"]
+    for lam, branches in family:
+        for br in branches:
+            W, th = np.asarray(br.W, float), np.asarray(br.theta, float)
+            ok = np.isfinite(W) & np.isfinite(th)
+            ax.plot(W[ok], th[ok], color=cmap(norm(lam)), lw=1.0)
+    ax.set_xlim(window[0], window[1])
+    ax.set_ylim(window[2], window[3])
+    ax.set_xlabel(W_LABEL)
+    ax.set_ylabel(THETA_LABEL)
+    sm = cm.ScalarMappable(norm=norm, cmap=cmap)
+    fig.colorbar(sm, ax=ax, label=LAMBDA_LABEL)
+    par = ", ".join(f"{k} = {v:g}" for k, v in (("α", alpha), ("μ", mu), ("ρ", rho)) if v is not None)
+    ax.set_title(f"nutation boundaries dc/dτ = 0 as λ varies, {get_friction_law(model).title} friction\n({par})",
+                 fontsize=10)
+    return fig

@@ -436,10 +436,28 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
                                 + f"(α = {t.alpha:g}, μ = {t.mu:g}, ρ = {t.rho:g})",
                           thresholds=markers)
 
-    tables = {"vertical_thresholds": thr_rows}
+    # how the nutation boundaries move with lam: the curves at a few lam across the range
+    family_lams = [float(v) for v in np.linspace(lr.min, lr.max, 7)]
+    family = [(lm, boundaries_of(study, model, lm)) for lm in family_lams]
+    family_rows = []
+    for lm, branches in family:
+        for b_id, br in enumerate(branches):
+            for k, (W, th) in enumerate(zip(br.W, br.theta)):
+                if _finite(W) and _finite(th):
+                    family_rows.append({"model": model, "lam": lm, **_top(study),
+                                        "amplitude": study.numerics.amplitude, "branch": b_id, "point": k,
+                                        "W": float(W), "theta": float(th)})
+
+    def make_family():
+        from tippe_bif.plots import boundary_family
+
+        return boundary_family(family, model=model, window=study.window.as_tuple(), **_top(study))
+
+    tables = {"vertical_thresholds": thr_rows, "nutation_family": family_rows}
     if not _has_pivot_torque(model):
         tables.update({"stability_chart": chart_rows, "stability_chart_points": point_rows})
-    return TaskOutput(tables, {f"stability_chart_{model}": make}, notes)
+    return TaskOutput(tables, {f"stability_chart_{model}": make, f"nutation_boundaries_vs_lam_{model}": make_family},
+                      notes)
 
 
 REGION_TEXT = {(False, False): "upright stable", (True, False): "neither vertical\nstate stable",
