@@ -5,9 +5,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tippe_bif.model.averaged import averaged_expressions, averaged_rates, evaluate_field
+from tippe_bif.model.averaged import averaged_rates, evaluate_field
 from tippe_bif.model.evolutionary import precession_from_momenta, precession_quantities, top_symbols
-from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.seed_formulas import seed_closed_forms
 
 from conftest import MODELS, SEED_LAMBDAS

@@ -18,8 +18,8 @@ import numpy as np
 
 from tippe_bif.analysis.vertical import vertical_thresholds
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, get_friction_law
-from tippe_bif.analysis.simulation import simulate_newton_euler
-from tippe_bif.model.newton_euler import NewtonEulerTrajectory, quaternion_from_euler, rotation_matrices
+from tippe_bif.analysis.simulation import NewtonEulerTrajectory, simulate_newton_euler
+from tippe_bif.model.newton_euler import quaternion_from_euler, rotation_matrices
 from tippe_bif.model.parameters import TopParameters
 
 INVERTED_THETA = 2.8

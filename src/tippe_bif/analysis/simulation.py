@@ -28,8 +28,35 @@ class Trajectory:
     stop_reason: str = "reached end"
     params: dict = field(default_factory=dict)
 
+    state_names = STATE_NAMES
+
     def column(self, name: str) -> np.ndarray:
-        return self.x[:, STATE_NAMES.index(name)]
+        return self.x[:, self.state_names.index(name)]
+
+
+class NewtonEulerTrajectory(Trajectory):
+    """A Trajectory of the Newton-Euler (quaternion) formulation: x has the 11 columns of its STATE_NAMES."""
+
+    from tippe_bif.model.newton_euler import STATE_NAMES as state_names
+
+    @property
+    def e_zeta(self) -> np.ndarray:
+        """(len(t), 3) symmetry axis in space."""
+        from tippe_bif.model.newton_euler import QUATERNION, rotation_matrices
+
+        return rotation_matrices(self.x[:, QUATERNION])[:, :, 2]
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Nutation angle, well defined everywhere (including through the upright and inverted states)."""
+        ez = self.e_zeta
+        return np.arctan2(np.hypot(ez[:, 0], ez[:, 1]), ez[:, 2])
+
+    def euler(self) -> np.ndarray:
+        """The trajectory as Euler-angle states (see to_euler_angles; singular where sin(theta) = 0)."""
+        from tippe_bif.model.newton_euler import to_euler_angles
+
+        return to_euler_angles(self.x)
 
 
 _INTEGRATORS: dict = {}
@@ -46,6 +73,18 @@ def _integrator(model: str, rtol: float, atol: float, max_steps: int):
         step = ca.integrator("step", "cvodes", dae, 0.0, 1.0, opts)  # rescaled per call by the grid below
         _INTEGRATORS[key] = (step, dae, opts)
     return _INTEGRATORS[key]
+
+
+def contact_check(normal_fn, pvec, delta, other_ok, other_reason):
+    """A domain check for integrate_in_chunks: contact kept (N > 0), finite, and `other_ok(out)` row-wise."""
+    def check(out):
+        normal = np.array(normal_fn.map(len(out))(out.T, pvec, delta)).ravel()
+        ok = np.all(np.isfinite(out), axis=1) & other_ok(out) & (normal > 0)
+        if ok.all():
+            return None, ""
+        bad = int(np.argmin(ok))
+        return bad, "left the domain: contact lost (N <= 0)" if normal[bad] <= 0 else other_reason
+    return check
 
 
 def integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check, renormalise=None):
@@ -103,14 +142,8 @@ def simulate(
     _, dae, opts = _integrator(model, rtol, atol, max_steps)
     pvec = np.array(params.vector() + [delta])
 
-    def check(out):
-        normal = np.array(fm.normal.map(len(out))(out.T, params.vector(), delta)).ravel()
-        ok = np.all(np.isfinite(out), axis=1) & (np.abs(np.sin(out[:, 5])) > 1e-6) & (normal > 0)
-        if ok.all():
-            return None, ""
-        bad = int(np.argmin(ok))
-        why = "left the domain: contact lost (N <= 0)" if normal[bad] <= 0 else "left the domain: sin(theta) = 0"
-        return bad, why
+    check = contact_check(fm.normal, params.vector(), delta, lambda out: np.abs(np.sin(out[:, 5])) > 1e-6,
+                          "left the domain: sin(theta) = 0")
 
     xs, reason = integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check)
     x = xs
@@ -154,18 +187,12 @@ def simulate_newton_euler(
         state[ne.QUATERNION] /= np.linalg.norm(state[ne.QUATERNION])
         return state
 
-    def check(out):
-        normal = np.array(nem.normal.map(len(out))(out.T, pvec, delta)).ravel()
-        ok = np.all(np.isfinite(out), axis=1) & (normal > 0)
-        if ok.all():
-            return None, ""
-        bad = int(np.argmin(ok))
-        return bad, "left the domain: contact lost (N <= 0)" if normal[bad] <= 0 else "state not finite"
+    check = contact_check(nem.normal, pvec, delta, lambda out: np.all(np.isfinite(out), axis=1), "state not finite")
 
     x0 = np.asarray(x0_ne, dtype=float).reshape(ne.N_STATE)
     xarr, reason = integrate_in_chunks(dae, opts, x0, np.array(pvec + [delta]), t_grid, chunk, check, normalised)
     t = t_grid[: len(xarr)]
     energy, u, upsilon, jel = (np.array(v).ravel() for v in nem.invariants.map(len(xarr))(xarr.T, pvec))
     normal = np.array(nem.normal.map(len(xarr))(xarr.T, pvec, delta)).ravel()
-    return ne.NewtonEulerTrajectory(t, xarr, energy, u, upsilon, jel, normal, reason,
+    return NewtonEulerTrajectory(t, xarr, energy, u, upsilon, jel, normal, reason,
                                     pdict | {"model": nem.law.name})

@@ -49,6 +49,7 @@ def bordered_newton(problem, u0, c, c_value, *, ftol, xtol, max_iter, max_distan
     c = np.asarray(c, dtype=float)
     last_step = np.inf
     small_fails = 0
+    good_at = 0  # iteration at which |F| first met ftol (set together with `good`)
     good: NewtonResult | None = None
     for k in range(max_iter + polish + 1):
         ev = problem.eval_FJ(u)

@@ -50,12 +50,12 @@ Invariants (the same quantities as `equations.invariant_expressions`, so they ar
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, FrictionLaw, get_friction_law
+from tippe_bif.model.friction import FrictionLaw, get_friction_law
 
 STATE_NAMES = ("X_G", "Y_G", "V_GX", "V_GY", "q_w", "q_x", "q_y", "q_z", "omega_X", "omega_Y", "omega_Z")
 PARAM_NAMES = ("lam", "alpha", "mu", "rho", "eps")
@@ -287,40 +287,6 @@ def to_euler_angles(x_ne, unwrap=True):
     return out[0] if np.ndim(x_ne) == 1 else out
 
 
-# ----------------------------------------------------------------------------------------------------------
-# Simulation
-# ----------------------------------------------------------------------------------------------------------
-@dataclass
-class NewtonEulerTrajectory:
-    t: np.ndarray
-    x: np.ndarray                 # (len(t), 11) states, columns STATE_NAMES
-    energy: np.ndarray
-    u: np.ndarray
-    upsilon: np.ndarray
-    jellett: np.ndarray
-    normal: np.ndarray
-    stop_reason: str = "reached end"
-    params: dict = field(default_factory=dict)
-
-    def column(self, name: str) -> np.ndarray:
-        return self.x[:, STATE_NAMES.index(name)]
-
-    @property
-    def e_zeta(self) -> np.ndarray:
-        """(len(t), 3) symmetry axis in space."""
-        return rotation_matrices(self.x[:, QUATERNION])[:, :, 2]
-
-    @property
-    def theta(self) -> np.ndarray:
-        """Nutation angle, well defined everywhere (including through the upright and inverted states)."""
-        ez = self.e_zeta
-        return np.arctan2(np.hypot(ez[:, 0], ez[:, 1]), ez[:, 2])
-
-    def euler(self) -> np.ndarray:
-        """The trajectory as Euler-angle states (see to_euler_angles; singular where sin(theta) = 0)."""
-        return to_euler_angles(self.x)
-
-
 def param_vector(params):
     if hasattr(params, "vector"):
         return list(params.vector()), params.as_dict()
@@ -331,8 +297,8 @@ def param_vector(params):
 
 
 __all__ = [
-    "STATE_NAMES", "PARAM_NAMES", "N_STATE", "QUATERNION_STABILISATION", "NewtonEulerModel", "NewtonEulerTrajectory",
+    "STATE_NAMES", "PARAM_NAMES", "N_STATE", "QUATERNION_STABILISATION", "NewtonEulerModel",
     "newton_euler_model", "rhs_expressions", "invariant_expressions", "attitude_matrix", "symmetry_axis",
-    "rotation_matrices", "quaternion_from_euler", "from_euler_state", "to_euler_angles", "NewtonEulerTrajectory",
+    "rotation_matrices", "quaternion_from_euler", "from_euler_state", "to_euler_angles",
     "param_vector",
 ]
