@@ -212,6 +212,7 @@ def test_lp_on_the_equilibrium_curve_is_located_to_1e9():
     lps = [sp for br in tb.equilibrium_branches("viscous", lam=lam) for sp in br.special_points if sp.label == "LP"]
     assert len(lps) == 2
     for sp in lps:
+        assert sp.stability_change in ("stable -> unstable", "unstable -> stable")  # sigma changes sign there
         exact = fsolve(lambda z: [sf.value("rolling", z), sf.value("fold", z)], [sp.W, sp.theta], xtol=1e-14)
         assert np.hypot(exact[0] - sp.W, exact[1] - sp.theta) < 1e-9
 

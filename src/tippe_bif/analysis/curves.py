@@ -49,6 +49,8 @@ class CurvePoint:
     note: str = ""
     lam: float | None = None
     L: float | None = None
+    index: int = -1               # position on its branch's arrays
+    stability_change: str = ""    # "stable -> unstable", "unstable -> stable" or "" (along increasing index)
 
 
 @dataclass
@@ -91,12 +93,25 @@ def _evaluate(sf, name, X):
         return np.array(fn(X.T)).ravel()
 
 
-def _relabel(core_branch, rename, lam_index=None):
+def _stability_change(stable, index) -> str:
+    """How the branch's stable flag changes across a special point (it sits at `index` of the arrays)."""
+    if stable is None or index <= 0 or index >= len(stable) - 1:
+        return ""
+    before, after = bool(stable[index - 1]), bool(stable[index + 1])
+    if before == after:
+        return ""
+    return "stable -> unstable" if before else "unstable -> stable"
+
+
+def _relabel(core_branch, rename, lam_index=None, stable=None):
     pts = []
     for sp in core_branch.special_points:
         label = rename.get(sp.label, sp.label)
-        pts.append(CurvePoint(label, float(sp.x[0]), float(sp.x[1]), float(sp.test_value), sp.note,
-                              lam=float(sp.x[lam_index]) if lam_index is not None else None))
+        change = _stability_change(stable, sp.index)
+        note = "; ".join(v for v in (sp.note, change) if v)
+        pts.append(CurvePoint(label, float(sp.x[0]), float(sp.x[1]), float(sp.test_value), note,
+                              lam=float(sp.x[lam_index]) if lam_index is not None else None, index=int(sp.index),
+                              stability_change=change))
     return pts
 
 
@@ -127,7 +142,8 @@ def equilibrium_branches(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=Non
         growth = _evaluate(sf, "growth", X) if nutation_known else np.full(len(X), -np.inf)
         stable = (sigma < 0) & (growth < 0)
         out.append(CurveBranch("equilibria", law.name, X[:, 0].copy(), X[:, 1].copy(), stable,
-                               _relabel(br, {"FOLD_L": "LP"}), list(br.stop_reasons), br.closed, None, params,
+                               _relabel(br, {"FOLD_L": "LP"}, stable=stable), list(br.stop_reasons), br.closed, None,
+                               params,
                                {"sigma": sigma, "growth": growth}))
     return out
 
@@ -217,6 +233,7 @@ def lambda_continuation(model, *, L, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, r
         X = np.column_stack([Y[:, 0], np.arccos(np.clip(Y[:, 1], -1, 1)), Y[:, 2]])
         sigma = _evaluate(sf, "sigma", X)
         growth_vals = _evaluate(sf, "growth", X) if nutation_known else np.full(len(X), -np.inf)
+        stable = (sigma < 0) & (growth_vals < 0)
         pts = []
         for sp in br.special_points:
             label, x_cos = sp.label, float(sp.x[1])
@@ -228,10 +245,12 @@ def lambda_continuation(model, *, L, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, r
                 note = "meets the upright vertical state" if x_cos > 0 else "meets the inverted vertical state"
             else:
                 note = sp.note
+            change = _stability_change(stable, sp.index)
             pts.append(CurvePoint(label, float(sp.x[0]), float(np.arccos(np.clip(x_cos, -1, 1))),
-                                  float(sp.test_value), note, lam=float(sp.x[2]), L=float(L)))
+                                  float(sp.test_value), "; ".join(v for v in (note, change) if v), lam=float(sp.x[2]),
+                                  L=float(L), index=int(sp.index), stability_change=change))
         branches.append(CurveBranch("rolling family", law.name, X[:, 0].copy(), X[:, 1].copy(),
-                                    (sigma < 0) & (growth_vals < 0), pts, list(br.stop_reasons), br.closed,
+                                    stable, pts, list(br.stop_reasons), br.closed,
                                     X[:, 2].copy(), params, {"sigma": sigma, "growth": growth_vals}))
     return branches
 
