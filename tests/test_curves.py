@@ -243,3 +243,36 @@ def test_contensou_has_no_equilibria_but_organising_curves():
     assert {"no-slip curve", "nullcline dW=0", "nullcline dTheta=0"} <= kinds
     with pytest.raises(ValueError, match="no rolling equilibria"):
         tb.lambda_continuation("contensou", L=1.0)
+
+
+def test_rates_next_to_the_vertical_are_undefined_not_rounding_noise():
+    """At Theta = pi - 1e-8 the formulas' rounding error (~1e-16/sin^2) would flip the sign of the growth rate."""
+    r = tb.averaged_rates("viscous", 2.0, np.pi - 1e-8, lam=1.041667)
+    assert np.isnan(r["c"]) and np.isnan(r["W"])
+    r_ok = tb.averaged_rates("viscous", 2.0, np.pi - 1e-4, lam=1.041667)
+    assert np.isfinite(r_ok["c"]) and float(r_ok["c"]) < 0
+
+
+def test_stable_flag_at_the_bp_is_the_limit_along_the_family():
+    for br in tb.lambda_continuation("viscous", L=3.0):
+        for sp in br.special_points:
+            if sp.label == "BP":
+                k = sp.index
+                neighbour = k - 1 if k > 0 else k + 1
+                assert br.stable[k] == br.stable[neighbour]
+
+
+@pytest.mark.parametrize("lam", [0.6, 1.1, 1.5])
+def test_contensou_no_slip_flag_is_the_crossing_direction(lam):
+    """`stable` on the Contensou no-slip curve: the slow flow crosses it towards decreasing U (checked by a step)."""
+    sf = slow_functions("contensou", lam=lam, alpha=ALPHA, mu=MU, rho=RHO)
+    for br in tb.organising_curves("contensou", lam=lam):
+        if br.kind != "no-slip curve":
+            continue
+        for k in range(0, len(br.W), max(1, len(br.W) // 20)):
+            z = np.array([br.W[k], br.theta[k]])
+            v = np.array([sf.value("dW", z), sf.value("dtheta", z)])
+            step = 1e-6 * v / np.linalg.norm(v)
+            dU = sf.value("U", z + step) - sf.value("U", z - step)
+            if abs(dU) > 1e-12:
+                assert bool(br.stable[k]) == (dU < 0)

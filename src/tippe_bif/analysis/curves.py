@@ -7,9 +7,10 @@ Built on the generic continuation core (tippe_bif.continuation) with the slow fu
   index sigma (eigenvalue of the (W, Theta) flow across the curve; for dry friction, Filippov attractivity
   of the sliding set) and, for viscous friction, the sign of the nutation growth rate.  Special points:
   LP where sigma changes sign (fold of the rolling family at fixed Jellett constant L), HB where the
-  nutation growth rate changes sign, EP at branch ends.  For dry friction the nutation rate diverges to
-  -infinity as U -> 0 (the seed's Xi1/|U| with Xi1 < 0), so near the sliding set the nutation is damped
-  and the stability of the set is its attractivity alone.
+  nutation growth rate changes sign, EP at branch ends.  For dry friction the first-order nutation rate
+  diverges to -infinity as U -> 0 (the seed's Xi1/|U| with Xi1 < 0); that expansion needs c omega0 << |U|
+  and is not uniform as U -> 0, so `stable` on the dry sliding set is its attractivity in the averaged
+  (W, Theta) flow alone (the full model sticks instead: see docs/theory.md).
 * Contensou: the slow flow has no equilibria in the plane (docs/theory.md), so `equilibrium_branches`
   returns no branch; `organising_curves` traces what organises that flow instead: the no-slip curve U = 0
   and the nullclines dW/dtau = 0 and dTheta/dtau = 0.
@@ -31,6 +32,7 @@ import numpy as np
 
 from tippe_bif.analysis.slow_functions import slow_functions, vertical_chart_functions
 from tippe_bif.continuation import ContinuationProblem, ContinuationSettings, continue_branch, find_curve_components
+from tippe_bif.model.averaged import VERTICAL_GUARD  # |sin Theta| below which rates are rounding noise
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import TopParameters
 
@@ -88,9 +90,27 @@ def _top(lam, alpha, mu, rho):
 
 
 def _evaluate(sf, name, X):
+    """A slow function along a curve (rows of X = (W, Theta[, lam])); NaN within VERTICAL_GUARD of the vertical."""
     fn = sf[name].map(len(X))
     with np.errstate(all="ignore"):
-        return np.array(fn(X.T)).ravel()
+        vals = np.array(fn(X.T)).ravel()
+    if name in ("sigma", "growth"):
+        vals = np.where(np.abs(np.sin(X[:, 1])) < VERTICAL_GUARD, np.nan, vals)
+    return vals
+
+
+def _stable_flags(sigma, growth):
+    """sigma < 0 and growth < 0 per point; where either is undefined (NaN: at the vertical states) the flag is
+    the limit along the branch, i.e. that of the nearest point where both are defined."""
+    defined = ~np.isnan(sigma) & ~np.isnan(growth)
+    flags = (sigma < 0) & (growth < 0)
+    if defined.all() or not defined.any():
+        return flags
+    idx = np.flatnonzero(defined)
+    nearest = idx[np.clip(np.searchsorted(idx, np.arange(len(flags))), 0, len(idx) - 1)]
+    left = idx[np.clip(np.searchsorted(idx, np.arange(len(flags))) - 1, 0, len(idx) - 1)]
+    pick = np.where(np.abs(left - np.arange(len(flags))) < np.abs(nearest - np.arange(len(flags))), left, nearest)
+    return np.where(defined, flags, flags[pick])
 
 
 def _stability_change(stable, index) -> str:
@@ -140,7 +160,7 @@ def equilibrium_branches(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=Non
         X = br.x
         sigma = _evaluate(sf, "sigma", X)
         growth = _evaluate(sf, "growth", X) if nutation_known else np.full(len(X), -np.inf)
-        stable = (sigma < 0) & (growth < 0)
+        stable = _stable_flags(sigma, growth)
         out.append(CurveBranch("equilibria", law.name, X[:, 0].copy(), X[:, 1].copy(), stable,
                                _relabel(br, {"FOLD_L": "LP"}, stable=stable), list(br.stop_reasons), br.closed, None,
                                params,
@@ -175,6 +195,13 @@ def nutation_boundaries(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None
     return out
 
 
+def _crossing_towards_smaller_slip(sf, X):
+    """grad(U) . (dW, dTheta) < 0 along the curve: the slow flow crosses it towards decreasing U."""
+    z = ca.SX.sym("z", 2)
+    flux = ca.Function("flux", [z], [ca.dot(ca.gradient(sf["U"](z), z), ca.vertcat(sf["dW"](z), sf["dtheta"](z)))])
+    return np.array(flux.map(len(X))(X.T)).ravel() < 0
+
+
 def organising_curves(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID):
     """The no-slip curve U = 0 and the nullclines dW/dtau = 0, dTheta/dtau = 0 of the slow flow.
 
@@ -189,7 +216,7 @@ def organising_curves(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, 
     for kind, name in (("no-slip curve", "rolling"), ("nullcline dW=0", "dW"), ("nullcline dTheta=0", "dtheta")):
         for br in find_curve_components(sf[name], w, grid, detect_bp=False):
             X = br.x
-            flags = _evaluate(sf, "sigma", X) < 0 if name == "rolling" else np.zeros(len(X), bool)
+            flags = _crossing_towards_smaller_slip(sf, X) if name == "rolling" else np.zeros(len(X), bool)
             out.append(CurveBranch(kind, law.name, X[:, 0].copy(), X[:, 1].copy(), flags, _relabel(br, {}),
                                    list(br.stop_reasons), br.closed, None, params))
     return out
@@ -233,7 +260,7 @@ def lambda_continuation(model, *, L, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, r
         X = np.column_stack([Y[:, 0], np.arccos(np.clip(Y[:, 1], -1, 1)), Y[:, 2]])
         sigma = _evaluate(sf, "sigma", X)
         growth_vals = _evaluate(sf, "growth", X) if nutation_known else np.full(len(X), -np.inf)
-        stable = (sigma < 0) & (growth_vals < 0)
+        stable = _stable_flags(sigma, growth_vals)
         pts = []
         for sp in br.special_points:
             label, x_cos = sp.label, float(sp.x[1])

@@ -230,7 +230,7 @@ def _threshold(model, state, kw, n_min=N_MIN, n_max=N_MAX, n_scan=N_SCAN, xtol=1
     # threshold, where the growth rate is zero to rounding and has no usable sign
     below = np.nonzero(sign[:k] == -want_above)[0]
     if len(below) == 0:
-        return float(grid[k - 1])
+        return float("nan")  # only neutral scan points below: no bracketed change of stability
     a, b = grid[below[-1]], grid[k]
     return float(brentq(lambda n: growth_rate(model, n, state=state, **kw), a, b, xtol=xtol, rtol=4 * np.finfo(float).eps,
                         maxiter=500))

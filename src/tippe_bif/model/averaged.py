@@ -39,6 +39,7 @@ from tippe_bif.model.evolutionary import precession_quantities, top_symbols
 from tippe_bif.model.friction import FrictionLaw, get_friction_law
 
 AMPLITUDE_MEASURES = ("paper", "theta", "energy", "action")
+VERTICAL_GUARD = 1e-6  # |sin Theta| below which the first-order rates are returned as NaN
 OUTPUT_NAMES = ("W", "theta", "c_paper", "c_theta", "c_energy", "c_action", "U", "spin_r", "L", "L_rate", "u_rate",
                 "ups_rate", "omega0", "D")
 
@@ -180,7 +181,8 @@ def evaluate_field(model: str, W, theta, params) -> dict:
     result = {name: np.array(v).reshape(shape) for name, v in zip(OUTPUT_NAMES, outs)}
     # Where first-order averaging does not apply, say so with NaN rather than a finite wrong number.
     with np.errstate(all="ignore"):
-        singular = (np.abs(np.sin(Tb)) < 1e-12) | (Wb == 0) | ~np.isfinite(Wb) | ~np.isfinite(Tb)
+        # within 1e-6 of the vertical the formulas lose their accuracy to rounding (error ~ 1e-16 / sin^2 Theta)
+        singular = (np.abs(np.sin(Tb)) < VERTICAL_GUARD) | (Wb == 0) | ~np.isfinite(Wb) | ~np.isfinite(Tb)
         # a kink of the law (zero slip, zero vertical spin): |value| below round-off of its closed form is zero
         roundoff = 1e-12 * (1 + np.abs(Wb) + 1 / np.abs(Wb))
         at = {"slip": np.abs(result["U"]) <= roundoff, "spin": np.abs(result["spin_r"]) <= roundoff}
@@ -215,7 +217,7 @@ def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplit
     "L", its rate "L_rate" and "omega0" are included too).
 
     Points where the first-order theory does not hold are NaN, never a wrong finite number: everything at
-    sin(Theta) = 0 or W = 0 (the variables are singular); for dry friction everything at U = 0 (the force
+    |sin(Theta)| < 1e-6 (the vertical states, where rounding would dominate) or W = 0 (the variables are singular); for dry friction everything at U = 0 (the force
     jumps there: the curve is a sliding set of the slow flow, see docs/theory.md); for Contensou friction the
     nutation rate "c" at U = 0 and at zero vertical spin, where the law has a kink (its drift of W, Theta and L
     is continuous there and is returned).
