@@ -117,23 +117,28 @@ class FullModel:
     jacobian: ca.Function
 
 
-def full_model(model: str | FrictionLaw) -> FullModel:
-    law = get_friction_law(model)
-    if law.name in _CACHE and _CACHE[law.name].law is law:
-        return _CACHE[law.name]
-    x, p, delta = symbols()
-    rhs, normal, power = rhs_expressions(law, x, p, delta)
-    energy, u, upsilon, jellett = invariant_expressions(x, p)
-    fm = FullModel(
+def build_model(law: FrictionLaw, x, p, delta, rhs_fn, invariants_fn, prefix: str = "") -> FullModel:
+    """The CasADi Functions of one formulation (rhs_fn, invariants_fn: its expression builders) for one law."""
+    rhs, normal, power = rhs_fn(law, x, p, delta)
+    energy, u, upsilon, jellett = invariants_fn(x, p)
+    xpd, names = [x, p, delta], ["x", "p", "delta"]
+    return FullModel(
         law=law,
-        rhs=ca.Function("rhs", [x, p, delta], [rhs], ["x", "p", "delta"], ["xdot"]),
-        normal=ca.Function("normal", [x, p, delta], [normal], ["x", "p", "delta"], ["N"]),
-        power=ca.Function("power", [x, p, delta], [power], ["x", "p", "delta"], ["power"]),
-        invariants=ca.Function("invariants", [x, p], [energy, u, upsilon, jellett], ["x", "p"], ["E", "u", "upsilon", "L"]),
-        jacobian=ca.Function("rhs_jacobian", [x, p, delta], [ca.jacobian(rhs, x)], ["x", "p", "delta"], ["J"]),
+        rhs=ca.Function(prefix + "rhs", xpd, [rhs], names, ["xdot"]),
+        normal=ca.Function(prefix + "normal", xpd, [normal], names, ["N"]),
+        power=ca.Function(prefix + "power", xpd, [power], names, ["power"]),
+        invariants=ca.Function(prefix + "invariants", [x, p], [energy, u, upsilon, jellett], ["x", "p"],
+                               ["E", "u", "upsilon", "L"]),
+        jacobian=ca.Function(prefix + "rhs_jacobian", xpd, [ca.jacobian(rhs, x)], names, ["J"]),
     )
-    _CACHE[law.name] = fm
-    return fm
+
+
+def full_model(model: str | FrictionLaw) -> FullModel:
+    """The Euler-angle Functions for a friction law (by name or FrictionLaw); cached per law."""
+    law = get_friction_law(model)
+    if law.name not in _CACHE or _CACHE[law.name].law is not law:
+        _CACHE[law.name] = build_model(law, *symbols(), rhs_expressions, invariant_expressions)
+    return _CACHE[law.name]
 
 
 def regular_precession_state(W, theta, lam, omega_x=0.0, v_g=(0.0, 0.0), psi=0.0, phi=0.0):

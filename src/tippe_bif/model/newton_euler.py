@@ -55,6 +55,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from tippe_bif.model.equations import FullModel, build_model
 from tippe_bif.model.friction import FrictionLaw, get_friction_law
 
 STATE_NAMES = ("X_G", "Y_G", "V_GX", "V_GY", "q_w", "q_x", "q_y", "q_z", "omega_X", "omega_Y", "omega_Z")
@@ -166,21 +167,8 @@ def invariant_expressions(x, p):
 # ----------------------------------------------------------------------------------------------------------
 # Functions
 # ----------------------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class NewtonEulerModel:
-    """CasADi Functions of the space-frame Newton-Euler equations for one friction law.
-
-    rhs(x, p, delta) -> dx/dtau;  normal(x, p, delta) -> N (units of mg);  power(x, p, delta) -> dE/dtau
-    (friction power);  invariants(x, p) -> (E, u, upsilon, L);  jacobian(x, p, delta) -> d rhs / dx.
-    x as in STATE_NAMES, p = (lam, alpha, mu, rho, eps), delta the slip regularisation of the friction law.
-    """
-
-    law: FrictionLaw
-    rhs: ca.Function
-    normal: ca.Function
-    power: ca.Function
-    invariants: ca.Function
-    jacobian: ca.Function
+# Same Functions as the Euler-angle model (rhs, normal, power, invariants, jacobian), x as in STATE_NAMES.
+NewtonEulerModel = FullModel
 
 
 _CACHE: dict[str, NewtonEulerModel] = {}
@@ -189,23 +177,9 @@ _CACHE: dict[str, NewtonEulerModel] = {}
 def newton_euler_model(model: str | FrictionLaw) -> NewtonEulerModel:
     """The Newton-Euler Functions for a friction law (by name or FrictionLaw); cached per law."""
     law = get_friction_law(model)
-    if law.name in _CACHE and _CACHE[law.name].law is law:
-        return _CACHE[law.name]
-    x, p, delta = symbols()
-    rhs, normal, power = rhs_expressions(law, x, p, delta)
-    energy, u, upsilon, jellett = invariant_expressions(x, p)
-    nem = NewtonEulerModel(
-        law=law,
-        rhs=ca.Function("ne_rhs", [x, p, delta], [rhs], ["x", "p", "delta"], ["xdot"]),
-        normal=ca.Function("ne_normal", [x, p, delta], [normal], ["x", "p", "delta"], ["N"]),
-        power=ca.Function("ne_power", [x, p, delta], [power], ["x", "p", "delta"], ["power"]),
-        invariants=ca.Function(
-            "ne_invariants", [x, p], [energy, u, upsilon, jellett], ["x", "p"], ["E", "u", "upsilon", "L"]
-        ),
-        jacobian=ca.Function("ne_rhs_jacobian", [x, p, delta], [ca.jacobian(rhs, x)], ["x", "p", "delta"], ["J"]),
-    )
-    _CACHE[law.name] = nem
-    return nem
+    if law.name not in _CACHE or _CACHE[law.name].law is not law:
+        _CACHE[law.name] = build_model(law, *symbols(), rhs_expressions, invariant_expressions, prefix="ne_")
+    return _CACHE[law.name]
 
 
 # ----------------------------------------------------------------------------------------------------------
