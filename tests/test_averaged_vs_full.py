@@ -31,17 +31,17 @@ CANDIDATES = [(-2.5, 0.3), (-1.5, 1.2), (-1.0, 2.4), (-2.0, 2.8), (0.8, 0.6), (1
               (0.5, 1.9), (-1.2, 0.7), (2.8, 2.5), (-2.8, 2.2)]
 
 
+def theory_applies(model, ev):
+    """The slip oscillates with the nutation; a kinked law needs it small against |U| (and |Omega0r|)."""
+    if model != "viscous" and abs(float(ev["U"])) < 0.2:
+        return False
+    return not (model == "contensou" and abs(float(ev["spin_r"])) < 0.2)
+
+
 def sample_points(model, lam):
     """Eight candidates on which the first-order theory applies (slip and vertical spin not near zero)."""
-    chosen = []
-    for W, th in CANDIDATES:
-        ev = evaluate_field(model, W, th, [lam, 0.2, 2.25, 0.07])
-        # the slip oscillates with the nutation; a kinked law needs it small against |U| (and |Omega0r|)
-        if model != "viscous" and abs(float(ev["U"])) < 0.2:
-            continue
-        if model == "contensou" and abs(float(ev["spin_r"])) < 0.2:
-            continue
-        chosen.append((W, th))
+    chosen = [(W, th) for W, th in CANDIDATES
+              if theory_applies(model, evaluate_field(model, W, th, [lam, 0.2, 2.25, 0.07]))]
     return chosen[:8]
 
 

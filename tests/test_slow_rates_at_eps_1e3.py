@@ -13,6 +13,7 @@ from tippe_bif.model.equations import regular_precession_state
 from tippe_bif.model.parameters import TopParameters
 
 from conftest import MODELS, SEED_LAMBDAS
+from test_averaged_vs_full import theory_applies
 
 CANDIDATES = [(s * W, th) for W in (0.8, 1.5, 2.2, 3.0) for s in (1, -1) for th in (0.3, 0.8, 1.3, 1.8, 2.3, 2.8)]
 
@@ -22,11 +23,7 @@ def sample_points(model, lam):
     out = []
     for W, th in CANDIDATES:
         ev = evaluate_field(model, W, th, [lam, 0.2, 2.25, 0.07])
-        if model != "viscous" and abs(float(ev["U"])) < 0.2:
-            continue
-        if model == "contensou" and abs(float(ev["spin_r"])) < 0.2:
-            continue
-        if slow_enough(ev):
+        if theory_applies(model, ev) and slow_enough(ev):
             out.append((W, th))
     return out
 

@@ -55,6 +55,15 @@ def _get(obj, name, default=None):
     return getattr(obj, name, default)
 
 
+def _finite_point(x, y):
+    """(float(x), float(y)) if both are finite numbers, else None: a point that cannot be drawn is skipped."""
+    try:
+        x, y = float(x), float(y)
+    except (TypeError, ValueError):
+        return None
+    return (x, y) if np.isfinite(x) and np.isfinite(y) else None
+
+
 def _model_title(model: str) -> str:
     try:
         from tippe_bif.model.friction import get_friction_law
@@ -141,13 +150,10 @@ def _draw_special_points(ax, branches, xattr, yattr, *, color, annotate=True, sk
             label = str(_get(sp, "label", ""))
             if label in skip:
                 continue
-            x, y = _get(sp, xattr), _get(sp, yattr)
-            try:
-                x, y = float(x), float(y)
-            except (TypeError, ValueError):
+            xy = _finite_point(_get(sp, xattr), _get(sp, yattr))
+            if xy is None:
                 continue
-            if not (np.isfinite(x) and np.isfinite(y)):
-                continue
+            x, y = xy
             marker, size, labelled = _SPECIAL_STYLE.get(label, ("*", 6.0, True))
             ax.plot([x], [y], marker=marker, ls="none", ms=size, mfc="white" if label != "EP" else color,
                     mec=color, mew=1.2, zorder=6)
@@ -571,13 +577,10 @@ def stability_chart(loci: Sequence, *, points: Sequence = (), regions: Sequence 
             ax.plot(lam_t[ok][::3], L_t[ok][::3], marker=marker, ls="none", ms=3.0, mfc="none", mec="0.2", mew=0.6,
                     zorder=5, label=f"{state} threshold, full equations")
     for pt in points:
-        lab, x, y = str(_get(pt, "label", "")), _get(pt, "lam"), _get(pt, "L")
-        try:
-            x, y = float(x), float(y)
-        except (TypeError, ValueError):
+        lab, xy = str(_get(pt, "label", "")), _finite_point(_get(pt, "lam"), _get(pt, "L"))
+        if xy is None:
             continue
-        if not (np.isfinite(x) and np.isfinite(y)):
-            continue
+        x, y = xy
         ax.plot([x], [y], marker="o", ls="none", ms=6, mfc="black", mec="white", mew=0.8, zorder=6)
         ax.annotate(lab, (x, y), xytext=(5, 5), textcoords="offset points", fontsize=8, zorder=7,
                     bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8))

@@ -75,6 +75,12 @@ def _integrator(model: str, rtol: float, atol: float, max_steps: int):
     return _INTEGRATORS[key]
 
 
+def _along(model_fns, x, pvec, delta):
+    """(E, u, upsilon, L, N) along the states x, by the formulation's mapped Functions."""
+    invariants = (np.array(v).ravel() for v in model_fns.invariants.map(len(x))(x.T, pvec))
+    return (*invariants, np.array(model_fns.normal.map(len(x))(x.T, pvec, delta)).ravel())
+
+
 def contact_check(normal_fn, pvec, delta, other_ok, other_reason):
     """A domain check for integrate_in_chunks: contact kept (N > 0), finite, and `other_ok(out)` row-wise."""
     def check(out):
@@ -145,13 +151,9 @@ def simulate(
     check = contact_check(fm.normal, params.vector(), delta, lambda out: np.abs(np.sin(out[:, 5])) > 1e-6,
                           "left the domain: sin(theta) = 0")
 
-    xs, reason = integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check)
-    x = xs
-    t = t_grid[: len(x)]
-    inv = fm.invariants.map(len(x))(x.T, params.vector())
-    normal = np.array(fm.normal.map(len(x))(x.T, params.vector(), delta)).ravel()
-    energy, u, upsilon, jel = (np.array(v).ravel() for v in inv)
-    return Trajectory(t, x, energy, u, upsilon, jel, normal, reason, params.as_dict() | {"model": model})
+    x, reason = integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check)
+    return Trajectory(t_grid[: len(x)], x, *_along(fm, x, params.vector(), delta), reason,
+                      params.as_dict() | {"model": model})
 
 
 def simulate_newton_euler(
@@ -191,8 +193,5 @@ def simulate_newton_euler(
 
     x0 = np.asarray(x0_ne, dtype=float).reshape(ne.N_STATE)
     xarr, reason = integrate_in_chunks(dae, opts, x0, np.array(pvec + [delta]), t_grid, chunk, check, normalised)
-    t = t_grid[: len(xarr)]
-    energy, u, upsilon, jel = (np.array(v).ravel() for v in nem.invariants.map(len(xarr))(xarr.T, pvec))
-    normal = np.array(nem.normal.map(len(xarr))(xarr.T, pvec, delta)).ravel()
-    return NewtonEulerTrajectory(t, xarr, energy, u, upsilon, jel, normal, reason,
-                                    pdict | {"model": nem.law.name})
+    return NewtonEulerTrajectory(t_grid[: len(xarr)], xarr, *_along(nem, xarr, pvec, delta), reason,
+                                 pdict | {"model": nem.law.name})

@@ -98,16 +98,15 @@ def _cell(value: Any) -> str:
     return str(value)
 
 
+def ordered_columns(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Every key of the rows, in order of first appearance."""
+    return list(dict.fromkeys(key for row in rows for key in row))
+
+
 def csv_text(rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | None = None) -> str:
     """Tidy CSV text: columns in the given order (default: order of first appearance)."""
     if columns is None:
-        columns = []
-        seen = set()
-        for row in rows:
-            for key in row:
-                if key not in seen:
-                    seen.add(key)
-                    columns.append(key)
+        columns = ordered_columns(rows)
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(columns)

@@ -63,6 +63,7 @@ from typing import Any, Callable, Literal, Mapping, Optional, Sequence
 
 from tippe_bif.study.io import (
     _fsync_dir,
+    ordered_columns,
     prepare_output_root,
     save_figure_atomic,
     write_csv_atomic,
@@ -195,14 +196,8 @@ def _finite_cells(table: str, rows: list[dict]) -> Optional[str]:
 
 
 def _union_columns(rows: Sequence[Mapping[str, Any]]) -> list[str]:
-    cols: list[str] = []
-    seen = set()
-    for row in rows:
-        for k in row:
-            if k not in seen:
-                seen.add(k)
-                cols.append(k)
-    front = [c for c in ("model", "lam") if c in seen]
+    cols = ordered_columns(rows)
+    front = [c for c in ("model", "lam") if c in cols]
     return front + [c for c in cols if c not in front]
 
 
