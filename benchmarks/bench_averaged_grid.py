@@ -4,11 +4,12 @@ Baseline: CasADi's virtual machine, one mapped call.  Contender: the same Functi
 mapped over two threads, as `evaluate_field` does.  Both run in this process; the script prints wall
 times, the ratio, and the largest difference between the two results (they must agree exactly).
 """
+
 import time
 
 import numpy as np
 
-from tippe_bif.model.averaged import averaged_field, evaluate_field, OUTPUT_NAMES
+from tippe_bif.model.averaged import OUTPUT_NAMES, averaged_field, evaluate_field
 
 
 def best_of(fn, repeats=3):
@@ -26,13 +27,15 @@ def main(n=1000):
     for model in ("viscous", "dry", "contensou"):
         field = averaged_field(model)
         vm = field.function.map(W.size)
-        t_vm, out_vm = best_of(lambda: vm(W.reshape(1, -1), T.reshape(1, -1), params.reshape(-1, 1)), repeats=1)
+        t_vm, out_vm = best_of(lambda vm=vm: vm(W.reshape(1, -1), T.reshape(1, -1), params.reshape(-1, 1)), repeats=1)
         evaluate_field(model, W, T, params)  # warm-up: builds the mapped compiled Function
-        t_fast, out = best_of(lambda: evaluate_field(model, W, T, params))
+        t_fast, out = best_of(lambda model=model: evaluate_field(model, W, T, params))
         c_vm = np.array(out_vm[OUTPUT_NAMES.index("c_paper")]).reshape(W.shape)
         diff = np.nanmax(np.abs(np.where(np.isfinite(out["c_paper"]), c_vm - out["c_paper"], 0.0)))
-        print(f"{model:10s} grid {n}x{n}: virtual machine {t_vm:6.2f} s | compiled {t_fast:6.2f} s | "
-              f"ratio {t_vm / t_fast:5.1f}x | max |difference| {diff:.1e} | compiled: {field.compiled is not None}")
+        print(
+            f"{model:10s} grid {n}x{n}: virtual machine {t_vm:6.2f} s | compiled {t_fast:6.2f} s | "
+            f"ratio {t_vm / t_fast:5.1f}x | max |difference| {diff:.1e} | compiled: {field.compiled is not None}"
+        )
 
 
 if __name__ == "__main__":

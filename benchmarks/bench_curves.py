@@ -8,6 +8,7 @@ The grid's error falls like h^2, so the script also prints the N a grid would ne
 continuation's accuracy (extrapolated from the two grids), and the time it would take at the measured
 cost per point.  Everything runs in this one process.
 """
+
 import time
 
 import casadi as ca
@@ -73,15 +74,19 @@ def main():
             n_match = 800 * (e800 / max(e_cont, 1e-16)) ** (1 / max(order, 0.5))
             t_match = t800 * (n_match / 800) ** 2
             rows.append((model, lam, t_cont, e_cont, t200, e200, t800, e800, n_match, t_match))
-            print(f"{model:9s} lam={lam:3.1f} | continuation {t_cont:5.2f} s, error {e_cont:8.1e} | "
-                  f"grid 200^2 {t200:5.2f} s, error {e200:8.1e} | grid 800^2 {t800:5.2f} s, error {e800:8.1e} | "
-                  f"grid for matched accuracy: N ~ {n_match:9.3g}, ~{t_match:9.3g} s, "
-                  f"ratio grid/continuation ~ {t_match / t_cont:8.3g}x")
+            print(
+                f"{model:9s} lam={lam:3.1f} | continuation {t_cont:5.2f} s, error {e_cont:8.1e} | "
+                f"grid 200^2 {t200:5.2f} s, error {e200:8.1e} | grid 800^2 {t800:5.2f} s, error {e800:8.1e} | "
+                f"grid for matched accuracy: N ~ {n_match:9.3g}, ~{t_match:9.3g} s, "
+                f"ratio grid/continuation ~ {t_match / t_cont:8.3g}x"
+            )
     t_cont = sum(r[2] for r in rows)
     t800 = sum(r[6] for r in rows)
-    print(f"total: continuation {t_cont:.1f} s (error <= {max(r[3] for r in rows):.1e}); "
-          f"grid 800^2 {t800:.1f} s (error <= {max(r[7] for r in rows):.1e}); "
-          f"time ratio grid 800^2 / continuation = {t800 / t_cont:.2f}")
+    print(
+        f"total: continuation {t_cont:.1f} s (error <= {max(r[3] for r in rows):.1e}); "
+        f"grid 800^2 {t800:.1f} s (error <= {max(r[7] for r in rows):.1e}); "
+        f"time ratio grid 800^2 / continuation = {t800 / t_cont:.2f}"
+    )
 
 
 if __name__ == "__main__":

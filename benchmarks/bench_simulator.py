@@ -7,6 +7,7 @@ checked against the CasADi field at random states).  scipy is run with DOP853 (e
 at eps = 0.05 is not stiff, so this is scipy's fastest fair choice at tight tolerance) and LSODA (switches to
 BDF if it detects stiffness, the closest analogue of CVODES-BDF).  Run: python benchmarks/bench_simulator.py
 """
+
 from __future__ import annotations
 
 import time
@@ -43,7 +44,9 @@ def numpy_rhs(t, x, lam=LAM, alpha=ALPHA, mu=MU, eps=EPS):
     b = inv_inertia @ m1
     c = -inv_inertia @ np.cross(omega, inertia @ omega)
     centripetal = np.cross(omega, np.cross(omega, e_zeta))
-    normal = (1 - mu * alpha**2 * (np.cross(c, e_zeta)[2] + centripetal[2])) / (1 + mu * alpha**2 * np.cross(b, e_zeta)[2])
+    normal = (1 - mu * alpha**2 * (np.cross(c, e_zeta)[2] + centripetal[2])) / (
+        1 + mu * alpha**2 * np.cross(b, e_zeta)[2]
+    )
     d_omega = normal * b + c
     d_v = eps * normal * f / (mu * alpha)
     dq = 0.5 * np.concatenate([[-omega @ q[1:]], w * omega + np.cross(omega, q[1:])]) + (1 - n2) * q
@@ -68,7 +71,7 @@ def main():
 
     x0 = initial_state(SPIN, TILT)
     t_out = np.linspace(0.0, T_END, 481)
-    nem.rhs(x0, params.vector(), 1e-6)   # build/warm the CasADi Function outside the timing
+    nem.rhs(x0, params.vector(), 1e-6)  # build/warm the CasADi Function outside the timing
     t0 = time.perf_counter()
     traj = simulate_newton_euler("viscous", x0, params, t_out, rtol=RTOL, atol=ATOL)
     t_casadi = time.perf_counter() - t0
@@ -92,7 +95,9 @@ def main():
     for name, (_dt, xf) in list(results.items())[1:]:
         xf = xf.copy()
         xf[4:8] /= np.linalg.norm(xf[4:8])
-        print(f"  {name:52s} max|dx| = {np.abs(xf - ref).max():.2e}, |d theta| = {abs(theta_of(xf) - theta_of(ref)):.2e}")
+        print(
+            f"  {name:52s} max|dx| = {np.abs(xf - ref).max():.2e}, |d theta| = {abs(theta_of(xf) - theta_of(ref)):.2e}"
+        )
 
 
 if __name__ == "__main__":

@@ -6,14 +6,14 @@ pair of eigenvalues near +-i omega0 belongs to the nutation, and its real part d
 eps -> 0, to the growth rate (1/c) dc/dtau / eps of the averaged theory (every amplitude measure agrees
 there because W and Theta do not drift; energy and action, quadratic in c, grow twice as fast).  Richardson extrapolation in eps removes the O(eps) term.
 """
+
 import casadi as ca
 import numpy as np
 import pytest
 
+from conftest import SEED_LAMBDAS
 from tippe_bif.model.averaged import evaluate_field
 from tippe_bif.model.equations import full_model
-
-from conftest import SEED_LAMBDAS
 
 ALPHA, MU, RHO = 0.2, 2.25, 0.07
 
@@ -57,9 +57,9 @@ def test_growth_rate_equals_linearised_nutation_eigenvalue(lam):
             r1 = nutation_real_part(J, state, lam, eps, omega0) / eps
             r2 = nutation_real_part(J, state, lam, 2 * eps, omega0) / (2 * eps)
             limit = 2 * r1 - r2
-            for key in ("c_paper", "c_theta"):           # amplitudes
+            for key in ("c_paper", "c_theta"):  # amplitudes
                 assert float(ev[key]) == pytest.approx(limit, abs=1e-6)
-            for key in ("c_energy", "c_action"):         # quadratic in the amplitude
+            for key in ("c_energy", "c_action"):  # quadratic in the amplitude
                 assert 0.5 * float(ev[key]) == pytest.approx(limit, abs=1e-6)
             checked += 1
     assert checked >= 6
@@ -70,6 +70,7 @@ def test_transverse_index_is_the_real_eigenvalue_of_the_full_linearisation(lam):
     """sigma, the transverse eigenvalue of the averaged flow across the rolling curve, is the real non-zero
     eigenvalue of the full equations at the rolling precession (divided by eps, eps -> 0)."""
     from tippe_bif.analysis.slow_functions import slow_functions
+
     J = corotating_jacobian("viscous")
     sf = slow_functions("viscous", lam=lam, alpha=ALPHA, mu=MU, rho=RHO)
     checked = 0

@@ -1,15 +1,15 @@
 """Properties of the averaged fields that come from outside the code: Jellett's integral, the rolling
 precessions, the pivot-torque balance, the seed's closed forms (with our corrections), the linearisation
 of the full equations, and the frequency of small nutations."""
+
 import casadi as ca
 import numpy as np
 import pytest
 
+from conftest import MODELS, SEED_LAMBDAS
 from tippe_bif.model.averaged import averaged_rates, evaluate_field
 from tippe_bif.model.evolutionary import precession_from_momenta, precession_quantities, top_symbols
 from tippe_bif.model.seed_formulas import seed_closed_forms
-
-from conftest import MODELS, SEED_LAMBDAS
 
 ALPHA, MU, RHO = 0.2, 2.25, 0.07
 
@@ -28,7 +28,9 @@ def test_averaged_flow_conserves_jellett(model, lam):
     Ws, Ts, p = top_symbols()
     L = precession_quantities(Ws, Ts, p).jellett
     gradL = ca.Function("gL", [Ws, Ts, p], [ca.gradient(L, Ws), ca.gradient(L, Ts)])
-    gW, gT = (np.array(v).reshape(W.shape) for v in gradL.map(W.size)(W.ravel()[None], T.ravel()[None], [lam, ALPHA, MU, RHO]))
+    gW, gT = (
+        np.array(v).reshape(W.shape) for v in gradL.map(W.size)(W.ravel()[None], T.ravel()[None], [lam, ALPHA, MU, RHO])
+    )
     flux = gW * r["W"] + gT * r["theta"]
     ok = np.isfinite(flux)
     assert ok.mean() > 0.95
@@ -68,7 +70,9 @@ def test_seed_closed_forms_agree_with_the_general_derivation(model, lam):
     seed = seed_closed_forms(model, Ws, Ts, p)
     fn = ca.Function("seed", [Ws, Ts, p], [seed["W"], seed["theta"], seed["c_paper"]])
     W, T = grid()
-    sW, sT, sc = (np.array(v).reshape(W.shape) for v in fn.map(W.size)(W.ravel()[None], T.ravel()[None], [lam, ALPHA, MU, RHO]))
+    sW, sT, sc = (
+        np.array(v).reshape(W.shape) for v in fn.map(W.size)(W.ravel()[None], T.ravel()[None], [lam, ALPHA, MU, RHO])
+    )
     ours = evaluate_field(model, W, T, [lam, ALPHA, MU, RHO])
     for a, b in ((sW, ours["W"]), (sT, ours["theta"]), (sc, ours["c_paper"])):
         ok = np.isfinite(b)
@@ -137,6 +141,7 @@ def test_contensou_has_no_interior_equilibria(lam):
 def test_slow_state_recovers_precession_amplitude_and_phase():
     """A state built on the nutation of (W, Theta) with amplitude c and phase nu maps back to them (to O(c^2))."""
     from tippe_bif.analysis.projection import slow_state
+
     lam, W, T, c = 0.9, 1.4, 1.1, 1e-4
     ev = evaluate_field("viscous", W, T, [lam, ALPHA, MU, RHO])
     omega0 = float(ev["omega0"])

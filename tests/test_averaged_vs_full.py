@@ -11,24 +11,41 @@ rates are large, eps is below 1e-4): the measured rate is the start-point slope 
 once-per-period samples taken at the same nutation phase, and a larger excursion would make the fit, not
 the theory, the limit of the comparison.
 """
+
 import numpy as np
 import pytest
 
+from conftest import MODELS, SEED_LAMBDAS
 from tippe_bif.analysis.projection import measured_slow_rates
 from tippe_bif.analysis.simulation import simulate
 from tippe_bif.model.averaged import evaluate_field
 from tippe_bif.model.equations import regular_precession_state
 from tippe_bif.model.parameters import TopParameters
 
-from conftest import MODELS, SEED_LAMBDAS
-
-AMPLITUDE = 0.005     # the O(c^2) corrections of the drift stay below 0.1 %
+AMPLITUDE = 0.005  # the O(c^2) corrections of the drift stay below 0.1 %
 MAX_EPS = 1e-4
-EXCURSION = 0.003     # how far (W, Theta, ln h) move over the fit
+EXCURSION = 0.003  # how far (W, Theta, ln h) move over the fit
 PERIODS = 40
-CANDIDATES = [(-2.5, 0.3), (-1.5, 1.2), (-1.0, 2.4), (-2.0, 2.8), (0.8, 0.6), (1.4, 1.6), (2.2, 2.2),
-              (3.0, 0.9), (1.8, 2.9), (-0.7, 0.25), (2.6, 1.3), (-3.0, 1.8), (1.1, 2.6), (-2.2, 1.0),
-              (0.5, 1.9), (-1.2, 0.7), (2.8, 2.5), (-2.8, 2.2)]
+CANDIDATES = [
+    (-2.5, 0.3),
+    (-1.5, 1.2),
+    (-1.0, 2.4),
+    (-2.0, 2.8),
+    (0.8, 0.6),
+    (1.4, 1.6),
+    (2.2, 2.2),
+    (3.0, 0.9),
+    (1.8, 2.9),
+    (-0.7, 0.25),
+    (2.6, 1.3),
+    (-3.0, 1.8),
+    (1.1, 2.6),
+    (-2.2, 1.0),
+    (0.5, 1.9),
+    (-1.2, 0.7),
+    (2.8, 2.5),
+    (-2.8, 2.2),
+]
 
 
 def theory_applies(model, ev):
@@ -40,8 +57,9 @@ def theory_applies(model, ev):
 
 def sample_points(model, lam):
     """Eight candidates on which the first-order theory applies (slip and vertical spin not near zero)."""
-    chosen = [(W, th) for W, th in CANDIDATES
-              if theory_applies(model, evaluate_field(model, W, th, [lam, 0.2, 2.25, 0.07]))]
+    chosen = [
+        (W, th) for W, th in CANDIDATES if theory_applies(model, evaluate_field(model, W, th, [lam, 0.2, 2.25, 0.07]))
+    ]
     return chosen[:8]
 
 
@@ -71,7 +89,8 @@ def run_and_measure(model, lam, W, th, ev):
     speed = abs(float(ev["W"])) + abs(float(ev["theta"])) + abs(float(ev["c_energy"]))
     eps = min(MAX_EPS, EXCURSION / (duration * speed))
     x0 = regular_precession_state(W, th, lam, omega_x=AMPLITUDE * omega0)
-    traj = simulate(model, x0, TopParameters(lam, eps=eps), np.arange(0.0, duration, period / 60),
-                    rtol=1e-12, atol=1e-14)
+    traj = simulate(
+        model, x0, TopParameters(lam, eps=eps), np.arange(0.0, duration, period / 60), rtol=1e-12, atol=1e-14
+    )
     assert traj.stop_reason == "reached end"
     return measured_slow_rates(traj, W, eps)

@@ -3,6 +3,7 @@
 Each bad input must give exit status 2, exactly one line on stderr naming the file (and the key,
 when there is one), no traceback, and leave a pre-existing results folder byte-identical.
 """
+
 from __future__ import annotations
 
 import os
@@ -35,8 +36,11 @@ BAD_CONTENT = [
     ("lam-negative", "name: victim\nlambdas: [-1]\n", r": lambdas\[0\]: must be in \(0, 2\]; got -1"),
     ("lam-gt-2", "name: victim\nlambdas: [2.01]\n", r": lambdas\[0\]: must be in \(0, 2\]; got 2\.01"),
     ("lam-range-0", "name: victim\nlambda_range: {min: 0, max: 1}\n", r": lambda_range\.min: must be in \(0, 2\]"),
-    ("unknown-model", "name: victim\nlambdas: [1]\nmodels: [coulomb]\n",
-     r": models\[0\]: unknown model 'coulomb'; allowed: viscous, dry, contensou"),
+    (
+        "unknown-model",
+        "name: victim\nlambdas: [1]\nmodels: [coulomb]\n",
+        r": models\[0\]: unknown model 'coulomb'; allowed: viscous, dry, contensou",
+    ),
     ("empty-file", "", r": the file is empty"),
     ("not-a-mapping", "- 1\n- 2\n", r": the top level must be a mapping"),
     ("bad-utf8", b"name: \xff\xfe\n", r": not UTF-8 text"),

@@ -2,6 +2,7 @@
 
 The `fake_*` tasks are TEST DOUBLES injected in place of the physics registry.
 """
+
 from __future__ import annotations
 
 import shutil
@@ -11,11 +12,10 @@ import sys
 import pytest
 
 import tippe_bif
+from test_study_helpers import run_cli, snapshot
 from tippe_bif import cli
 from tippe_bif.model.parameters import ParameterError
 from tippe_bif.study import TaskOutput, runner
-
-from test_study_helpers import run_cli, snapshot
 
 STUDY = "name: clirun\nmodels: [viscous, dry]\nlambdas: [0.6, 1.5]\ncompute: [equilibria]\noutput: {formats: [png]}\n"
 
@@ -70,9 +70,13 @@ def test_run_with_fake_tasks(study_file, tmp_path, monkeypatch, capsys):
     assert out.startswith("tippe-bif: wrote results/clirun (4 tasks")
     assert err == ""  # stderr is not a TTY under pytest: no progress lines
     csv = (tmp_path / "results" / "clirun" / "equilibria.csv").read_text()
-    assert csv.splitlines() == ["model,lam,W,theta,stable", "viscous,0.6,0.19999999999999998,1.0,true",
-                                "viscous,1.5,0.5,1.0,true", "dry,0.6,0.19999999999999998,1.0,true",
-                                "dry,1.5,0.5,1.0,true"]
+    assert csv.splitlines() == [
+        "model,lam,W,theta,stable",
+        "viscous,0.6,0.19999999999999998,1.0,true",
+        "viscous,1.5,0.5,1.0,true",
+        "dry,0.6,0.19999999999999998,1.0,true",
+        "dry,1.5,0.5,1.0,true",
+    ]
     assert cli.main(["run", study_file, "--quiet", "--out", "elsewhere"]) == 0
     assert capsys.readouterr() == ("", "")
     assert (tmp_path / "elsewhere" / "clirun" / "equilibria.csv").read_text() == csv
@@ -83,7 +87,9 @@ def test_progress_on_a_tty(study_file, monkeypatch, capsys):
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
     assert cli.main(["run", study_file]) == 0
     err = capsys.readouterr().err.splitlines()
-    assert err[0] == "[1/4] equilibria (viscous, lam=0.6) ..." and err[-1].startswith("[4/4] equilibria (dry, lam=1.5) done")
+    assert err[0] == "[1/4] equilibria (viscous, lam=0.6) ..." and err[-1].startswith(
+        "[4/4] equilibria (dry, lam=1.5) done"
+    )
 
 
 def test_parameter_error_in_a_task_is_bad_input(study_file, tmp_path, monkeypatch, capsys):

@@ -1,9 +1,12 @@
 """Pseudo-arclength core against closed forms: circles, folds, pitchforks,
 transcritical crossings, window exits, domain edges and the stop vocabulary."""
+
 import casadi as ca
 import numpy as np
 import pytest
-from hypothesis import given, settings as hsettings, strategies as st
+from hypothesis import given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
 
 from tippe_bif.continuation import (
     STOP_REASONS,
@@ -44,6 +47,7 @@ def assert_consistent(branch: Branch, F):
 
 
 # -- closed loops --------------------------------------------------------------
+
 
 def test_circle_closes_exactly_without_special_points():
     br = continue_branch(CIRCLE, [0.6, 0.8])
@@ -107,6 +111,7 @@ def test_random_circles(cx, cy, r, phi):
 
 
 # -- folds and branch points ----------------------------------------------------
+
 
 def test_fold_of_quadratic():
     F = fun(X**2 - L)
@@ -193,6 +198,7 @@ def test_user_test_functions():
 
 # -- ends of branches -------------------------------------------------------------
 
+
 def test_window_exit_ends_on_the_boundary():
     p = ContinuationProblem(CIRCLE, bounds=([-2.0, -2.0], [0.5, 2.0]))
     br = continue_branch(p, [0.0, 1.0], both_directions=True)
@@ -275,8 +281,9 @@ def test_direction_and_scale():
 
 
 def test_deterministic():
-    p = ContinuationProblem(fun((L - 0.1 * X - 0.2 * X**2) * (L + 0.05 * X)), parameter_index=1,
-                            bounds=([-2, -2], [2, 2]))
+    p = ContinuationProblem(
+        fun((L - 0.1 * X - 0.2 * X**2) * (L + 0.05 * X)), parameter_index=1, bounds=([-2, -2], [2, 2])
+    )
     a = continue_branch(p, [1.0, 0.3], both_directions=True)
     b = continue_branch(p, [1.0, 0.3], both_directions=True)
     np.testing.assert_array_equal(a.x, b.x)

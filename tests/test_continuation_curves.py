@@ -1,4 +1,5 @@
 """Implicit-curve discovery in a window, against curves known in closed form."""
+
 import casadi as ca
 import numpy as np
 import pytest

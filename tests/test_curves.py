@@ -1,14 +1,14 @@
 """The curves of the averaged system against closed forms, dense grids and the flow itself."""
+
 import casadi as ca
 import numpy as np
 import pytest
 from scipy.optimize import brentq, fsolve
 
 import tippe_bif as tb
+from conftest import MODELS, SEED_LAMBDAS
 from tippe_bif.analysis.slow_functions import slow_functions, vertical_chart_functions
 from tippe_bif.model.averaged import evaluate_field
-
-from conftest import MODELS, SEED_LAMBDAS
 
 ALPHA, MU, RHO = 0.2, 2.25, 0.07
 WINDOW = tb.DEFAULT_WINDOW
@@ -51,8 +51,18 @@ def test_every_reported_point_satisfies_its_equation(model, lam):
         # the defining equation: the rate times V''^2 W^2 (same zero set, no poles)
         res = np.array(sf["growth_scaled"].map(len(br.W))(np.vstack([br.W, br.theta]))).ravel()
         assert np.all(np.isfinite(res)) and np.max(np.abs(res)) <= 1e-10
-        assert all(r in ("left the window", "left the domain (F undefined)", "singular Jacobian",
-                         "step below minimum", "closed loop", "max points") for r in br.stop_reasons)
+        assert all(
+            r
+            in (
+                "left the window",
+                "left the domain (F undefined)",
+                "singular Jacobian",
+                "step below minimum",
+                "closed loop",
+                "max points",
+            )
+            for r in br.stop_reasons
+        )
 
 
 def distance_to_polyline(points, line):
@@ -106,10 +116,13 @@ def test_nutation_boundaries_are_complete_on_a_fine_grid(model, lam):
     scale = np.maximum(np.abs(fa), np.abs(np.array([c[3] for c in candidates])))
     genuine = np.isfinite(fm) & (np.abs(fm) < 1e-6 * (1 + scale))
     grid_zeros = pts[genuine]
+
     # The first-order rate diverges at W = 0 (u = -1/W) and where omega0 -> 0 (W = +-1 at Theta = pi); curves
     # accumulate there and end with "step below minimum".  Completeness is claimed away from that set.
-    regular = lambda P: (np.abs(P[:, 0]) > SINGULAR_W) & (  # noqa: E731
-        evaluate_field("viscous", P[:, 0], P[:, 1], [lam, ALPHA, MU, RHO])["omega0"] > SINGULAR_OMEGA0)
+    def regular(P):
+        omega0 = evaluate_field("viscous", P[:, 0], P[:, 1], [lam, ALPHA, MU, RHO])["omega0"]
+        return (np.abs(P[:, 0]) > SINGULAR_W) & (omega0 > SINGULAR_OMEGA0)
+
     grid_zeros = grid_zeros[regular(grid_zeros)]
 
     branches = tb.nutation_boundaries(model, lam=lam)
@@ -165,7 +178,7 @@ def test_bp_loci_match_closed_forms_and_exist_where_they_should(chart):
         if locus.label == "BP0":  # exists for lam < 1/(1 - alpha): W -> infinity there
             assert locus.lam.min() == pytest.approx(0.6, abs=1e-12)
             assert 1 / (1 - ALPHA) - 0.01 < locus.lam.max() < 1 / (1 - ALPHA)
-        else:                     # exists for lam > 1/(1 + alpha)
+        else:  # exists for lam > 1/(1 + alpha)
             assert locus.lam.max() == pytest.approx(1.5, abs=1e-12)
             assert 1 / (1 + ALPHA) < locus.lam.min() < 1 / (1 + ALPHA) + 0.01
 
@@ -200,9 +213,11 @@ def test_lambda_continuation_bp_points_are_located_to_1e9(L):
             if sp.label != "BP":
                 continue
             vertical = "BP0" if sp.theta < 1 else "BPpi"
-            lam_exact = brentq(lambda lm: np.sign(L) * closed_form_bp(lm, vertical)[1] - L,
-                               0.6 if vertical == "BP0" else 1 / (1 + ALPHA) + 1e-9,
-                               1 / (1 - ALPHA) - 1e-9 if vertical == "BP0" else 1.5)
+            lam_exact = brentq(
+                lambda lm, vertical=vertical: np.sign(L) * closed_form_bp(lm, vertical)[1] - L,
+                0.6 if vertical == "BP0" else 1 / (1 + ALPHA) + 1e-9,
+                1 / (1 - ALPHA) - 1e-9 if vertical == "BP0" else 1.5,
+            )
             assert sp.lam == pytest.approx(lam_exact, abs=1e-9)
 
 

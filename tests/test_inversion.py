@@ -1,11 +1,12 @@
 """Full Newton-Euler simulations of a fast-spinning top started near upright: who turns over, and when."""
+
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
 from tippe_bif.analysis.inversion import invert
 
-T_MAX = 1000.0   # ~ 50/eps; every run stops early once inverted
+T_MAX = 1000.0  # ~ 50/eps; every run stops early once inverted
 
 
 @pytest.mark.parametrize("model", ("viscous", "contensou"))
@@ -17,8 +18,8 @@ def test_fast_top_inverts_inside_the_window(model, lam):
     assert 50 < r.time_to_invert < 500
     assert r.normal.min() > 0.5
     if model == "viscous":
-        assert np.ptp(r.jellett) < 1e-6 * abs(r.jellett[0])    # Jellett's integral, no pivot torque
-    assert np.all(np.diff(r.energy) <= 1e-9)                 # friction only dissipates
+        assert np.ptp(r.jellett) < 1e-6 * abs(r.jellett[0])  # Jellett's integral, no pivot torque
+    assert np.all(np.diff(r.energy) <= 1e-9)  # friction only dissipates
 
 
 @pytest.mark.parametrize("lam", (0.9, 1.1))
@@ -30,7 +31,7 @@ def test_dry_top_locks_into_rolling_and_stays_up(lam):
     assert not r.inverted and r.time_to_invert is None
     assert r.max_theta < 0.1
     assert np.max(r.slip[r.t > 50]) < 1e-5
-    assert np.ptp(r.jellett) < 1e-5 * abs(r.jellett[0])   # stiff (1/delta) near rolling: integration error only
+    assert np.ptp(r.jellett) < 1e-5 * abs(r.jellett[0])  # stiff (1/delta) near rolling: integration error only
 
 
 @pytest.mark.parametrize("lam", (0.9, 1.1))

@@ -4,14 +4,14 @@ Nothing here is compared with numbers from the code itself: energy and the momen
 without friction, Jellett's integral survives any contact force applied at P alone, and the energy
 changes exactly by the power of the contact forces.
 """
+
 import numpy as np
 import pytest
 
+from conftest import MODELS, SEED_LAMBDAS
 from tippe_bif.analysis.simulation import simulate
 from tippe_bif.model.equations import full_model, regular_precession_state
 from tippe_bif.model.parameters import ParameterError, TopParameters
-
-from conftest import MODELS, SEED_LAMBDAS
 
 
 def nutating_start(lam, W=1.3, theta=1.0):
@@ -49,6 +49,7 @@ def test_contensou_breaks_jellett_by_the_pivot_torque_balance():
     t = np.linspace(0, 50, 5001)
     traj = simulate("contensou", nutating_start(lam), params, t, rtol=1e-12, atol=1e-13)
     from tippe_bif.model.friction import get_friction_law
+
     law = get_friction_law("contensou")
     theta, om_y, om_z = traj.column("theta"), traj.column("Omega_y"), traj.column("Omega_z")
     spin = om_y * np.sin(theta) + om_z * np.cos(theta)
@@ -63,7 +64,7 @@ def test_contensou_breaks_jellett_by_the_pivot_torque_balance():
     rate = params.eps / params.alpha * traj.normal * pivot * (1 - params.alpha * np.cos(theta))
     integral = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))])
     change = traj.jellett - traj.jellett[0]
-    assert np.ptp(change) > 1e-2                     # Jellett really is broken
+    assert np.ptp(change) > 1e-2  # Jellett really is broken
     assert np.max(np.abs(change - integral)) < 1e-6  # trapezoid error of the quadrature, h = 0.01
 
 
@@ -71,7 +72,9 @@ def test_contensou_breaks_jellett_by_the_pivot_torque_balance():
 def test_energy_changes_by_the_power_of_the_contact_forces(model, rng):
     """dE/dt along the vector field equals the friction power (eps/alpha) N (f . v_P + m_r omega_Z)."""
     import casadi as ca
-    from tippe_bif.model.equations import symbols, invariant_expressions
+
+    from tippe_bif.model.equations import invariant_expressions, symbols
+
     fm = full_model(model)
     x, p, delta = symbols()
     energy = invariant_expressions(x, p)[0]
@@ -98,8 +101,9 @@ def test_rolling_regular_precession_is_a_steady_motion(model, lam):
         if denom <= 0:
             continue
         W = 1 / np.sqrt(denom)
-        traj = simulate(model, regular_precession_state(W, theta, lam), params, np.linspace(0, 100, 101),
-                        rtol=1e-12, atol=1e-13)
+        traj = simulate(
+            model, regular_precession_state(W, theta, lam), params, np.linspace(0, 100, 101), rtol=1e-12, atol=1e-13
+        )
         th = traj.column("theta")
         precession_rate = traj.column("Omega_y") / np.sin(th)
         assert np.max(np.abs(th - theta)) < 1e-8
@@ -108,9 +112,18 @@ def test_rolling_regular_precession_is_a_steady_motion(model, lam):
 
 @pytest.mark.parametrize(
     "kwargs, name",
-    [({"lam": 0.0}, "lam"), ({"lam": -1}, "lam"), ({"lam": 2.5}, "lam"), ({"lam": 1, "alpha": 1.0}, "alpha"),
-     ({"lam": 1, "alpha": 0}, "alpha"), ({"lam": 1, "mu": 0}, "mu"), ({"lam": 1, "rho": -0.1}, "rho"),
-     ({"lam": 1, "eps": -1e-3}, "eps"), ({"lam": "abc"}, "lam"), ({"lam": float("nan")}, "lam")],
+    [
+        ({"lam": 0.0}, "lam"),
+        ({"lam": -1}, "lam"),
+        ({"lam": 2.5}, "lam"),
+        ({"lam": 1, "alpha": 1.0}, "alpha"),
+        ({"lam": 1, "alpha": 0}, "alpha"),
+        ({"lam": 1, "mu": 0}, "mu"),
+        ({"lam": 1, "rho": -0.1}, "rho"),
+        ({"lam": 1, "eps": -1e-3}, "eps"),
+        ({"lam": "abc"}, "lam"),
+        ({"lam": float("nan")}, "lam"),
+    ],
 )
 def test_bad_parameters_are_rejected_with_name_and_range(kwargs, name):
     with pytest.raises(ParameterError) as err:

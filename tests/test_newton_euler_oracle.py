@@ -10,10 +10,12 @@ tippe_bif.model.newton_euler).  Checks:
   * trajectories of both models agree to 1e-8 over 50 time units for every law and every seed lambda;
   * frictionless conservation and passage through the upright attitude in the Newton-Euler model.
 """
+
 import casadi as ca
 import numpy as np
 import pytest
 
+from conftest import MODELS, SEED_LAMBDAS
 from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
 from tippe_bif.model.equations import full_model, regular_precession_state
 from tippe_bif.model.newton_euler import (
@@ -25,8 +27,6 @@ from tippe_bif.model.newton_euler import (
     to_euler_angles,
 )
 from tippe_bif.model.parameters import TopParameters
-
-from conftest import MODELS, SEED_LAMBDAS
 
 DELTA = 1e-6
 
@@ -63,8 +63,9 @@ def _euler_rotation(theta, psi, phi):
 
 def _random_top_and_state(rng, theta=None):
     lam = rng.uniform(0.4, 2.0)
-    params = TopParameters(lam, alpha=rng.uniform(0.05, 0.6), mu=rng.uniform(0.5, 4.0), rho=rng.uniform(0, 0.2),
-                           eps=rng.uniform(0.0, 0.3))
+    params = TopParameters(
+        lam, alpha=rng.uniform(0.05, 0.6), mu=rng.uniform(0.5, 4.0), rho=rng.uniform(0, 0.2), eps=rng.uniform(0.0, 0.3)
+    )
     th = rng.uniform(0.1, np.pi - 0.1) if theta is None else theta
     xe = np.r_[rng.normal(size=5) * [0.3, 0.3, 1.0, 1.0, 2.0], th, rng.uniform(-3, 3, 2)]
     return params, xe
@@ -85,10 +86,12 @@ def test_conversions_round_trip_and_match_the_euler_convention(rng):
         np.testing.assert_allclose(to_euler_angles(xn), xe, atol=1e-12)
         # the quaternion's rotation is Rz(psi) Rx(theta) Rz(phi), and its third column is e_zeta of equations.py
         rot = np.array(ca.DM(attitude_matrix(ca.DM(xn[4:8]))))
-        np.testing.assert_allclose(rotation_matrices(2.0 * xn[4:8]), rot, atol=1e-15)   # only q/|q| matters
+        np.testing.assert_allclose(rotation_matrices(2.0 * xn[4:8]), rot, atol=1e-15)  # only q/|q| matters
         np.testing.assert_allclose(rot, _euler_rotation(xe[5], xe[6], xe[7]), atol=1e-14)
         th, ps = xe[5], xe[6]
-        np.testing.assert_allclose(rot[:, 2], [np.sin(ps) * np.sin(th), -np.cos(ps) * np.sin(th), np.cos(th)], atol=1e-14)
+        np.testing.assert_allclose(
+            rot[:, 2], [np.sin(ps) * np.sin(th), -np.cos(ps) * np.sin(th), np.cos(th)], atol=1e-14
+        )
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -105,7 +108,7 @@ def test_vector_fields_normal_force_power_and_invariants_agree_pointwise(model, 
         f_euler = np.array(jac(xe) @ fm.rhs(xe, p, DELTA)).ravel()
         f_ne = np.array(ne.rhs(xn, p, DELTA)).ravel()
         scale = max(1.0, np.abs(f_ne).max())
-        assert np.abs(f_ne[2:] - f_euler[2:]).max() / scale < 1e-12   # position rows have no Euler analogue
+        assert np.abs(f_ne[2:] - f_euler[2:]).max() / scale < 1e-12  # position rows have no Euler analogue
         assert abs(float(fm.normal(xe, p, DELTA)) - float(ne.normal(xn, p, DELTA))) < 1e-12
         assert abs(float(fm.power(xe, p, DELTA)) - float(ne.power(xn, p, DELTA))) < 1e-12
         for a, b in zip(fm.invariants(xe, p), ne.invariants(xn, p)):
@@ -118,11 +121,13 @@ def test_newton_euler_balance_laws_hold_pointwise_including_upright_and_inverted
     x, p, d = ca.SX.sym("x", N_STATE), ca.SX.sym("p", 5), ca.SX.sym("d")
     f = ne.rhs(x, p, d)
     energy, u, upsilon, jel = ne.invariants(x, p)
-    rates = ca.Function("rates", [x, p, d], [ca.jtimes(energy, x, f), ca.jtimes(jel, x, f), ca.jtimes(ca.dot(x[4:8], x[4:8]), x, f)])
+    rates = ca.Function(
+        "rates", [x, p, d], [ca.jtimes(energy, x, f), ca.jtimes(jel, x, f), ca.jtimes(ca.dot(x[4:8], x[4:8]), x, f)]
+    )
     for theta in (None, None, None, 0.0, np.pi, 1e-3):
         params, xe = _random_top_and_state(rng, theta)
         xn = from_euler_state(xe, params.lam)
-        if theta is not None:   # set the attitude directly, bypassing Euler angles: axis at angle theta from e_Z
+        if theta is not None:  # set the attitude directly, bypassing Euler angles: axis at angle theta from e_Z
             xn[4:8] = [np.cos(theta / 2), np.sin(theta / 2), 0.0, 0.0]
         p_ = params.vector()
         dE, dL, dq2 = (float(v) for v in rates(xn, p_, DELTA))
@@ -159,7 +164,13 @@ def test_newton_euler_and_euler_angle_trajectories_agree(model, lam):
     rot_ne = rotation_matrices(tn.x[:, 4:8])
     rot_e = np.array([_euler_rotation(*row[5:8]) for row in te.x])
     assert np.abs(rot_ne - rot_e).max() < 1e-8
-    for a, b in ((te.energy, tn.energy), (te.u, tn.u), (te.upsilon, tn.upsilon), (te.jellett, tn.jellett), (te.normal, tn.normal)):
+    for a, b in (
+        (te.energy, tn.energy),
+        (te.u, tn.u),
+        (te.upsilon, tn.upsilon),
+        (te.jellett, tn.jellett),
+        (te.normal, tn.normal),
+    ):
         assert np.abs(a - b).max() < 1e-8
     # the comparison is not vacuous: friction acts and the top nutates
     assert te.energy[0] - te.energy[-1] > 0.1
@@ -192,8 +203,9 @@ def _through_upright_start(lam, theta0=1e-3, omega_x=0.5, om_z=3.0):
 def test_newton_euler_integrates_through_the_upright_attitude(lam):
     params = TopParameters(lam, eps=0.0)
     t = np.linspace(0.0, 60.0, 6001)
-    tn = simulate_newton_euler("contensou", from_euler_state(_through_upright_start(lam), lam), params, t,
-                               rtol=1e-13, atol=1e-14)
+    tn = simulate_newton_euler(
+        "contensou", from_euler_state(_through_upright_start(lam), lam), params, t, rtol=1e-13, atol=1e-14
+    )
     assert tn.stop_reason == "reached end"
     theta = tn.theta
     assert theta.min() < 2e-3

@@ -1,5 +1,6 @@
 """The figure functions: structure (axes, labels, legends), clean data (no NaN drawn), styles that tell stable
 from unstable, annotations of special points, and that each renders to a real PNG."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -46,7 +47,7 @@ def closed_form_rolling(lam, alpha=0.2, window=WINDOW, n=300):
         W = 1.0 / np.sqrt((1 - lam) * np.cos(T) + lam * alpha)
     ok = np.isfinite(W) & (W < window[1])
     T, W = T[ok], W[ok]
-    stable = T < 1.6      # arbitrary, only to have both kinds
+    stable = T < 1.6  # arbitrary, only to have both kinds
     k = int(np.argmin(np.abs(T - 1.6)))
     right = FakeBranch(W, T, stable, [FakeSpecialPoint("HB", W[k], T[k]), FakeSpecialPoint("EP", W[-1], T[-1])])
     left = FakeBranch(-W, T.copy(), stable.copy(), [FakeSpecialPoint("LP", -W[k // 2], T[k // 2])])
@@ -56,7 +57,7 @@ def closed_form_rolling(lam, alpha=0.2, window=WINDOW, n=300):
 def fake_boundary():
     T = np.linspace(0.3, 2.8, 80)
     W = 0.6 + 0.2 * np.sin(T)
-    W[40] = np.nan   # a gap the plot must bridge by splitting, not by drawing NaN
+    W[40] = np.nan  # a gap the plot must bridge by splitting, not by drawing NaN
     return [FakeBranch(W, T, np.ones_like(T, dtype=bool), [FakeSpecialPoint("BP", W[10], T[10])])]
 
 
@@ -87,32 +88,42 @@ def assert_png(fig, path):
     import matplotlib.image as mpimg
 
     img = mpimg.imread(path)
-    assert img.std() > 0.01      # not a blank canvas
+    assert img.std() > 0.01  # not a blank canvas
 
 
 def styles_of(fig, color):
     from matplotlib.colors import to_rgba
 
-    return {str(ln.get_linestyle()) for ln in all_lines(fig)
-            if to_rgba(ln.get_color()) == to_rgba(color) and len(ln.get_xydata()) > 1}
+    return {
+        str(ln.get_linestyle())
+        for ln in all_lines(fig)
+        if to_rgba(ln.get_color()) == to_rgba(color) and len(ln.get_xydata()) > 1
+    }
 
 
 # ------------------------------------------------------------------------------------------ tests
 def test_phase_portrait_viscous(tmp_path):
-    fig = plots.phase_portrait(None, "viscous", lam=0.9, window=WINDOW, equilibria=closed_form_rolling(0.9),
-                               boundaries=fake_boundary(), grid=SMALL_GRID)
+    fig = plots.phase_portrait(
+        None,
+        "viscous",
+        lam=0.9,
+        window=WINDOW,
+        equilibria=closed_form_rolling(0.9),
+        boundaries=fake_boundary(),
+        grid=SMALL_GRID,
+    )
     assert isinstance(fig, Figure) and len(fig.axes) == 1
     ax = fig.axes[0]
     assert ax.get_xlabel() == plots.W_LABEL and ax.get_ylabel() == plots.THETA_LABEL
     assert "λ = 0.9" in ax.get_title() and "α = 0.2" in ax.get_title() and "viscous" in ax.get_title()
     assert_finite_lines(fig)
-    assert styles_of(fig, "black") >= {"-", "--"}         # stable solid, unstable dashed
+    assert styles_of(fig, "black") >= {"-", "--"}  # stable solid, unstable dashed
     t = texts(fig)
     assert {"HB", "LP", "BP"} <= set(t) and "EP" not in t  # EP marked only
     legend = [x.get_text() for x in ax.get_legend().get_texts()]
     assert "c grows" in legend and "equilibria, stable" in legend and "equilibria, unstable" in legend
-    assert "U = 0 (rolling)" not in legend                 # equilibria given: the rolling curve is not repeated
-    assert ax.collections                                  # shading, Jellett curves, arrows
+    assert "U = 0 (rolling)" not in legend  # equilibria given: the rolling curve is not repeated
+    assert ax.collections  # shading, Jellett curves, arrows
     assert any(isinstance(c, Quiver) for c in ax.collections)
     assert_png(fig, tmp_path / "portrait.png")
 
@@ -124,7 +135,7 @@ def test_stable_unstable_pieces_join():
     y[6] = np.nan
     runs = list(plots._finite_runs(x, y, flags=flags))
     assert [f for f, _ in runs] == [True, False, True, True]
-    assert list(runs[0][1]) == [0, 1, 2, 3] and list(runs[1][1]) == [3, 4, 5]   # shared junction points
+    assert list(runs[0][1]) == [0, 1, 2, 3] and list(runs[1][1]) == [3, 4, 5]  # shared junction points
     assert all(np.isfinite(y[idx]).all() for _, idx in runs)
 
 
@@ -138,7 +149,7 @@ def test_rolling_curve_matches_closed_form_when_no_equilibria():
     expected = 1 / np.sqrt((1 - lam) * np.cos(T) + lam * alpha)
     assert np.allclose(np.abs(W), expected, rtol=0.02)
     assert (W > 0).any() and (W < 0).any()
-    assert not np.any(np.abs(W) < 0.5)    # no false contour along the singular line W = 0
+    assert not np.any(np.abs(W) < 0.5)  # no false contour along the singular line W = 0
     assert_finite_lines(fig)
 
 
@@ -169,14 +180,14 @@ def test_phase_portrait_into_given_axes_and_deterministic():
 def test_comparison_grid(tmp_path):
     models, lams = ["viscous", "dry", "contensou"], [0.6, 0.9, 1.1, 1.5]
     data = {(m, lam): dict(grid=(40, 32), flow="none", rolling_curve=True) for m in models for lam in lams}
-    del data[("dry", 1.5)]                                   # a missing cell is left blank, not an error
+    del data[("dry", 1.5)]  # a missing cell is left blank, not an error
     fig = plots.comparison_grid(data, models, lams)
     assert len(fig.axes) == 12
     w, h = fig.get_size_inches()
     assert w == pytest.approx(3.2 * 3) and h == pytest.approx(2.6 * 4, abs=1.0)
     grid = np.array(fig.axes).reshape(4, 3)
     assert all(ax.get_xlabel() for ax in grid[-1]) and all(ax.get_ylabel() for ax in grid[:, 0])
-    assert not grid[0, 1].get_xlabel() and not grid[1, 1].get_ylabel()   # shared: inner labels dropped
+    assert not grid[0, 1].get_xlabel() and not grid[1, 1].get_ylabel()  # shared: inner labels dropped
     assert [ax.get_title() for ax in grid[0]] == ["viscous", "dry (Coulomb)", "Contensou-Zhuravlev"]
     assert {f"λ = {lam:g}" for lam in lams} <= set(texts(fig)) and "not computed" in texts(fig)
     assert len(fig.legends) == 1 and all(ax.get_legend() is None for ax in fig.axes)
@@ -185,8 +196,10 @@ def test_comparison_grid(tmp_path):
 
 
 def test_overlay_models(tmp_path):
-    data = {m: {"equilibria": closed_form_rolling(lam), "boundaries": fake_boundary()}
-            for m, lam in (("viscous", 0.9), ("dry", 0.95), ("contensou", 1.0))}
+    data = {
+        m: {"equilibria": closed_form_rolling(lam), "boundaries": fake_boundary()}
+        for m, lam in (("viscous", 0.9), ("dry", 0.95), ("contensou", 1.0))
+    }
     fig = plots.overlay_models(0.9, data, alpha=0.2, mu=2.25, rho=0.07)
     assert len(fig.axes) == 1
     ax = fig.axes[0]
@@ -196,7 +209,7 @@ def test_overlay_models(tmp_path):
         assert styles_of(fig, plots.MODEL_COLORS[m]) >= {"-", "--"}
     legend_texts = {t.get_text() for t in ax.get_legend().get_texts()}
     assert {"viscous", "dry (Coulomb)", "Contensou-Zhuravlev", "nutation boundary"} <= legend_texts
-    assert texts(fig).count("LP") == 1     # the same point of three models: labelled once, not stacked
+    assert texts(fig).count("LP") == 1  # the same point of three models: labelled once, not stacked
     assert len(set(plots.MODEL_COLORS.values())) == 3
     assert_png(fig, tmp_path / "overlay.png")
 
@@ -212,8 +225,14 @@ def fake_lambda_family(shift):
 
 
 def test_bifurcation_diagram(tmp_path):
-    fig = plots.bifurcation_diagram({"viscous": fake_lambda_family(0.0), "dry": fake_lambda_family(0.05)},
-                                    L=1.2, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, rho=0.07)
+    fig = plots.bifurcation_diagram(
+        {"viscous": fake_lambda_family(0.0), "dry": fake_lambda_family(0.05)},
+        L=1.2,
+        lam_range=(0.6, 1.5),
+        alpha=0.2,
+        mu=2.25,
+        rho=0.07,
+    )
     assert len(fig.axes) == 2
     ax_t, ax_w = fig.axes
     assert ax_t.get_ylabel() == plots.THETA_LABEL and ax_w.get_ylabel() == plots.W_LABEL
@@ -228,10 +247,12 @@ def test_bifurcation_diagram(tmp_path):
 
 def test_stability_chart(tmp_path):
     lam = np.linspace(0.6, 1.5, 30)
-    loci = [{"label": "BP Θ=0", "lam": lam, "L": 1 + lam},
-            {"label": "BP Θ=π", "lam": lam, "L": 3 - lam},
-            type("Locus", (), {"label": "LP", "lam": lam, "L": 2 + 0.1 * np.sin(lam * 5)})(),
-            {"label": "HB", "lam": lam, "L": np.where(lam > 1.4, np.nan, 1.5 + 0.2 * lam)}]
+    loci = [
+        {"label": "BP Θ=0", "lam": lam, "L": 1 + lam},
+        {"label": "BP Θ=π", "lam": lam, "L": 3 - lam},
+        type("Locus", (), {"label": "LP", "lam": lam, "L": 2 + 0.1 * np.sin(lam * 5)})(),
+        {"label": "HB", "lam": lam, "L": np.where(lam > 1.4, np.nan, 1.5 + 0.2 * lam)},
+    ]
     points = [{"label": "BT", "lam": 1.0, "L": 2.0}, {"label": "CP", "lam": 1.2, "L": 1.9}]
     regions = [{"text": "inverts", "lam": 0.8, "L": 2.6}]
     fig = plots.stability_chart(loci, points=points, regions=regions, lam_range=(0.6, 1.5))
@@ -242,7 +263,7 @@ def test_stability_chart(tmp_path):
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["BP Θ=0", "BP Θ=π", "LP", "HB"]
     assert {"BT", "CP", "inverts"} <= set(texts(fig))
     bp = [ln for ln in ax.get_lines() if str(ln.get_label()).startswith("BP")]
-    assert len({str(ln.get_linestyle()) for ln in bp}) == 2   # two BP loci told apart
+    assert len({str(ln.get_linestyle()) for ln in bp}) == 2  # two BP loci told apart
     assert_png(fig, tmp_path / "chart.png")
 
 
@@ -259,7 +280,7 @@ def test_time_series(tmp_path):
     assert fig.axes[0].get_ylabel() == "Θ (rad)"
     assert_finite_lines(fig)
     s0 = {(str(ln.get_linestyle()), ln.get_linewidth()) for ln in fig.axes[0].get_lines()}
-    assert len(s0) == 2                       # full and averaged drawn in two styles
+    assert len(s0) == 2  # full and averaged drawn in two styles
     assert [t.get_text() for t in fig.legends[0].get_texts()] == ["full equations", "averaged"]
     assert_png(fig, tmp_path / "ts.png")
 

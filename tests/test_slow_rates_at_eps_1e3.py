@@ -3,17 +3,17 @@ and the growth of the nutation agree with the averaged rates to a few per cent, 
 the seed's lam.  Unlike tests/test_averaged_vs_full.py, eps is fixed here, so the test uses points where
 W and Theta move by at most 0.08 over the 10 nutation periods of the fit: where the slow rates times
 the nutation period are large, 10 periods at eps = 1e-3 are no longer "slow" and no fit of a rate applies."""
+
 import numpy as np
 import pytest
 
+from conftest import MODELS, SEED_LAMBDAS
+from test_averaged_vs_full import theory_applies
 from tippe_bif.analysis.projection import measured_slow_rates
 from tippe_bif.analysis.simulation import simulate
 from tippe_bif.model.averaged import evaluate_field
 from tippe_bif.model.equations import regular_precession_state
 from tippe_bif.model.parameters import TopParameters
-
-from conftest import MODELS, SEED_LAMBDAS
-from test_averaged_vs_full import theory_applies
 
 CANDIDATES = [(s * W, th) for W in (0.8, 1.5, 2.2, 3.0) for s in (1, -1) for th in (0.3, 0.8, 1.3, 1.8, 2.3, 2.8)]
 
@@ -26,6 +26,7 @@ def sample_points(model, lam):
         if theory_applies(model, ev) and slow_enough(ev):
             out.append((W, th))
     return out
+
 
 EPS = 1e-3
 PERIODS = 10
@@ -55,8 +56,14 @@ def test_slow_rates_at_eps_1e3(model, lam):
         period = 2 * np.pi / omega0
         for amplitude, keys in RUNS:
             x0 = regular_precession_state(W, th, lam, omega_x=amplitude * omega0)
-            traj = simulate(model, x0, TopParameters(lam, eps=EPS), np.arange(0.0, PERIODS * period, period / 40),
-                            rtol=1e-11, atol=1e-13)
+            traj = simulate(
+                model,
+                x0,
+                TopParameters(lam, eps=EPS),
+                np.arange(0.0, PERIODS * period, period / 40),
+                rtol=1e-11,
+                atol=1e-13,
+            )
             assert traj.stop_reason == "reached end"
             got = measured_slow_rates(traj, W, EPS)
             for key in keys:

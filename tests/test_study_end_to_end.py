@@ -2,6 +2,7 @@
 
 The smoke study (dry friction, lambda = 0.9, 21 x 21 grid) takes a few seconds per run.
 """
+
 from __future__ import annotations
 
 import csv
@@ -14,16 +15,22 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
+from test_study_helpers import STUDIES, run_cli, snapshot
 from tippe_bif.study import PhysicsUnavailable, load_study
 from tippe_bif.study import tasks as study_tasks
 from tippe_bif.study.runner import check_physics, plan_tasks, resolve_requirement
 
-from test_study_helpers import STUDIES, run_cli, snapshot
-
 AUTO_LABEL = re.compile(r"^(EP|LP|BP|HB|UZ)(-(BP|LP|HB))?$")
-EXPECTED = ["equilibria.csv", "equilibria_branches.csv", "equilibria_special_points.csv", "phase_portraits.csv",
-            "phase_portraits_branches.csv", "phase_portraits_special_points.csv", "run.json",
-            "figures/phase_portrait_dry_lam0.9.png"]
+EXPECTED = [
+    "equilibria.csv",
+    "equilibria_branches.csv",
+    "equilibria_special_points.csv",
+    "phase_portraits.csv",
+    "phase_portraits_branches.csv",
+    "phase_portraits_special_points.csv",
+    "run.json",
+    "figures/phase_portrait_dry_lam0.9.png",
+]
 
 
 def _rows(path):
@@ -62,8 +69,22 @@ def test_smoke_csvs_are_finite_tidy_and_labelled(smoke_runs):
         text = path.read_text()
         assert not re.search(r"(^|,)(nan|inf|-inf)(,|$)", text, re.M), f"non-finite cell in {path.name}"
     points = _rows(out / "phase_portraits.csv")
-    assert points and list(points[0])[:14] == ["model", "lam", "alpha", "mu", "rho", "eps", "amplitude", "kind",
-                                               "branch", "point", "W", "theta", "stable", "label"]
+    assert points and list(points[0])[:14] == [
+        "model",
+        "lam",
+        "alpha",
+        "mu",
+        "rho",
+        "eps",
+        "amplitude",
+        "kind",
+        "branch",
+        "point",
+        "W",
+        "theta",
+        "stable",
+        "label",
+    ]
     assert {r["kind"] for r in points} == {"equilibrium", "nutation_boundary"}
     assert all(math.isfinite(float(r["W"])) and math.isfinite(float(r["theta"])) for r in points)
     assert all(r["label"] == "" or AUTO_LABEL.match(r["label"]) for r in points)
@@ -123,8 +144,13 @@ class FakeCurve:
 def test_curve_rows_drop_non_finite_points_and_label_special_points():
     W = np.array([0.0, 0.5, np.nan, 1.5])
     th = np.array([1.0, 1.1, 1.2, 1.3])
-    br = FakeCurve("equilibria", W, th, np.array([True, False, True, True]),
-                   [FakePoint("EP", 0.0, 1.0), FakePoint("LP", 0.5, 1.1, float("nan")), FakePoint("HB", np.nan, 1.2)])
+    br = FakeCurve(
+        "equilibria",
+        W,
+        th,
+        np.array([True, False, True, True]),
+        [FakePoint("EP", 0.0, 1.0), FakePoint("LP", 0.5, 1.1, float("nan")), FakePoint("HB", np.nan, 1.2)],
+    )
     null = FakeCurve("nullcline dW=0", np.array([1.0, 2.0]), np.array([0.5, 0.6]), np.zeros(2, bool))
     points, specials, ends, notes = study_tasks.curve_rows([br, null], {"model": "viscous", "lam": 0.9})
     assert [r["point"] for r in points if r["kind"] == "equilibrium"] == [0, 1, 3]
@@ -137,8 +163,15 @@ def test_curve_rows_drop_non_finite_points_and_label_special_points():
 
 
 def test_chart_regions_follow_the_thresholds():
-    rows = [{"lam": lam, "L_upright": (1.0 + lam if lam < 1.2 else None), "L_inverted": (4 - lam if lam > 0.8 else None),
-             "note": ""} for lam in np.linspace(0.6, 1.5, 46)]
+    rows = [
+        {
+            "lam": lam,
+            "L_upright": (1.0 + lam if lam < 1.2 else None),
+            "L_inverted": (4 - lam if lam > 0.8 else None),
+            "note": "",
+        }
+        for lam in np.linspace(0.6, 1.5, 46)
+    ]
     regions = {r["text"]: r for r in study_tasks.chart_regions(rows, (0.6, 1.5), (0.0, 6.0))}
     assert set(regions) == set(study_tasks.REGION_TEXT.values())
     inv = regions["upright unstable,\ninverted stable"]

@@ -1,4 +1,5 @@
 """Shared helpers for the study/CLI tests (imported by test_study_*.py and test_cli_*.py), and their own check."""
+
 from __future__ import annotations
 
 import os
@@ -34,8 +35,14 @@ output: {folder: results, formats: [png, pdf], dpi: 150}
 def run_cli(*args, cwd=None):
     env = dict(os.environ)
     env.pop("PYTHONWARNINGS", None)
-    return subprocess.run([sys.executable, "-m", "tippe_bif.cli", *map(str, args)], capture_output=True,
-                          text=True, cwd=cwd, env=env, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "tippe_bif.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
+        timeout=120,
+    )
 
 
 def snapshot(folder: Path) -> dict[str, bytes]:

@@ -1,4 +1,5 @@
 """Atomic writers and the deterministic CSV format."""
+
 from __future__ import annotations
 
 import json
@@ -42,12 +43,14 @@ def test_failed_replace_keeps_old_file_and_leaves_no_temp(tmp_path, monkeypatch)
 
 
 def test_csv_is_tidy_and_deterministic(tmp_path):
-    rows = [{"W": np.float64(0.1) + np.float64(0.2), "stable": np.bool_(True), "n": np.int64(3)},
-            {"W": float("nan"), "stable": False, "label": "a,b"}]
+    rows = [
+        {"W": np.float64(0.1) + np.float64(0.2), "stable": np.bool_(True), "n": np.int64(3)},
+        {"W": float("nan"), "stable": False, "label": "a,b"},
+    ]
     text = csv_text(rows)
-    assert text == "W,stable,n,label\n0.30000000000000004,true,3,\nnan,false,,\"a,b\"\n"
+    assert text == 'W,stable,n,label\n0.30000000000000004,true,3,\nnan,false,,"a,b"\n'
     write_csv_atomic(tmp_path / "t.csv", rows, columns=["label", "W"])
-    assert (tmp_path / "t.csv").read_text() == "label,W\n,0.30000000000000004\n\"a,b\",nan\n"
+    assert (tmp_path / "t.csv").read_text() == 'label,W\n,0.30000000000000004\n"a,b",nan\n'
 
 
 def test_figure_saved_atomically_in_both_formats(tmp_path):

@@ -3,6 +3,7 @@
 Documents are generated three ways: arbitrary nested YAML data (with the study's own key names
 mixed in), random mutations of a valid study, and arbitrary text/bytes.
 """
+
 from __future__ import annotations
 
 import tempfile
@@ -12,14 +13,31 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from test_study_helpers import FULL_STUDY
 from tippe_bif.study import Study, StudyError, load_study, load_study_text
 from tippe_bif.study.schema import SECTIONS
 
-from test_study_helpers import FULL_STUDY
-
-KNOWN_KEYS = sorted({"name", "description", *Study.model_fields} | {k for m in SECTIONS.values() for k in m.model_fields})
-WORDS = ["viscous", "dry", "contensou", "paper", "theta", "png", "pdf", "results", "1.5", "nan", "phase_portraits",
-         "", "x" * 100, "../up", "yes", "~"]
+KNOWN_KEYS = sorted(
+    {"name", "description", *Study.model_fields} | {k for m in SECTIONS.values() for k in m.model_fields}
+)
+WORDS = [
+    "viscous",
+    "dry",
+    "contensou",
+    "paper",
+    "theta",
+    "png",
+    "pdf",
+    "results",
+    "1.5",
+    "nan",
+    "phase_portraits",
+    "",
+    "x" * 100,
+    "../up",
+    "yes",
+    "~",
+]
 
 scalars = (
     st.none()
@@ -135,7 +153,10 @@ def test_arbitrary_bytes(raw):
 
 
 @settings(max_examples=150, deadline=None)
-@given(st.lists(st.sampled_from(FULL_STUDY.splitlines()), max_size=25), st.sampled_from(["", "  ", "- ", "? ", "&a ", "*a ", "!!str ", "{", "["]))
+@given(
+    st.lists(st.sampled_from(FULL_STUDY.splitlines()), max_size=25),
+    st.sampled_from(["", "  ", "- ", "? ", "&a ", "*a ", "!!str ", "{", "["]),
+)
 def test_shuffled_and_broken_lines(lines, prefix):
     text = "\n".join(prefix + ln if i % 3 == 0 else ln for i, ln in enumerate(lines))
     try:
@@ -145,9 +166,17 @@ def test_shuffled_and_broken_lines(lines, prefix):
 
 
 def test_recursive_and_exotic_yaml():
-    for text in ["a: &x [*x]\n", "name: &n t\nlambdas: [1]\ndescription: *n\n", "!!set {a, b}", "!!binary 'zz'",
-                 "name: !!python/object:os.system x\n", "[" * 3000, "name: t\nlambdas: !!int x\n",
-                 "? [1, 2]\n: 3\n", "name: t\nlambdas: [1]\n<<: {top: {alpha: 0.3}}\n"]:
+    for text in [
+        "a: &x [*x]\n",
+        "name: &n t\nlambdas: [1]\ndescription: *n\n",
+        "!!set {a, b}",
+        "!!binary 'zz'",
+        "name: !!python/object:os.system x\n",
+        "[" * 3000,
+        "name: t\nlambdas: !!int x\n",
+        "? [1, 2]\n: 3\n",
+        "name: t\nlambdas: [1]\n<<: {top: {alpha: 0.3}}\n",
+    ]:
         try:
             load_study_text(text, "gen.yaml")
         except StudyError as exc:

@@ -4,12 +4,14 @@ Every `fake_*` function below is a TEST DOUBLE: it produces made-up rows so that
 tidy CSVs, the atomic swap and the failure handling can be checked without the physics layer.
 They are never registered outside these tests.
 """
+
 from __future__ import annotations
 
 import json
 
 import pytest
 
+from test_study_helpers import snapshot
 from tippe_bif.study import (
     OutputFolderError,
     PhysicsUnavailable,
@@ -21,8 +23,6 @@ from tippe_bif.study import (
     run_study,
 )
 from tippe_bif.study.runner import check_physics
-
-from test_study_helpers import snapshot
 
 STUDY_TEXT = """\
 name: fake-run
@@ -40,8 +40,9 @@ output: {formats: [png]}
 
 def fake_equilibria(study, model, lam):
     """TEST DOUBLE: two points per (model, lam), values depending only on the inputs."""
-    rows = [{"branch": 0, "point": k, "W": lam * (k + 1) / 3.0, "theta": 0.1 + 0.2 * k, "stable": k == 0}
-            for k in range(2)]
+    rows = [
+        {"branch": 0, "point": k, "W": lam * (k + 1) / 3.0, "theta": 0.1 + 0.2 * k, "stable": k == 0} for k in range(2)
+    ]
     return TaskOutput({"equilibria": rows, "equilibria_special_points": [{"branch": 0, "label": "fold", "W": lam}]})
 
 
@@ -101,9 +102,14 @@ def study():
 def test_plan_order_and_scopes(study):
     plan = [(n, m, lam) for n, _, m, lam in plan_tasks(study, FAKE_TASKS)]
     assert plan == [
-        ("equilibria", "viscous", 0.6), ("equilibria", "viscous", 1.1), ("stability_chart", "viscous", None),
-        ("equilibria", "dry", 0.6), ("equilibria", "dry", 1.1), ("stability_chart", "dry", None),
-        ("comparison", None, 0.6), ("comparison", None, 1.1),
+        ("equilibria", "viscous", 0.6),
+        ("equilibria", "viscous", 1.1),
+        ("stability_chart", "viscous", None),
+        ("equilibria", "dry", 0.6),
+        ("equilibria", "dry", 1.1),
+        ("stability_chart", "dry", None),
+        ("comparison", None, 0.6),
+        ("comparison", None, 1.1),
     ]
 
 

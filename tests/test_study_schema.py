@@ -1,15 +1,15 @@
 """The study schema: shipped studies, defaults, normalisation and the one-line error messages."""
+
 from __future__ import annotations
 
 import math
 
 import pytest
 
+from test_study_helpers import FULL_STUDY, STUDIES
 from tippe_bif.model.friction import MODEL_NAMES
 from tippe_bif.model.parameters import PARAMETER_RANGES
 from tippe_bif.study import COMPUTE_ITEMS, Study, StudyError, load_study, load_study_text
-
-from test_study_helpers import FULL_STUDY, STUDIES
 
 SHIPPED = sorted(STUDIES.glob("*.yaml"))
 
@@ -110,7 +110,10 @@ BASE = "name: t\nlambdas: [0.9]\n"
         ("name: t\nlambdas: [2.5]\n", "s.yaml: lambdas[0]: must be in (0, 2]; got 2.5"),
         ("name: t\nlambda_range: {min: 0, max: 1}\n", "s.yaml: lambda_range.min: must be in (0, 2]; got 0"),
         ("name: t\nlambda_range: {min: 1.2, max: 1.0}\n", "s.yaml: lambda_range.max: must be greater than min"),
-        (BASE + "models: [dry, coulomb]", "s.yaml: models[1]: unknown model 'coulomb'; allowed: viscous, dry, contensou"),
+        (
+            BASE + "models: [dry, coulomb]",
+            "s.yaml: models[1]: unknown model 'coulomb'; allowed: viscous, dry, contensou",
+        ),
         (BASE + "models: [contensu]", "did you mean 'contensou'?"),
         (BASE + "top: {alpah: 0.3}", "s.yaml: top.alpah: unknown key 'alpah' (did you mean 'alpha'?)"),
         (BASE + "numerics: {gird: [3, 3]}", "s.yaml: numerics.gird: unknown key 'gird' (did you mean 'grid'?)"),
@@ -121,12 +124,18 @@ BASE = "name: t\nlambdas: [0.9]\n"
         (BASE + "top: [1, 2]", "s.yaml: top: expected a mapping"),
         (BASE + "numerics: {grid: [81.5, 81]}", "s.yaml: numerics.grid[0]: expected an integer"),
         (BASE + "numerics: {grid: [81]}", "s.yaml: numerics.grid: needs at least 2 items"),
-        (BASE + "numerics: {amplitude: energi}", "s.yaml: numerics.amplitude: must be one of 'paper', 'theta', 'energy' or 'action'"),
+        (
+            BASE + "numerics: {amplitude: energi}",
+            "s.yaml: numerics.amplitude: must be one of 'paper', 'theta', 'energy' or 'action'",
+        ),
         (BASE + "numerics: {ds: 1.0, ds_max: 0.05}", "s.yaml: numerics.ds: must be in [ds_min, ds_max]"),
         (BASE + "output: {formats: [png, svg]}", "s.yaml: output.formats[1]: must be one of 'png' or 'pdf'"),
         (BASE + "window: {W_min: 3, W_max: -3}", "s.yaml: window.W_max: must be greater than W_min"),
         (BASE + "window: {theta_max: 3.5}", "s.yaml: window.theta_max: must be in [0, pi]"),
-        (BASE + "compute: [phase_portrait]", "s.yaml: compute[0]: unknown output 'phase_portrait' (did you mean 'phase_portraits'?)"),
+        (
+            BASE + "compute: [phase_portrait]",
+            "s.yaml: compute[0]: unknown output 'phase_portrait' (did you mean 'phase_portraits'?)",
+        ),
         (BASE + "compute: [lambda_continuation]", "s.yaml: compute.lambda_continuation: needs 'lambda_range'"),
         ("name: ../evil\nlambdas: [1]\n", "s.yaml: name: must be a folder-safe name"),
         ("lambdas: [1]\n", "s.yaml: name: required key is missing"),

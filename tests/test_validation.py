@@ -6,6 +6,7 @@ O(eps) apart, and the gap must shrink in proportion to eps.  The nutation amplit
 both amplitudes exceed 10 eps: the full motion's nutation carries an O(eps) forced part, so ln c is
 predicted to O(eps/c) only.
 """
+
 import numpy as np
 import pytest
 
@@ -52,9 +53,9 @@ def test_error_scales_with_eps_viscous():
     ratio_c = rows[1e-3, 0.02]["max_dlnc_resolved"] / rows[5e-4, 0.02]["max_dlnc_resolved"]
     assert 1.5 <= ratio_c <= 3.0, ratio_c
     ratio_eps = rows[1e-3, 0.02]["max_dTheta"] / rows[5e-4, 0.02]["max_dTheta"]
-    assert 0.9 <= ratio_eps <= 1.2, ratio_eps           # not an O(eps) error ...
+    assert 0.9 <= ratio_eps <= 1.2, ratio_eps  # not an O(eps) error ...
     ratio_amp = rows[1e-3, 0.02]["max_dTheta"] / rows[1e-3, 0.01]["max_dTheta"]
-    assert 3.0 <= ratio_amp <= 5.0, ratio_amp           # ... but O(c0^2)
+    assert 3.0 <= ratio_amp <= 5.0, ratio_amp  # ... but O(c0^2)
 
 
 @pytest.mark.parametrize("model,start", [("viscous", (1.5, 1.2)), ("dry", (1.5, 1.2)), ("dry", (-1.1, 2.15))])
@@ -64,11 +65,11 @@ def test_integrate_averaged_conserves_jellett(model, start):
     L = sol.jellett[np.isfinite(sol.jellett)]
     assert len(L) > 50
     assert np.max(np.abs(L - L[0])) <= 1e-9
-    if model == "dry":   # these starts reach the rolling curve, where the motion stops (Filippov sliding)
+    if model == "dry":  # these starts reach the rolling curve, where the motion stops (Filippov sliding)
         assert sol.stop_reason.startswith(SLIDING_REASON)
         U = sol.U[np.isfinite(sol.U)]
         assert abs(U[-1]) < 1e-6
-        assert np.all(np.isnan(sol.log_a[-10:]))   # amplitude undefined on the sliding set
+        assert np.all(np.isnan(sol.log_a[-10:]))  # amplitude undefined on the sliding set
         assert np.all(sol.W[-10:] == sol.W[-1])
 
 
@@ -80,13 +81,26 @@ def test_validate_averaging_defaults_finite():
         for k in ("W0", "theta0", "c0", "t_end", "max_dW", "max_dTheta", "max_dlnc", "final_dW", "final_dTheta"):
             assert np.isfinite(row[k]), (k, row)
         assert row["stop_full"] and row["stop_avg"]
-        for k in ("t_full", "W_full", "theta_full", "c_full", "E_full", "L_full", "t_avg", "W_avg", "theta_avg",
-                  "c_avg", "E_avg", "L_avg"):
+        for k in (
+            "t_full",
+            "W_full",
+            "theta_full",
+            "c_full",
+            "E_full",
+            "L_full",
+            "t_avg",
+            "W_avg",
+            "theta_avg",
+            "c_avg",
+            "E_avg",
+            "L_avg",
+        ):
             assert len(ser[k]) >= 5, k
         assert {"start", "stop_full", "stop_avg"} <= set(ser)
     starts = [(r["W0"], r["theta0"]) for r in res.rows]
     assert len(set(starts)) == 3
     # deterministic
     again = validate_averaging("viscous", lam=LAM, eps=0.05, t_max=40.0)
-    assert [(r["W0"], r["theta0"], r["max_dW"]) for r in again.rows] == [(r["W0"], r["theta0"], r["max_dW"])
-                                                                         for r in res.rows]
+    assert [(r["W0"], r["theta0"], r["max_dW"]) for r in again.rows] == [
+        (r["W0"], r["theta0"], r["max_dW"]) for r in res.rows
+    ]

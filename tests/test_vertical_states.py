@@ -1,7 +1,9 @@
 """Linear stability of the vertical spinning states: thresholds vs the rolling family (Jellett's argument)."""
+
 import numpy as np
 import pytest
 
+from conftest import MODELS, SEED_LAMBDAS
 from tippe_bif.analysis.vertical import (
     N_TILT,
     growth_rate,
@@ -11,10 +13,8 @@ from tippe_bif.analysis.vertical import (
     vertical_thresholds,
 )
 
-from conftest import MODELS, SEED_LAMBDAS
-
 ALPHA = 0.2
-SMOOTH_AT_THRESHOLD = ("viscous", "dry")   # no pivot torque: Jellett's L survives
+SMOOTH_AT_THRESHOLD = ("viscous", "dry")  # no pivot torque: Jellett's L survives
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -24,7 +24,7 @@ def test_spin_is_decoupled_and_vertical_state_is_steady(model, lam):
     assert np.abs(j7[:N_TILT, N_TILT]).max() < 1e-12 and np.abs(j7[N_TILT, :N_TILT]).max() < 1e-12
     assert np.abs(f7[:N_TILT]).max() < 1e-14
     if model == "contensou":
-        assert f7[N_TILT] < 0          # the pivot torque slows the spin: frozen in the linearisation
+        assert f7[N_TILT] < 0  # the pivot torque slows the spin: frozen in the linearisation
     else:
         assert f7[N_TILT] == 0
 
@@ -43,8 +43,9 @@ def test_thresholds_are_where_the_rolling_family_meets_the_vertical(model, lam):
         n_star, w_star = closed[state]
         assert th[state] == pytest.approx(n_star, abs=1e-8)
         # Jellett: at threshold the linearisation carries the rolling precession +-i W with zero real part
-        ev = tilt_eigenvalues(model, th[state], state=state, lam=lam, alpha=ALPHA,
-                              delta=1e-3 if model == "dry" else 1e-6)
+        ev = tilt_eigenvalues(
+            model, th[state], state=state, lam=lam, alpha=ALPHA, delta=1e-3 if model == "dry" else 1e-6
+        )
         k = np.argmin(np.abs(np.abs(ev.imag) - w_star) + np.abs(ev.real))
         assert abs(ev[k].real) < 1e-10
         assert abs(ev[k].imag) == pytest.approx(w_star, rel=1e-9)

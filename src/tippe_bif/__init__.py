@@ -10,21 +10,40 @@ Public API (numpy in, numpy out):
   averaged_rates, equilibrium_branches, nutation_boundaries, organising_curves, lambda_continuation,
   stability_chart, vertical_thresholds, simulate, invert
 """
-from tippe_bif.model.parameters import ParameterError, TopParameters
-from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, get_friction_law
-from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
+
 from tippe_bif.analysis.curves import (
-    DEFAULT_WINDOW, equilibrium_branches, lambda_continuation, nutation_boundaries, organising_curves,
+    DEFAULT_WINDOW,
+    equilibrium_branches,
+    lambda_continuation,
+    nutation_boundaries,
+    organising_curves,
     stability_chart,
 )
+from tippe_bif.analysis.inversion import invert
 from tippe_bif.analysis.simulation import simulate
 from tippe_bif.analysis.vertical import vertical_thresholds
-from tippe_bif.analysis.inversion import invert
+from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
+from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, get_friction_law
+from tippe_bif.model.parameters import ParameterError, TopParameters
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "ParameterError", "TopParameters", "FRICTION_LAWS", "MODEL_NAMES", "AMPLITUDE_MEASURES", "get_friction_law",
-    "averaged_rates", "equilibrium_branches", "nutation_boundaries", "organising_curves", "lambda_continuation",
-    "stability_chart", "vertical_thresholds", "simulate", "invert", "DEFAULT_WINDOW", "__version__",
+    "ParameterError",
+    "TopParameters",
+    "FRICTION_LAWS",
+    "MODEL_NAMES",
+    "AMPLITUDE_MEASURES",
+    "get_friction_law",
+    "averaged_rates",
+    "equilibrium_branches",
+    "nutation_boundaries",
+    "organising_curves",
+    "lambda_continuation",
+    "stability_chart",
+    "vertical_thresholds",
+    "simulate",
+    "invert",
+    "DEFAULT_WINDOW",
+    "__version__",
 ]

@@ -5,13 +5,14 @@ computation failed or needs physics this version lacks; 130 interrupted.  Errors
 stderr, without a traceback unless ``--debug`` is given.  Progress (one line per model/lambda task)
 goes to stderr when stderr is a terminal; ``--quiet`` silences everything but errors.
 """
+
 from __future__ import annotations
 
 import argparse
 import os
 import sys
 import traceback
-from typing import Sequence
+from collections.abc import Sequence
 
 from tippe_bif import __version__
 
@@ -29,13 +30,23 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"tippe-bif {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    run = sub.add_parser("run", parents=[common], help="run a study and write results/<name>/",
-                         description="Run a study; results go to <folder>/<name>/, replaced atomically at the end.")
+    run = sub.add_parser(
+        "run",
+        parents=[common],
+        help="run a study and write results/<name>/",
+        description="Run a study; results go to <folder>/<name>/, replaced atomically at the end.",
+    )
     run.add_argument("study", metavar="STUDY.yaml", help="the study file")
-    run.add_argument("--out", metavar="DIR", help="output root folder (overrides output.folder; results in DIR/<name>/)")
+    run.add_argument(
+        "--out", metavar="DIR", help="output root folder (overrides output.folder; results in DIR/<name>/)"
+    )
     run.add_argument("--quiet", "-q", action="store_true", help="print nothing but errors")
-    val = sub.add_parser("validate", parents=[common], help="check a study file without computing",
-                         description="Check a study file; print a summary of what it would compute.")
+    val = sub.add_parser(
+        "validate",
+        parents=[common],
+        help="check a study file without computing",
+        description="Check a study file; print a summary of what it would compute.",
+    )
     val.add_argument("study", metavar="STUDY.yaml", help="the study file")
     return parser
 
@@ -84,8 +95,10 @@ def _cmd_run(args) -> int:
         progress = _Progress(sys.stderr)
     result = run_study(study, out_dir=args.out, progress=progress, study_file=args.study)
     if not args.quiet:
-        print(f"tippe-bif: wrote {os.fspath(result.out_dir)} ({len(result.timings)} tasks, "
-              f"{len(result.files)} files) in {result.seconds:.1f} s")
+        print(
+            f"tippe-bif: wrote {os.fspath(result.out_dir)} ({len(result.timings)} tasks, "
+            f"{len(result.files)} files) in {result.seconds:.1f} s"
+        )
     return EXIT_OK
 
 
@@ -119,8 +132,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return EXIT_FAILED
         if isinstance(exc, TaskError):
             hint = "" if debug else " (run with --debug for the traceback)"
-            print(_one_line(f"tippe-bif: {args.study}: task failed: {exc}{hint}; existing results were left unchanged"),
-                  file=sys.stderr)
+            print(
+                _one_line(f"tippe-bif: {args.study}: task failed: {exc}{hint}; existing results were left unchanged"),
+                file=sys.stderr,
+            )
             return EXIT_FAILED
         hint = "" if debug else " (run with --debug for the traceback)"
         print(_one_line(f"tippe-bif: internal error: {type(exc).__name__}: {exc}{hint}"), file=sys.stderr)

@@ -5,6 +5,7 @@ Every function takes plain data (numpy arrays and duck-typed branch objects: onl
 the docstrings are read), draws on a `matplotlib.figure.Figure` made without pyplot (no global state, safe in
 threads, no backend needed) and returns the Figure.  Nothing here writes files: the caller saves them.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -15,8 +16,18 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-__all__ = ["phase_portrait", "comparison_grid", "overlay_models", "bifurcation_diagram", "stability_chart",
-           "time_series", "MODEL_COLORS", "W_LABEL", "THETA_LABEL", "LAMBDA_LABEL"]
+__all__ = [
+    "phase_portrait",
+    "comparison_grid",
+    "overlay_models",
+    "bifurcation_diagram",
+    "stability_chart",
+    "time_series",
+    "MODEL_COLORS",
+    "W_LABEL",
+    "THETA_LABEL",
+    "LAMBDA_LABEL",
+]
 
 W_LABEL = "precession rate W (dimensionless)"
 THETA_LABEL = "nutation angle Θ (rad)"
@@ -29,18 +40,18 @@ DEFAULT_WINDOW = (-3.0, 3.0, 0.05, np.pi - 0.05)
 # Okabe-Ito: distinguishable under the common colour-vision deficiencies and in greyscale print.
 MODEL_COLORS = {"viscous": "#0072B2", "dry": "#D55E00", "contensou": "#009E73"}
 _EXTRA_COLORS = ("#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442")
-_GROW_FACE = "#F3D9A4"     # pale amber: visible behind black lines, survives greyscale as a light tone
+_GROW_FACE = "#F3D9A4"  # pale amber: visible behind black lines, survives greyscale as a light tone
 _GROW_HATCH = "#B8862B"
-_SPECIAL_STYLE = {         # marker, size, annotate?
+_SPECIAL_STYLE = {  # marker, size, annotate?
     "LP": ("s", 5.0, True),
     "BP": ("D", 5.0, True),
     "HB": ("^", 6.0, True),
-    "EP": ("o", 3.0, False),   # end points clutter the picture and carry no dynamics: marked only
+    "EP": ("o", 3.0, False),  # end points clutter the picture and carry no dynamics: marked only
     "UZ": ("x", 5.0, True),
 }
 
 
-_CURVE_STYLE = {           # kind -> colour, width, dashes, legend label (organising curves, see phase_portrait)
+_CURVE_STYLE = {  # kind -> colour, width, dashes, legend label (organising curves, see phase_portrait)
     "no-slip curve": ("black", 1.1, (0, (6, 1.5, 1.5, 1.5)), "no-slip curve U = 0"),
     "nullcline dW=0": ("#0072B2", 0.9, (0, (3.0, 1.5)), "nullcline dW/dτ = 0"),
     "nullcline dTheta=0": ("#D55E00", 0.9, (0, (1.0, 1.0)), "nullcline dΘ/dτ = 0"),
@@ -108,15 +119,16 @@ def _finite_runs(*arrays, flags=None):
         j = i
         while j + 1 < n and finite[j + 1] and fl[j + 1] == fl[i]:
             j += 1
-        stop = j + 1 if (j + 1 < n and finite[j + 1]) else j   # join to the next run of the other kind
+        stop = j + 1 if (j + 1 < n and finite[j + 1]) else j  # join to the next run of the other kind
         idx = np.arange(i, stop + 1)
         if idx.size >= 1:
             yield bool(fl[i]), idx
         i = j + 1
 
 
-def _draw_branches(ax, branches, xattr, yattr, *, color, lw=1.6, labels=("stable", "unstable"),
-                   annotate=True, zorder=4):
+def _draw_branches(
+    ax, branches, xattr, yattr, *, color, lw=1.6, labels=("stable", "unstable"), annotate=True, zorder=4
+):
     """Stable parts solid, unstable parts dashed; returns legend handles (stable, unstable) actually drawn."""
     drawn = {True: None, False: None}
     for br in branches or ():
@@ -128,8 +140,9 @@ def _draw_branches(ax, branches, xattr, yattr, *, color, lw=1.6, labels=("stable
             st = np.ones(np.size(x), dtype=bool)
         for flag, idx in _finite_runs(x, y, flags=st):
             xs, ys = np.asarray(x, float)[idx], np.asarray(y, float)[idx]
-            line, = ax.plot(xs, ys, ls="-" if flag else (0, (4.0, 2.5)), color=color, lw=lw, zorder=zorder,
-                            solid_capstyle="round")
+            (line,) = ax.plot(
+                xs, ys, ls="-" if flag else (0, (4.0, 2.5)), color=color, lw=lw, zorder=zorder, solid_capstyle="round"
+            )
             drawn[flag] = drawn[flag] or line
     _draw_special_points(ax, branches, xattr, yattr, color=color, annotate=annotate)
     handles = []
@@ -155,8 +168,17 @@ def _draw_special_points(ax, branches, xattr, yattr, *, color, annotate=True, sk
                 continue
             x, y = xy
             marker, size, labelled = _SPECIAL_STYLE.get(label, ("*", 6.0, True))
-            ax.plot([x], [y], marker=marker, ls="none", ms=size, mfc="white" if label != "EP" else color,
-                    mec=color, mew=1.2, zorder=6)
+            ax.plot(
+                [x],
+                [y],
+                marker=marker,
+                ls="none",
+                ms=size,
+                mfc="white" if label != "EP" else color,
+                mec=color,
+                mew=1.2,
+                zorder=6,
+            )
             if not (annotate and labelled):
                 continue
             # crude de-cluttering in axes fractions, deterministic (input order)
@@ -164,9 +186,17 @@ def _draw_special_points(ax, branches, xattr, yattr, *, color, annotate=True, sk
             if any(lb == label and abs(px - x) / sx < 0.04 and abs(py - y) / sy < 0.04 for lb, px, py in placed):
                 continue
             placed.append((label, x, y))
-            ax.annotate(label, (x, y), xytext=(4, 4), textcoords="offset points", fontsize=7, color="black",
-                        zorder=7, annotation_clip=True,
-                        bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.75))
+            ax.annotate(
+                label,
+                (x, y),
+                xytext=(4, 4),
+                textcoords="offset points",
+                fontsize=7,
+                color="black",
+                zorder=7,
+                annotation_clip=True,
+                bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.75),
+            )
 
 
 def _straddles_singularity(Wg):
@@ -232,9 +262,22 @@ def _arrow_points_along(segs, window, spacing):
 def _quiver_unit(ax, x, y, ux, uy, window, *, length, color, zorder=3, width=0.0035):
     """Arrows of equal on-screen length (axes fractions) in the direction (ux, uy) given in axes fractions."""
     sx, sy = window[1] - window[0], window[3] - window[2]
-    return ax.quiver(x, y, ux * length * sx, uy * length * sy, angles="xy", scale_units="xy", scale=1.0,
-                     pivot="mid", color=color, width=width, headwidth=4.5, headlength=5.0, headaxislength=4.5,
-                     zorder=zorder)
+    return ax.quiver(
+        x,
+        y,
+        ux * length * sx,
+        uy * length * sy,
+        angles="xy",
+        scale_units="xy",
+        scale=1.0,
+        pivot="mid",
+        color=color,
+        width=width,
+        headwidth=4.5,
+        headlength=5.0,
+        headaxislength=4.5,
+        zorder=zorder,
+    )
 
 
 def _unit_axes_direction(dW, dT, window):
@@ -246,9 +289,27 @@ def _unit_axes_direction(dW, dT, window):
 
 
 # ------------------------------------------------------------------------------------------ phase portrait
-def phase_portrait(ax=None, model="viscous", *, lam, alpha=0.2, mu=2.25, rho=0.07, window=DEFAULT_WINDOW,
-                   equilibria=(), boundaries=(), curves=(), grid=(300, 300), amplitude="paper", flow="auto",
-                   rolling_curve=None, jellett_levels=12, title=True, legend=True, figsize=(6.4, 4.6)) -> Figure:
+def phase_portrait(
+    ax=None,
+    model="viscous",
+    *,
+    lam,
+    alpha=0.2,
+    mu=2.25,
+    rho=0.07,
+    window=DEFAULT_WINDOW,
+    equilibria=(),
+    boundaries=(),
+    curves=(),
+    grid=(300, 300),
+    amplitude="paper",
+    flow="auto",
+    rolling_curve=None,
+    jellett_levels=12,
+    title=True,
+    legend=True,
+    figsize=(6.4, 4.6),
+) -> Figure:
     """The slow (W, Θ) dynamics of one model at one λ.
 
     ax           an Axes to draw into, or None for a new Figure
@@ -273,8 +334,10 @@ def phase_portrait(ax=None, model="viscous", *, lam, alpha=0.2, mu=2.25, rho=0.0
     if flow not in ("jellett", "arrows", "none"):
         raise ValueError(f"flow must be 'auto', 'jellett', 'arrows' or 'none'; got {flow!r}")
     if flow == "jellett" and not _conserves_jellett(model):
-        raise ValueError(f"Jellett's integral is not conserved under {model!r} friction: its level curves are not "
-                         "orbits; use flow='arrows'")
+        raise ValueError(
+            f"Jellett's integral is not conserved under {model!r} friction: its level curves are not "
+            "orbits; use flow='arrows'"
+        )
     if ax is None:
         fig = Figure(figsize=figsize, layout="constrained")
         ax = fig.add_subplot()
@@ -283,16 +346,18 @@ def phase_portrait(ax=None, model="viscous", *, lam, alpha=0.2, mu=2.25, rho=0.0
     ax.set_xlim(window[0], window[1])
     ax.set_ylim(window[2], window[3])
 
-    W, T, WW, TT, rates = _field_grid(model, lam=lam, alpha=alpha, mu=mu, rho=rho, window=window, grid=grid,
-                                      amplitude=amplitude)
+    W, T, WW, TT, rates = _field_grid(
+        model, lam=lam, alpha=alpha, mu=mu, rho=rho, window=window, grid=grid, amplitude=amplitude
+    )
     singular = _straddles_singularity(WW)
     handles = []
 
     # nutation growth, shaded; NaN (theory not applicable) stays blank
     c = np.ma.masked_invalid(rates["c"])
     if np.ma.any(c > 0):
-        cs = ax.contourf(W, T, c, levels=[0.0, np.inf], colors=[_GROW_FACE], hatches=["////"], zorder=0,
-                         antialiased=True)
+        cs = ax.contourf(
+            W, T, c, levels=[0.0, np.inf], colors=[_GROW_FACE], hatches=["////"], zorder=0, antialiased=True
+        )
         if hasattr(cs, "set_hatchcolor"):
             cs.set_hatchcolor(_GROW_HATCH)
             cs.set_hatch_linewidth(0.4)
@@ -324,21 +389,31 @@ def phase_portrait(ax=None, model="viscous", *, lam, alpha=0.2, mu=2.25, rho=0.0
                 sign = np.sign(tans[:, 0] * ux + tans[:, 1] * uy)
                 ok = np.isfinite(sign) & (sign != 0) & (speed > 1e-9)
                 if ok.any():
-                    _quiver_unit(ax, pts[ok, 0], pts[ok, 1], sign[ok] * tans[ok, 0], sign[ok] * tans[ok, 1], window,
-                                 length=0.03, color="0.3")
+                    _quiver_unit(
+                        ax,
+                        pts[ok, 0],
+                        pts[ok, 1],
+                        sign[ok] * tans[ok, 0],
+                        sign[ok] * tans[ok, 1],
+                        window,
+                        length=0.03,
+                        color="0.3",
+                    )
             handles.append(Line2D([], [], color="0.45", lw=0.6, label="L = const, slow motion →"))
     elif flow == "arrows":
         nx, ny = 19, 13
         stepx, stepy = max(1, len(W) // nx), max(1, len(T) // ny)
         off_x, off_y = stepx // 2, stepy // 2
         Xs, Ys = WW[off_y::stepy, off_x::stepx], TT[off_y::stepy, off_x::stepx]
-        ux, uy, speed = _unit_axes_direction(rates["W"][off_y::stepy, off_x::stepx],
-                                             rates["theta"][off_y::stepy, off_x::stepx], window)
+        ux, uy, speed = _unit_axes_direction(
+            rates["W"][off_y::stepy, off_x::stepx], rates["theta"][off_y::stepy, off_x::stepx], window
+        )
         ok = np.isfinite(ux) & np.isfinite(uy) & (speed > 0)
         if ok.any():
             _quiver_unit(ax, Xs[ok], Ys[ok], ux[ok], uy[ok], window, length=0.035, color="0.35")
-        handles.append(Line2D([], [], color="0.35", marker=r"$\rightarrow$", ls="none", ms=9,
-                              label="direction of (dW, dΘ)"))
+        handles.append(
+            Line2D([], [], color="0.35", marker=r"$\rightarrow$", ls="none", ms=9, label="direction of (dW, dΘ)")
+        )
 
     # rolling curve U = 0 (for viscous friction the equilibria; drawn when no equilibria are supplied)
     if rolling_curve is None:
@@ -350,16 +425,21 @@ def phase_portrait(ax=None, model="viscous", *, lam, alpha=0.2, mu=2.25, rho=0.0
             ax.plot(seg[:, 0], seg[:, 1], color="black", lw=1.1, ls=(0, (6, 1.5, 1.5, 1.5)), zorder=4)
             drew = True
         if drew:
-            handles.append(Line2D([], [], color="black", lw=1.1, ls=(0, (6, 1.5, 1.5, 1.5)),
-                                  label="U = 0 (rolling)"))
+            handles.append(Line2D([], [], color="black", lw=1.1, ls=(0, (6, 1.5, 1.5, 1.5)), label="U = 0 (rolling)"))
 
     drawn_kinds = []
     for cv in curves or ():
         kind = str(_get(cv, "kind", ""))
         color, lw, ls, label = _CURVE_STYLE.get(kind, ("0.4", 0.8, "-", kind))
         for _flag, idx in _finite_runs(_get(cv, "W"), _get(cv, "theta")):
-            ax.plot(np.asarray(cv.W, float)[idx], np.asarray(cv.theta, float)[idx], color=color, lw=lw, ls=ls,
-                    zorder=4 if kind == "no-slip curve" else 3)
+            ax.plot(
+                np.asarray(cv.W, float)[idx],
+                np.asarray(cv.theta, float)[idx],
+                color=color,
+                lw=lw,
+                ls=ls,
+                zorder=4 if kind == "no-slip curve" else 3,
+            )
             if kind not in drawn_kinds:
                 drawn_kinds.append(kind)
     for kind in sorted(drawn_kinds, key=lambda k: list(_CURVE_STYLE).index(k) if k in _CURVE_STYLE else 99):
@@ -370,16 +450,16 @@ def phase_portrait(ax=None, model="viscous", *, lam, alpha=0.2, mu=2.25, rho=0.0
     drew_b = False
     for br in boundaries or ():
         for _flag, idx in _finite_runs(_get(br, "W"), _get(br, "theta")):
-            ax.plot(np.asarray(br.W, float)[idx], np.asarray(br.theta, float)[idx], color=bnd_color, lw=0.9,
-                    zorder=3)
+            ax.plot(np.asarray(br.W, float)[idx], np.asarray(br.theta, float)[idx], color=bnd_color, lw=0.9, zorder=3)
             drew_b = True
     if drew_b:
         # a boundary ends where it leaves the window or runs into W = 0: its EPs carry no dynamics
         _draw_special_points(ax, boundaries, "W", "theta", color=bnd_color, skip=("EP",))
         handles.append(Line2D([], [], color=bnd_color, lw=0.9, label="nutation boundary dc/dτ = 0"))
 
-    handles += _draw_branches(ax, equilibria, "W", "theta", color="black",
-                              labels=("equilibria, stable", "equilibria, unstable"))
+    handles += _draw_branches(
+        ax, equilibria, "W", "theta", color="black", labels=("equilibria, stable", "equilibria, unstable")
+    )
 
     ax.set_xlim(window[0], window[1])
     ax.set_ylim(window[2], window[3])
@@ -390,16 +470,18 @@ def phase_portrait(ax=None, model="viscous", *, lam, alpha=0.2, mu=2.25, rho=0.0
         ax.set_title(f"{_model_title(model)} friction, λ = {lam:g}\n({_params_text(alpha, mu, rho)})", fontsize=9)
     elif title:
         ax.set_title(str(title), fontsize=9)
-    ax._tippe_handles = handles   # picked up by comparison_grid for a single shared legend
+    ax._tippe_handles = handles  # picked up by comparison_grid for a single shared legend
     if legend:
         # outside the axes: the interesting structure fills the whole window
-        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, frameon=False,
-                  borderaxespad=0.0)
+        ax.legend(
+            handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, frameon=False, borderaxespad=0.0
+        )
     return fig
 
 
-def comparison_grid(portrait_data: Mapping, models: Sequence[str], lams: Sequence[float], *,
-                    figsize=None, suptitle=None) -> Figure:
+def comparison_grid(
+    portrait_data: Mapping, models: Sequence[str], lams: Sequence[float], *, figsize=None, suptitle=None
+) -> Figure:
     """Phase portraits in a grid: a column per model, a row per λ, shared axes and one legend.
 
     portrait_data[(model, lam)] holds the keyword arguments of `phase_portrait` for that cell (lam may be
@@ -416,8 +498,9 @@ def comparison_grid(portrait_data: Mapping, models: Sequence[str], lams: Sequenc
             ax = axes[i, j]
             kw = dict(portrait_data.get((model, lam), {}) or {})
             if not kw and (model, lam) not in portrait_data:
-                ax.text(0.5, 0.5, "not computed", ha="center", va="center", transform=ax.transAxes, fontsize=8,
-                        color="0.4")
+                ax.text(
+                    0.5, 0.5, "not computed", ha="center", va="center", transform=ax.transAxes, fontsize=8, color="0.4"
+                )
                 ax.set_xlabel(W_LABEL, fontsize=8)
                 ax.set_ylabel(THETA_LABEL, fontsize=8)
                 continue
@@ -428,8 +511,16 @@ def comparison_grid(portrait_data: Mapping, models: Sequence[str], lams: Sequenc
             kw.update(legend=False, title=_model_title(model) if i == 0 else False)
             phase_portrait(ax, model, **kw)
             if j == nc - 1:
-                ax.text(1.04, 0.5, f"λ = {kw['lam']:g}", transform=ax.transAxes, rotation=-90, ha="left",
-                        va="center", fontsize=9)
+                ax.text(
+                    1.04,
+                    0.5,
+                    f"λ = {kw['lam']:g}",
+                    transform=ax.transAxes,
+                    rotation=-90,
+                    ha="left",
+                    va="center",
+                    fontsize=9,
+                )
             ax.xaxis.label.set_fontsize(8)
             ax.yaxis.label.set_fontsize(8)
             ax.title.set_fontsize(8)
@@ -437,25 +528,48 @@ def comparison_grid(portrait_data: Mapping, models: Sequence[str], lams: Sequenc
                 handles.setdefault(h.get_label(), h)
             top.setdefault("params", {k: kw.get(k, d) for k, d in (("alpha", 0.2), ("mu", 2.25), ("rho", 0.07))})
     for ax in axes.flat:
-        ax.label_outer()   # shared axes: only the outer labels carry text
+        ax.label_outer()  # shared axes: only the outer labels carry text
     if suptitle is None and "params" in top:
         suptitle = f"slow dynamics of the tippe top ({_params_text(**top['params'])})"
     if suptitle:
         fig.suptitle(suptitle, fontsize=10)
     if handles:
-        order = ["c grows", "L = const, slow motion →", "direction of (dW, dΘ)", "equilibria, stable",
-                 "equilibria, unstable", "U = 0 (rolling)", "no-slip curve U = 0", "nullcline dW/dτ = 0",
-                 "nullcline dΘ/dτ = 0", "nutation boundary dc/dτ = 0"]
+        order = [
+            "c grows",
+            "L = const, slow motion →",
+            "direction of (dW, dΘ)",
+            "equilibria, stable",
+            "equilibria, unstable",
+            "U = 0 (rolling)",
+            "no-slip curve U = 0",
+            "nullcline dW/dτ = 0",
+            "nullcline dΘ/dτ = 0",
+            "nutation boundary dc/dτ = 0",
+        ]
         ranked = sorted(handles, key=lambda lb: order.index(lb) if lb in order else len(order))
         handles = {lb: handles[lb] for lb in ranked}
-        fig.legend(handles=list(handles.values()), loc="outside lower center", ncol=min(len(handles), 4),
-                   fontsize=8, frameon=False)
+        fig.legend(
+            handles=list(handles.values()),
+            loc="outside lower center",
+            ncol=min(len(handles), 4),
+            fontsize=8,
+            frameon=False,
+        )
     return fig
 
 
 # ------------------------------------------------------------------------------------------ overlays
-def overlay_models(lam: float, data: Mapping[str, Mapping], *, alpha=None, mu=None, rho=None,
-                   window=DEFAULT_WINDOW, ax=None, figsize=(6.4, 4.6)) -> Figure:
+def overlay_models(
+    lam: float,
+    data: Mapping[str, Mapping],
+    *,
+    alpha=None,
+    mu=None,
+    rho=None,
+    window=DEFAULT_WINDOW,
+    ax=None,
+    figsize=(6.4, 4.6),
+) -> Figure:
     """The models' nutation boundaries (thin) and equilibria (thick; stable solid, unstable dashed) on one axes.
 
     data[model] = {"equilibria": [branches], "boundaries": [branches]} (either may be missing).
@@ -472,18 +586,33 @@ def overlay_models(lam: float, data: Mapping[str, Mapping], *, alpha=None, mu=No
         color = _model_color(model, k)
         for br in _get(d, "boundaries", ()) or ():
             for _flag, idx in _finite_runs(_get(br, "W"), _get(br, "theta")):
-                ax.plot(np.asarray(br.W, float)[idx], np.asarray(br.theta, float)[idx], color=color, lw=0.8,
-                        ls=(0, (1.0, 1.2)), zorder=3)
+                ax.plot(
+                    np.asarray(br.W, float)[idx],
+                    np.asarray(br.theta, float)[idx],
+                    color=color,
+                    lw=0.8,
+                    ls=(0, (1.0, 1.2)),
+                    zorder=3,
+                )
         _draw_special_points(ax, _get(d, "boundaries", ()), "W", "theta", color=color, skip=("EP",))
         # the rolling equilibria of viscous and dry friction coincide (U = 0 for both): later models are drawn
         # thinner on top of the earlier ones, so that every model stays visible where they overlap
         rank = eq_models.index(model) if model in eq_models else 0
-        _draw_branches(ax, _get(d, "equilibria", ()), "W", "theta", color=color,
-                       lw=1.8 + 2.2 * (len(eq_models) - 1 - rank), zorder=4 + rank)
+        _draw_branches(
+            ax,
+            _get(d, "equilibria", ()),
+            "W",
+            "theta",
+            color=color,
+            lw=1.8 + 2.2 * (len(eq_models) - 1 - rank),
+            zorder=4 + rank,
+        )
         model_handles.append(Patch(color=color, label=_model_title(model)))
-    style_handles = [Line2D([], [], color="0.2", lw=1.8, ls="-", label="equilibria, stable"),
-                     Line2D([], [], color="0.2", lw=1.8, ls=(0, (4.0, 2.5)), label="equilibria, unstable"),
-                     Line2D([], [], color="0.2", lw=0.8, ls=(0, (1.0, 1.2)), label="nutation boundary")]
+    style_handles = [
+        Line2D([], [], color="0.2", lw=1.8, ls="-", label="equilibria, stable"),
+        Line2D([], [], color="0.2", lw=1.8, ls=(0, (4.0, 2.5)), label="equilibria, unstable"),
+        Line2D([], [], color="0.2", lw=0.8, ls=(0, (1.0, 1.2)), label="nutation boundary"),
+    ]
     ax.set_xlim(window[0], window[1])
     ax.set_ylim(window[2], window[3])
     ax.set_xlabel(W_LABEL)
@@ -492,13 +621,27 @@ def overlay_models(lam: float, data: Mapping[str, Mapping], *, alpha=None, mu=No
     ax.set_title(f"friction models compared, λ = {lam:g}" + (f"\n({extra})" if extra else ""), fontsize=9)
     # one legend (a second one added with add_artist escapes constrained layout and gets clipped)
     spacer = Line2D([], [], ls="none", label=" ")
-    ax.legend(handles=model_handles + [spacer] + style_handles, loc="upper left", bbox_to_anchor=(1.02, 1.0),
-              fontsize=7, frameon=False, borderaxespad=0.0)
+    ax.legend(
+        handles=model_handles + [spacer] + style_handles,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        fontsize=7,
+        frameon=False,
+        borderaxespad=0.0,
+    )
     return fig
 
 
-def bifurcation_diagram(branches_by_model: Mapping[str, Sequence], *, L: float, lam_range=(0.6, 1.5), alpha=None,
-                        mu=None, rho=None, figsize=(6.4, 5.2)) -> Figure:
+def bifurcation_diagram(
+    branches_by_model: Mapping[str, Sequence],
+    *,
+    L: float,
+    lam_range=(0.6, 1.5),
+    alpha=None,
+    mu=None,
+    rho=None,
+    figsize=(6.4, 5.2),
+) -> Figure:
     """The rolling family at fixed Jellett constant L: Θ(λ) above, W(λ) below, a colour per model.
 
     branches_by_model[model] = branches with arrays lam, W, theta, stable and special_points (label, lam, W, theta).
@@ -520,29 +663,50 @@ def bifurcation_diagram(branches_by_model: Mapping[str, Sequence], *, L: float, 
         if window is not None:
             ax.axvspan(*window, color="0.92", lw=0, zorder=0)
         else:
-            ax.axvline(1.0, color="0.75", lw=0.6, zorder=0)   # λ = 1: C = A
-        ax.margins(y=0.1)   # room for the special-point labels at the top and bottom of the branches
+            ax.axvline(1.0, color="0.75", lw=0.6, zorder=0)  # λ = 1: C = A
+        ax.margins(y=0.1)  # room for the special-point labels at the top and bottom of the branches
         ax.tick_params(labelsize=8)
     ax_t.set_ylabel(THETA_LABEL)
     ax_w.set_ylabel(W_LABEL)
     ax_w.set_xlabel(LAMBDA_LABEL)
     extra = _params_text(alpha, mu, rho)
     fig.suptitle(f"rolling precessions at Jellett constant L = {L:g}" + (f" ({extra})" if extra else ""), fontsize=10)
-    style = [Line2D([], [], color="0.2", lw=1.6, ls="-", label="stable"),
-             Line2D([], [], color="0.2", lw=1.6, ls=(0, (4.0, 2.5)), label="unstable")]
+    style = [
+        Line2D([], [], color="0.2", lw=1.6, ls="-", label="stable"),
+        Line2D([], [], color="0.2", lw=1.6, ls=(0, (4.0, 2.5)), label="unstable"),
+    ]
     if window is not None and window[0] < lam_range[1] and window[1] > lam_range[0]:
-        style.append(Patch(facecolor="0.92", edgecolor="none",
-                           label=f"inversion window {window[0]:.3g} < λ < {window[1]:.3g}"))
-    fig.legend(handles=model_handles + style, loc="outside lower center", ncol=len(model_handles) + len(style),
-               fontsize=8, frameon=False)
+        style.append(
+            Patch(facecolor="0.92", edgecolor="none", label=f"inversion window {window[0]:.3g} < λ < {window[1]:.3g}")
+        )
+    fig.legend(
+        handles=model_handles + style,
+        loc="outside lower center",
+        ncol=len(model_handles) + len(style),
+        fontsize=8,
+        frameon=False,
+    )
     return fig
 
 
 _LOCUS_STYLE = {"BP": ("#0072B2", "-"), "LP": ("#D55E00", (0, (5, 2))), "HB": ("#009E73", (0, (1.5, 1.5)))}
 
 
-def stability_chart(loci: Sequence, *, points: Sequence = (), regions: Sequence = (), lam_range=None, L_range=None,
-                    title=None, alpha=None, mu=None, rho=None, thresholds=None, ax=None, figsize=(6.4, 4.6)) -> Figure:
+def stability_chart(
+    loci: Sequence,
+    *,
+    points: Sequence = (),
+    regions: Sequence = (),
+    lam_range=None,
+    L_range=None,
+    title=None,
+    alpha=None,
+    mu=None,
+    rho=None,
+    thresholds=None,
+    ax=None,
+    figsize=(6.4, 4.6),
+) -> Figure:
     """The (λ, L) plane: loci of special points continued in two parameters, codimension-2 points, regions.
 
     loci     objects or dicts with label (e.g. "BP Θ=0", "LP", "HB") and arrays lam, L
@@ -566,30 +730,63 @@ def stability_chart(loci: Sequence, *, points: Sequence = (), regions: Sequence 
             ls = [(0, (6, 1.5, 1.5, 1.5)), (0, (3, 1)), (0, (8, 2))][(n - 1) % 3]
         first = True
         for _flag, idx in _finite_runs(_get(locus, "lam"), _get(locus, "L")):
-            ax.plot(np.asarray(_get(locus, "lam"), float)[idx], np.asarray(_get(locus, "L"), float)[idx], color=color,
-                    ls=ls, lw=1.6, label=label if first else None)
+            ax.plot(
+                np.asarray(_get(locus, "lam"), float)[idx],
+                np.asarray(_get(locus, "L"), float)[idx],
+                color=color,
+                ls=ls,
+                lw=1.6,
+                label=label if first else None,
+            )
             first = False
     for state, marker in (("upright", "o"), ("inverted", "s")):
         lam_t, L_t = (thresholds or {}).get(state, ((), ()))
         lam_t, L_t = np.asarray(lam_t, float), np.asarray(L_t, float)
         ok = np.isfinite(lam_t) & np.isfinite(L_t)
         if ok.any():
-            ax.plot(lam_t[ok][::3], L_t[ok][::3], marker=marker, ls="none", ms=3.0, mfc="none", mec="0.2", mew=0.6,
-                    zorder=5, label=f"{state} threshold, full equations")
+            ax.plot(
+                lam_t[ok][::3],
+                L_t[ok][::3],
+                marker=marker,
+                ls="none",
+                ms=3.0,
+                mfc="none",
+                mec="0.2",
+                mew=0.6,
+                zorder=5,
+                label=f"{state} threshold, full equations",
+            )
     for pt in points:
         lab, xy = str(_get(pt, "label", "")), _finite_point(_get(pt, "lam"), _get(pt, "L"))
         if xy is None:
             continue
         x, y = xy
         ax.plot([x], [y], marker="o", ls="none", ms=6, mfc="black", mec="white", mew=0.8, zorder=6)
-        ax.annotate(lab, (x, y), xytext=(5, 5), textcoords="offset points", fontsize=8, zorder=7,
-                    bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8))
+        ax.annotate(
+            lab,
+            (x, y),
+            xytext=(5, 5),
+            textcoords="offset points",
+            fontsize=8,
+            zorder=7,
+            bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8),
+        )
     for rg in regions:
         text = _get(rg, "text", None) or _get(rg, "label", "")
         x, y = float(_get(rg, "lam")), float(_get(rg, "L"))
-        ax.text(x, y, str(text), fontsize=8, ha="center", va="center", style="italic", color="0.25", clip_on=True,
-                bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.8", alpha=0.85))
-        ax.update_datalim([(x, y)])   # text does not enter autoscaling: an annotation must not fall outside
+        ax.text(
+            x,
+            y,
+            str(text),
+            fontsize=8,
+            ha="center",
+            va="center",
+            style="italic",
+            color="0.25",
+            clip_on=True,
+            bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.8", alpha=0.85),
+        )
+        ax.update_datalim([(x, y)])  # text does not enter autoscaling: an annotation must not fall outside
     ax.autoscale_view()
     if lam_range is not None:
         ax.set_xlim(*lam_range)
@@ -604,13 +801,28 @@ def stability_chart(loci: Sequence, *, points: Sequence = (), regions: Sequence 
     return fig
 
 
-_SERIES_LABELS = {"theta": "Θ (rad)", "Theta": "Θ (rad)", "c": "nutation amplitude c", "E": "energy E",
-                  "L": "Jellett's L", "W": "W"}
+_SERIES_LABELS = {
+    "theta": "Θ (rad)",
+    "Theta": "Θ (rad)",
+    "c": "nutation amplitude c",
+    "E": "energy E",
+    "L": "Jellett's L",
+    "W": "W",
+}
 
 
-def time_series(t, series: Mapping[str, np.ndarray], *, averaged: Mapping[str, np.ndarray] | None = None,
-                t_averaged=None, labels: Mapping[str, str] | None = None, title: str | None = None,
-                full_label="full equations", averaged_label="averaged", figsize=None) -> Figure:
+def time_series(
+    t,
+    series: Mapping[str, np.ndarray],
+    *,
+    averaged: Mapping[str, np.ndarray] | None = None,
+    t_averaged=None,
+    labels: Mapping[str, str] | None = None,
+    title: str | None = None,
+    full_label="full equations",
+    averaged_label="averaged",
+    figsize=None,
+) -> Figure:
     """Small multiples, one panel per series (Θ(t), c(t), E(t), L(t), ...), sharing the time axis.
 
     series      name -> values of the full simulation at times t (thin line)
@@ -648,8 +860,9 @@ def time_series(t, series: Mapping[str, np.ndarray], *, averaged: Mapping[str, n
     return fig
 
 
-def boundary_family(family, *, model, window=DEFAULT_WINDOW, alpha=None, mu=None, rho=None,
-                    figsize=(6.4, 4.6)) -> Figure:
+def boundary_family(
+    family, *, model, window=DEFAULT_WINDOW, alpha=None, mu=None, rho=None, figsize=(6.4, 4.6)
+) -> Figure:
     """How the nutation boundaries move with λ: family = [(λ, branches)], one colour per λ (viridis)."""
     import matplotlib
     from matplotlib import cm, colors
@@ -673,6 +886,7 @@ def boundary_family(family, *, model, window=DEFAULT_WINDOW, alpha=None, mu=None
     sm = cm.ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(sm, ax=ax, label=LAMBDA_LABEL)
     par = ", ".join(f"{k} = {v:g}" for k, v in (("α", alpha), ("μ", mu), ("ρ", rho)) if v is not None)
-    ax.set_title(f"nutation boundaries dc/dτ = 0 as λ varies, {get_friction_law(model).title} friction\n({par})",
-                 fontsize=10)
+    ax.set_title(
+        f"nutation boundaries dc/dτ = 0 as λ varies, {get_friction_law(model).title} friction\n({par})", fontsize=10
+    )
     return fig

@@ -23,6 +23,7 @@ Built on the generic continuation core (tippe_bif.continuation) with the slow fu
   Theta = pi are the vertical states: the family ends there on a BP (it meets the branch of vertical
   spinning states); folds in lam are LP; nutation stability changes HB.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -51,8 +52,8 @@ class CurvePoint:
     note: str = ""
     lam: float | None = None
     L: float | None = None
-    index: int = -1               # position on its branch's arrays
-    stability_change: str = ""    # "stable -> unstable", "unstable -> stable" or "" (along increasing index)
+    index: int = -1  # position on its branch's arrays
+    stability_change: str = ""  # "stable -> unstable", "unstable -> stable" or "" (along increasing index)
 
 
 @dataclass
@@ -129,14 +130,24 @@ def _relabel(core_branch, rename, lam_index=None, stable=None):
         label = rename.get(sp.label, sp.label)
         change = _stability_change(stable, sp.index)
         note = "; ".join(v for v in (sp.note, change) if v)
-        pts.append(CurvePoint(label, float(sp.x[0]), float(sp.x[1]), float(sp.test_value), note,
-                              lam=float(sp.x[lam_index]) if lam_index is not None else None, index=int(sp.index),
-                              stability_change=change))
+        pts.append(
+            CurvePoint(
+                label,
+                float(sp.x[0]),
+                float(sp.x[1]),
+                float(sp.test_value),
+                note,
+                lam=float(sp.x[lam_index]) if lam_index is not None else None,
+                index=int(sp.index),
+                stability_change=change,
+            )
+        )
     return pts
 
 
-def equilibrium_branches(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID,
-                         amplitude="paper") -> list[CurveBranch]:
+def equilibrium_branches(
+    model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, amplitude="paper"
+) -> list[CurveBranch]:
     """Regular-precession equilibria of the averaged (W, Theta) flow in the window, with stability.
 
     window = (W_min, W_max, theta_min, theta_max), default (-3, 3, 0.05, pi - 0.05).  For viscous and dry
@@ -161,15 +172,27 @@ def equilibrium_branches(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=Non
         sigma = _evaluate(sf, "sigma", X)
         growth = _evaluate(sf, "growth", X) if nutation_known else np.full(len(X), -np.inf)
         stable = _stable_flags(sigma, growth)
-        out.append(CurveBranch("equilibria", law.name, X[:, 0].copy(), X[:, 1].copy(), stable,
-                               _relabel(br, {"FOLD_L": "LP"}, stable=stable), list(br.stop_reasons), br.closed, None,
-                               params,
-                               {"sigma": sigma, "growth": growth}))
+        out.append(
+            CurveBranch(
+                "equilibria",
+                law.name,
+                X[:, 0].copy(),
+                X[:, 1].copy(),
+                stable,
+                _relabel(br, {"FOLD_L": "LP"}, stable=stable),
+                list(br.stop_reasons),
+                br.closed,
+                None,
+                params,
+                {"sigma": sigma, "growth": growth},
+            )
+        )
     return out
 
 
-def nutation_boundaries(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID,
-                        amplitude="paper") -> list[CurveBranch]:
+def nutation_boundaries(
+    model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, amplitude="paper"
+) -> list[CurveBranch]:
     """Every component of the curve (1/a) da/dtau = 0 in the window (the borders of the regions where the
     nutation amplitude a grows), for the amplitude measure `amplitude` ("paper", "theta", "energy", "action").
     """
@@ -181,17 +204,37 @@ def nutation_boundaries(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None
     # U W vanishes with U but, unlike U, does not change sign through the pole of U at W = 0
     z2 = ca.SX.sym("z", 2)
     slip_times_W = ca.Function("UW", [z2], [sf["U"](z2) * z2[0]])
-    raw = find_curve_components(sf["growth_scaled"], w, grid, test_functions={crossing_label: slip_times_W},
-                                parameter_index=None, detect_bp=True)
+    raw = find_curve_components(
+        sf["growth_scaled"],
+        w,
+        grid,
+        test_functions={crossing_label: slip_times_W},
+        parameter_index=None,
+        detect_bp=True,
+    )
     z = ca.SX.sym("z", 2)
-    into_decay = ca.Function("into_decay", [z], [ca.dot(ca.gradient(sf["growth"](z), z),
-                                                        ca.vertcat(sf["dW"](z), sf["dtheta"](z)))])
+    into_decay = ca.Function(
+        "into_decay", [z], [ca.dot(ca.gradient(sf["growth"](z), z), ca.vertcat(sf["dW"](z), sf["dtheta"](z)))]
+    )
     out = []
     for br in raw:
         X = br.x
         flux = np.array(into_decay.map(len(X))(X.T)).ravel()
-        out.append(CurveBranch("nutation boundary", law.name, X[:, 0].copy(), X[:, 1].copy(), flux < 0,
-                               _relabel(br, {}), list(br.stop_reasons), br.closed, None, params, {"flux": flux}))
+        out.append(
+            CurveBranch(
+                "nutation boundary",
+                law.name,
+                X[:, 0].copy(),
+                X[:, 1].copy(),
+                flux < 0,
+                _relabel(br, {}),
+                list(br.stop_reasons),
+                br.closed,
+                None,
+                params,
+                {"flux": flux},
+            )
+        )
     return out
 
 
@@ -217,17 +260,39 @@ def organising_curves(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, 
         for br in find_curve_components(sf[name], w, grid, detect_bp=False):
             X = br.x
             flags = _crossing_towards_smaller_slip(sf, X) if name == "rolling" else np.zeros(len(X), bool)
-            out.append(CurveBranch(kind, law.name, X[:, 0].copy(), X[:, 1].copy(), flags, _relabel(br, {}),
-                                   list(br.stop_reasons), br.closed, None, params))
+            out.append(
+                CurveBranch(
+                    kind,
+                    law.name,
+                    X[:, 0].copy(),
+                    X[:, 1].copy(),
+                    flags,
+                    _relabel(br, {}),
+                    list(br.stop_reasons),
+                    br.closed,
+                    None,
+                    params,
+                )
+            )
     return out
 
 
-LAMBDA_CONTINUATION_SETTINGS = ContinuationSettings(initial_step=0.01, max_step=0.05, min_step=1e-9,
-                                                     max_points=5000)
+LAMBDA_CONTINUATION_SETTINGS = ContinuationSettings(initial_step=0.01, max_step=0.05, min_step=1e-9, max_points=5000)
 
 
-def lambda_continuation(model, *, L, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, rho=0.07, W_max=20.0,
-                        amplitude="paper", seeds_per_lambda=61, lambda_seeds=13) -> list[CurveBranch]:
+def lambda_continuation(
+    model,
+    *,
+    L,
+    lam_range=(0.6, 1.5),
+    alpha=0.2,
+    mu=2.25,
+    rho=0.07,
+    W_max=20.0,
+    amplitude="paper",
+    seeds_per_lambda=61,
+    lambda_seeds=13,
+) -> list[CurveBranch]:
     """The rolling-precession family at fixed Jellett constant L, continued in lam over lam_range.
 
     Equations rolling = 0 and L(W, Theta, lam) = L, solved in the unknowns (W, cos Theta, lam): in cos Theta
@@ -250,10 +315,18 @@ def lambda_continuation(model, *, L, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, r
     if nutation_known:
         growth = sf["growth"]
         tests["HB"] = lambda yy: float(growth([yy[0], np.arccos(np.clip(yy[1], -1, 1)), yy[2]]))
-    problem = ContinuationProblem(F, tests, parameter_index=2, detect_bp=True,
-                                  bounds=([-W_max, -1.0, lo], [W_max, 1.0, hi]), scale=[1.0, 0.2, 0.2])
-    seeds = [np.array([W, np.cos(t), lam]) for W, t, lam in _family_seeds(sf, L, lo, hi, seeds_per_lambda,
-                                                                          lambda_seeds, W_max)]
+    problem = ContinuationProblem(
+        F,
+        tests,
+        parameter_index=2,
+        detect_bp=True,
+        bounds=([-W_max, -1.0, lo], [W_max, 1.0, hi]),
+        scale=[1.0, 0.2, 0.2],
+    )
+    seeds = [
+        np.array([W, np.cos(t), lam])
+        for W, t, lam in _family_seeds(sf, L, lo, hi, seeds_per_lambda, lambda_seeds, W_max)
+    ]
     branches = []
     for br in _trace_new_branches(problem, seeds, []):
         Y = br.x
@@ -273,12 +346,34 @@ def lambda_continuation(model, *, L, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, r
             else:
                 note = sp.note
             change = _stability_change(stable, sp.index)
-            pts.append(CurvePoint(label, float(sp.x[0]), float(np.arccos(np.clip(x_cos, -1, 1))),
-                                  float(sp.test_value), "; ".join(v for v in (note, change) if v), lam=float(sp.x[2]),
-                                  L=float(L), index=int(sp.index), stability_change=change))
-        branches.append(CurveBranch("rolling family", law.name, X[:, 0].copy(), X[:, 1].copy(),
-                                    stable, pts, list(br.stop_reasons), br.closed,
-                                    X[:, 2].copy(), params, {"sigma": sigma, "growth": growth_vals}))
+            pts.append(
+                CurvePoint(
+                    label,
+                    float(sp.x[0]),
+                    float(np.arccos(np.clip(x_cos, -1, 1))),
+                    float(sp.test_value),
+                    "; ".join(v for v in (note, change) if v),
+                    lam=float(sp.x[2]),
+                    L=float(L),
+                    index=int(sp.index),
+                    stability_change=change,
+                )
+            )
+        branches.append(
+            CurveBranch(
+                "rolling family",
+                law.name,
+                X[:, 0].copy(),
+                X[:, 1].copy(),
+                stable,
+                pts,
+                list(br.stop_reasons),
+                br.closed,
+                X[:, 2].copy(),
+                params,
+                {"sigma": sigma, "growth": growth_vals},
+            )
+        )
     return branches
 
 
@@ -342,8 +437,9 @@ class Locus:
     note: str = ""
 
 
-def stability_chart(model, *, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, rho=0.07, W_max=20.0,
-                    amplitude="paper", lambda_seeds=19):
+def stability_chart(
+    model, *, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, rho=0.07, W_max=20.0, amplitude="paper", lambda_seeds=19
+):
     """Two-parameter continuation of the rolling family's special points in the (lam, L) plane.
 
     Loci: "BP0" where the family meets upright spinning (Theta = 0), "BPpi" where it meets inverted spinning
@@ -362,16 +458,26 @@ def stability_chart(model, *, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, rho=0.07
         y = ca.SX.sym("y", 2)
         z = ca.vertcat(y[0], theta_v, y[1])
         F = ca.Function("F", [y], [sf["rolling"](z)])
-        problem = ContinuationProblem(F, None, parameter_index=1, detect_bp=False,
-                                      bounds=([-W_max, lo], [W_max, hi]), scale=[1.0, 0.2])
+        problem = ContinuationProblem(
+            F, None, parameter_index=1, detect_bp=False, bounds=([-W_max, lo], [W_max, hi]), scale=[1.0, 0.2]
+        )
         for sign in (1.0, -1.0):
             seed = _vertical_seed(sf, theta_v, sign, lo, hi, alpha)
             if seed is None:
                 continue
             br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
             Z = np.column_stack([br.x[:, 0], np.full(len(br), theta_v), br.x[:, 1]])
-            loci.append(Locus(label, Z[:, 2].copy(), _evaluate(sf, "L", Z), Z[:, 0].copy(), Z[:, 1].copy(),
-                              list(br.stop_reasons), f"W {'>' if sign > 0 else '<'} 0"))
+            loci.append(
+                Locus(
+                    label,
+                    Z[:, 2].copy(),
+                    _evaluate(sf, "L", Z),
+                    Z[:, 0].copy(),
+                    Z[:, 1].copy(),
+                    list(br.stop_reasons),
+                    f"W {'>' if sign > 0 else '<'} 0",
+                )
+            )
     # LP locus: (rolling, fold) = 0 in (W, cos Theta, lam); HB locus: (rolling, growth) = 0 in (W, Theta, lam)
     vc = vertical_chart_functions(alpha)
     y = ca.SX.sym("y", 3)
@@ -382,29 +488,54 @@ def stability_chart(model, *, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, rho=0.07
     for label, F, in_cos in kinds:
         lower = [-W_max, -1.0 if in_cos else 0.0, lo]
         upper = [W_max, 1.0 if in_cos else np.pi, hi]
-        problem = ContinuationProblem(F, None, parameter_index=2, detect_bp=False, bounds=(lower, upper),
-                                      scale=[1.0, 0.2, 0.2])
+        problem = ContinuationProblem(
+            F, None, parameter_index=2, detect_bp=False, bounds=(lower, upper), scale=[1.0, 0.2, 0.2]
+        )
         traced = []
         for lam in np.linspace(lo, hi, lambda_seeds):
-            for eq in equilibrium_branches(law.name, lam=float(lam), alpha=alpha, mu=mu, rho=rho,
-                                           window=(-W_max, W_max, 1e-3, np.pi - 1e-3), grid=(121, 121),
-                                           amplitude=amplitude):
-                seeds = [np.array([sp.W, np.cos(sp.theta) if in_cos else sp.theta, lam])
-                         for sp in eq.special_points if sp.label == label]
+            for eq in equilibrium_branches(
+                law.name,
+                lam=float(lam),
+                alpha=alpha,
+                mu=mu,
+                rho=rho,
+                window=(-W_max, W_max, 1e-3, np.pi - 1e-3),
+                grid=(121, 121),
+                amplitude=amplitude,
+            ):
+                seeds = [
+                    np.array([sp.W, np.cos(sp.theta) if in_cos else sp.theta, lam])
+                    for sp in eq.special_points
+                    if sp.label == label
+                ]
                 for br in _trace_new_branches(problem, seeds, traced):
                     Y = br.x
                     theta = np.arccos(np.clip(Y[:, 1], -1, 1)) if in_cos else Y[:, 1]
                     X = np.column_stack([Y[:, 0], theta, Y[:, 2]])
-                    locus = Locus(label, X[:, 2].copy(), _evaluate(sf, "L", X), X[:, 0].copy(), theta.copy(),
-                                  list(br.stop_reasons))
+                    locus = Locus(
+                        label,
+                        X[:, 2].copy(),
+                        _evaluate(sf, "L", X),
+                        X[:, 0].copy(),
+                        theta.copy(),
+                        list(br.stop_reasons),
+                    )
                     loci.append(locus)
                     for end in (0, -1):
                         vertical = in_cos and abs(abs(Y[end, 1]) - 1) < 1e-12
                         if vertical:
                             where = "upright" if Y[end, 1] > 0 else "inverted"
-                            points.append(CurvePoint(f"{label}-BP", float(X[end, 0]), float(theta[end]), 0.0,
-                                                     f"codimension 2: the {label} locus ends on the {where} BP "
-                                                     f"locus", lam=float(X[end, 2]), L=float(locus.L[end])))
+                            points.append(
+                                CurvePoint(
+                                    f"{label}-BP",
+                                    float(X[end, 0]),
+                                    float(theta[end]),
+                                    0.0,
+                                    f"codimension 2: the {label} locus ends on the {where} BP locus",
+                                    lam=float(X[end, 2]),
+                                    L=float(locus.L[end]),
+                                )
+                            )
     return loci, points
 
 

@@ -10,15 +10,16 @@ the run stops once theta has stayed near pi for a window, see `invert`) exceeds
 `inverted_theta` (2.8 rad); `time_to_invert` is the first time theta > pi/2.  A lost contact (N <= 0) stops
 the run and is recorded in `stop_reason` (such a run is not counted as inverted).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 
+from tippe_bif.analysis.simulation import NewtonEulerTrajectory, simulate_newton_euler
 from tippe_bif.analysis.vertical import vertical_thresholds
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, get_friction_law
-from tippe_bif.analysis.simulation import NewtonEulerTrajectory, simulate_newton_euler
 from tippe_bif.model.newton_euler import quaternion_from_euler, rotation_matrices
 from tippe_bif.model.parameters import TopParameters
 
@@ -37,10 +38,10 @@ class InversionResult:
     energy: np.ndarray
     jellett: np.ndarray
     normal: np.ndarray
-    slip: np.ndarray            # |v_P|, the sliding speed of the contact point
+    slip: np.ndarray  # |v_P|, the sliding speed of the contact point
     inverted: bool
     time_to_invert: float | None
-    final_theta: float          # mean of theta over the last `final_fraction` of the run
+    final_theta: float  # mean of theta over the last `final_fraction` of the run
     max_theta: float
     stop_reason: str
     trajectory: NewtonEulerTrajectory
@@ -102,14 +103,32 @@ def _simulate_segments(law, params, x0, t_grid, delta, rtol, atol, stop_when_inv
 
 
 def _drop_first(seg: NewtonEulerTrajectory) -> NewtonEulerTrajectory:
-    return NewtonEulerTrajectory(seg.t[1:], seg.x[1:], seg.energy[1:], seg.u[1:], seg.upsilon[1:], seg.jellett[1:],
-                                 seg.normal[1:], seg.stop_reason, seg.params)
+    return NewtonEulerTrajectory(
+        seg.t[1:],
+        seg.x[1:],
+        seg.energy[1:],
+        seg.u[1:],
+        seg.upsilon[1:],
+        seg.jellett[1:],
+        seg.normal[1:],
+        seg.stop_reason,
+        seg.params,
+    )
 
 
 def _concatenate(parts) -> NewtonEulerTrajectory:
     cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
-    return NewtonEulerTrajectory(cat("t"), cat("x"), cat("energy"), cat("u"), cat("upsilon"), cat("jellett"),
-                                 cat("normal"), parts[-1].stop_reason, parts[-1].params)
+    return NewtonEulerTrajectory(
+        cat("t"),
+        cat("x"),
+        cat("energy"),
+        cat("u"),
+        cat("upsilon"),
+        cat("jellett"),
+        cat("normal"),
+        parts[-1].stop_reason,
+        parts[-1].params,
+    )
 
 
 def invert(
@@ -150,19 +169,42 @@ def invert(
     if t_max is None:
         t_max = 30.0 / eps if eps > 0 else 100.0
     t_grid = np.linspace(0.0, float(t_max), int(n_out))
-    traj = _simulate_segments(law, params, initial_state(float(spin), float(tilt)), t_grid, delta, rtol, atol,
-                              stop_when_inverted, inverted_theta, hold)
+    traj = _simulate_segments(
+        law,
+        params,
+        initial_state(float(spin), float(tilt)),
+        t_grid,
+        delta,
+        rtol,
+        atol,
+        stop_when_inverted,
+        inverted_theta,
+        hold,
+    )
     theta = traj.theta
     above = np.flatnonzero(theta > np.pi / 2)
     time_to_invert = float(traj.t[above[0]]) if above.size else None
-    tail = theta[int((1.0 - final_fraction) * len(theta)):] if len(theta) > 1 else theta
+    tail = theta[int((1.0 - final_fraction) * len(theta)) :] if len(theta) > 1 else theta
     final_theta = float(np.mean(tail))
     finished = traj.stop_reason == "reached end"
     inverted = bool(finished and above.size and final_theta > inverted_theta)
     return InversionResult(
-        model=law.name, lam=float(lam), spin=float(spin), eps=float(eps), t=traj.t, theta=theta, energy=traj.energy,
-        jellett=traj.jellett, normal=traj.normal, slip=contact_slip(traj, alpha), inverted=inverted, time_to_invert=time_to_invert,
-        final_theta=final_theta, max_theta=float(np.max(theta)), stop_reason=traj.stop_reason, trajectory=traj,
+        model=law.name,
+        lam=float(lam),
+        spin=float(spin),
+        eps=float(eps),
+        t=traj.t,
+        theta=theta,
+        energy=traj.energy,
+        jellett=traj.jellett,
+        normal=traj.normal,
+        slip=contact_slip(traj, alpha),
+        inverted=inverted,
+        time_to_invert=time_to_invert,
+        final_theta=final_theta,
+        max_theta=float(np.max(theta)),
+        stop_reason=traj.stop_reason,
+        trajectory=traj,
     )
 
 

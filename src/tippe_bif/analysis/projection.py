@@ -6,6 +6,7 @@ nutation energy h, from which every amplitude measure follows.  Fitted slow rate
 (sampled once per nutation period, at the same phase, so that the fast oscillation drops out) are what
 the averaged fields are checked against.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -32,15 +33,17 @@ class SlowTrajectory:
     t: np.ndarray
     W: np.ndarray
     theta: np.ndarray
-    h: np.ndarray          # nutation energy
-    amplitude: dict        # measure name -> array ("paper", "theta", "energy", "action")
+    h: np.ndarray  # nutation energy
+    amplitude: dict  # measure name -> array ("paper", "theta", "energy", "action")
     jellett: np.ndarray
 
 
 def nutation_energy(theta, omega_x, u, ups, W, Theta, lam, alpha, mu):
     """h = (1/2) m(theta) Omega_x^2 + V(theta; u, ups) - V(Theta; u, ups)."""
+
     def V(a):
         return (ups - u * np.cos(a)) ** 2 / (2 * np.sin(a) ** 2) + u**2 / (2 * lam) - np.cos(a)
+
     m = 1 + mu * alpha**2 * np.sin(theta) ** 2
     return 0.5 * m * omega_x**2 + V(theta) - V(Theta)
 
@@ -99,8 +102,9 @@ def measured_slow_rates(traj, W0: float, eps: float) -> dict:
     """
     slow = project(traj, W0)
     names = list(slow.amplitude)
-    t, W, theta, *logs = stroboscopic_samples(traj.t, traj.column("Omega_x"), slow.W, slow.theta,
-                                              *(np.log(slow.amplitude[n]) for n in names))
+    t, W, theta, *logs = stroboscopic_samples(
+        traj.t, traj.column("Omega_x"), slow.W, slow.theta, *(np.log(slow.amplitude[n]) for n in names)
+    )
     if len(t) < 8:
         raise ValueError("too few nutation periods in the simulation to fit slow rates")
     out = {"W": fitted_initial_rate(t, W) / eps, "theta": fitted_initial_rate(t, theta) / eps}
@@ -130,5 +134,11 @@ def slow_state(x, params: dict, W_guess: float | None = None) -> dict:
     h = max(nutation_energy(theta, om_x, u, ups, W, Theta, lam, alpha, mu), 0.0)
     w2, V2, _m = (float(v) for v in _precession_fn()(W, Theta, [lam, alpha, mu, params.get("rho", 0.0)]))
     omega0 = np.sqrt(w2)
-    return {"W": W, "theta": Theta, "c": float(np.sqrt(2 * h / V2)),
-            "nu": float(np.arctan2(-om_x / omega0, theta - Theta)), "h": h, "omega0": float(omega0)}
+    return {
+        "W": W,
+        "theta": Theta,
+        "c": float(np.sqrt(2 * h / V2)),
+        "nu": float(np.arctan2(-om_x / omega0, theta - Theta)),
+        "h": h,
+        "omega0": float(omega0),
+    }

@@ -4,6 +4,7 @@ The model supplies CasADi expressions; this module only turns them into an integ
 time grid, and checks that the motion stayed where the equations hold (contact kept, N > 0; away from
 the Euler-angle singularity sin(theta) = 0).  A run that leaves that domain stops there and says why.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -19,7 +20,7 @@ from tippe_bif.model.parameters import TopParameters
 @dataclass
 class Trajectory:
     t: np.ndarray
-    x: np.ndarray                 # (len(t), 8) states, columns STATE_NAMES
+    x: np.ndarray  # (len(t), 8) states, columns STATE_NAMES
     energy: np.ndarray
     u: np.ndarray
     upsilon: np.ndarray
@@ -83,6 +84,7 @@ def _along(model_fns, x, pvec, delta):
 
 def contact_check(normal_fn, pvec, delta, other_ok, other_reason):
     """A domain check for integrate_in_chunks: contact kept (N > 0), finite, and `other_ok(out)` row-wise."""
+
     def check(out):
         normal = np.array(normal_fn.map(len(out))(out.T, pvec, delta)).ravel()
         ok = np.all(np.isfinite(out), axis=1) & other_ok(out) & (normal > 0)
@@ -90,6 +92,7 @@ def contact_check(normal_fn, pvec, delta, other_ok, other_reason):
             return None, ""
         bad = int(np.argmin(ok))
         return bad, "left the domain: contact lost (N <= 0)" if normal[bad] <= 0 else other_reason
+
     return check
 
 
@@ -148,12 +151,18 @@ def simulate(
     _, dae, opts = _integrator(model, rtol, atol, max_steps)
     pvec = np.array(params.vector() + [delta])
 
-    check = contact_check(fm.normal, params.vector(), delta, lambda out: np.abs(np.sin(out[:, 5])) > 1e-6,
-                          "left the domain: sin(theta) = 0")
+    check = contact_check(
+        fm.normal,
+        params.vector(),
+        delta,
+        lambda out: np.abs(np.sin(out[:, 5])) > 1e-6,
+        "left the domain: sin(theta) = 0",
+    )
 
     x, reason = integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check)
-    return Trajectory(t_grid[: len(x)], x, *_along(fm, x, params.vector(), delta), reason,
-                      params.as_dict() | {"model": model})
+    return Trajectory(
+        t_grid[: len(x)], x, *_along(fm, x, params.vector(), delta), reason, params.as_dict() | {"model": model}
+    )
 
 
 def simulate_newton_euler(
@@ -193,5 +202,6 @@ def simulate_newton_euler(
 
     x0 = np.asarray(x0_ne, dtype=float).reshape(ne.N_STATE)
     xarr, reason = integrate_in_chunks(dae, opts, x0, np.array(pvec + [delta]), t_grid, chunk, check, normalised)
-    return NewtonEulerTrajectory(t_grid[: len(xarr)], xarr, *_along(nem, xarr, pvec, delta), reason,
-                                 pdict | {"model": nem.law.name})
+    return NewtonEulerTrajectory(
+        t_grid[: len(xarr)], xarr, *_along(nem, xarr, pvec, delta), reason, pdict | {"model": nem.law.name}
+    )

@@ -22,6 +22,7 @@ remaining top parameters fixed numbers:
             so that the corrector can reach its tolerance right up to those singular points
   flow      (dW/dtau, dTheta/dtau) / eps
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -70,8 +71,11 @@ def vertical_chart_functions(alpha):
     """Functions of y = (W, cos Theta, lam) for continuation through the vertical states: rolling, L, fold."""
     y = ca.SX.sym("y", 3)
     W, x, lam = y[0], y[1], y[2]
-    exprs = {"rolling": rolling_residual_from_cos(W, x, lam, alpha), "L": jellett_from_cos(W, x, alpha),
-             "fold": fold_expression(W, x, lam, alpha)}
+    exprs = {
+        "rolling": rolling_residual_from_cos(W, x, lam, alpha),
+        "L": jellett_from_cos(W, x, alpha),
+        "fold": fold_expression(W, x, lam, alpha),
+    }
     return {k: ca.Function(k + "_y", [y], [e]) for k, e in exprs.items()}
 
 
@@ -109,8 +113,12 @@ def slow_functions(model: str, *, lam=None, alpha, mu, rho, amplitude="paper") -
     p = ca.vertcat(lam_expr, alpha, mu, rho)
     ex = _expressions(model, z[0], z[1], p, amplitude)
     fns = {name: ca.Function(name + "_fn", [z], [e]) for name, e in ex.items()}
-    out = SlowFunctions(model, ("W", "theta", "lam") if free_lam else ("W", "theta"), fns,
-                        {"lam": lam, "alpha": alpha, "mu": mu, "rho": rho, "amplitude": amplitude})
+    out = SlowFunctions(
+        model,
+        ("W", "theta", "lam") if free_lam else ("W", "theta"),
+        fns,
+        {"lam": lam, "alpha": alpha, "mu": mu, "rho": rho, "amplitude": amplitude},
+    )
     if len(_CACHE) > 64:
         _CACHE.clear()
     _CACHE[key] = out

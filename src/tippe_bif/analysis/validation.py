@@ -17,6 +17,7 @@ with a nutation Omega_x = c0 omega0, projects them onto (W, Theta, a) once per n
 phase), integrates the averaged system from the same slow state, and reports the differences as tidy rows
 plus time series for plotting.  Everything is deterministic (no random starts).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -49,21 +50,20 @@ class AveragedSolution:
     t: np.ndarray
     W: np.ndarray
     theta: np.ndarray
-    log_a: np.ndarray          # ln of the amplitude measure `amplitude`
+    log_a: np.ndarray  # ln of the amplitude measure `amplitude`
     amplitude: str
-    h: np.ndarray              # nutation energy implied by (W, Theta, a)
-    energy: np.ndarray         # E = E0(W, Theta) + h
-    jellett: np.ndarray        # L(W, Theta)
-    U: np.ndarray              # slip of P at the precession
+    h: np.ndarray  # nutation energy implied by (W, Theta, a)
+    energy: np.ndarray  # E = E0(W, Theta) + h
+    jellett: np.ndarray  # L(W, Theta)
+    U: np.ndarray  # slip of P at the precession
     stop_reason: str = "reached end"
     t_stop: float | None = None
-    events: list = field(default_factory=list)   # (t, description) of U = 0 crossings and the like
-    c_theta: np.ndarray | None = None            # theta's oscillation amplitude implied by h, any measure
+    events: list = field(default_factory=list)  # (t, description) of U = 0 crossings and the like
+    c_theta: np.ndarray | None = None  # theta's oscillation amplitude implied by h, any measure
 
     @property
     def a(self) -> np.ndarray:
         return np.exp(self.log_a)
-
 
 
 # ------------------------------------------------------------------------------------------ CasADi pieces
@@ -85,11 +85,16 @@ def _stepper(model: str, amplitude: str, rtol: float, atol: float):
     key = (model, amplitude, rtol, atol)
     if key not in _STEPPERS:
         y = ca.SX.sym("y", 3)
-        pp = ca.SX.sym("p", 6)              # lam, alpha, mu, rho, eps, T
+        pp = ca.SX.sym("p", 6)  # lam, alpha, mu, rho, eps, T
         rates, _ = _rates_sx(model, amplitude, y, pp[:4])
         dae = {"x": y, "p": pp, "ode": pp[5] * pp[4] * rates}
-        opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 1000, "linear_multistep_method": "adams",
-                "disable_internal_warnings": True}
+        opts = {
+            "abstol": atol,
+            "reltol": rtol,
+            "max_num_steps": 1000,
+            "linear_multistep_method": "adams",
+            "disable_internal_warnings": True,
+        }
         _STEPPERS[key] = ca.integrator(f"averaged_{model}_{amplitude}", "cvodes", dae, 0.0, 1.0, opts)
     return _STEPPERS[key]
 
@@ -114,21 +119,40 @@ def _diagnostics(model: str, amplitude: str):
         pq = precession_quantities(W, T, p)
         E0 = effective_potential(T, pq.u, pq.ups, p[0])
         U = pq.slip_U
-        _DIAG[key] = ca.Function("avg_diag", [W, T, p],
-                                 [rates, U, ca.gradient(U, ca.vertcat(W, T)), pq.jellett, E0, pq.V2, pq.omega0_sq,
-                                  pq.spin_r])
+        _DIAG[key] = ca.Function(
+            "avg_diag",
+            [W, T, p],
+            [rates, U, ca.gradient(U, ca.vertcat(W, T)), pq.jellett, E0, pq.V2, pq.omega0_sq, pq.spin_r],
+        )
     return _DIAG[key]
 
 
 def _h_from_amplitude(amplitude, a, V2, omega0_sq):
     """Nutation energy h from the measure a (inverse of the definitions in `model.averaged`)."""
-    return {"theta": 0.5 * V2 * a**2, "paper": 0.5 * omega0_sq * a**2, "energy": a,
-            "action": a * np.sqrt(omega0_sq)}[amplitude]
+    return {"theta": 0.5 * V2 * a**2, "paper": 0.5 * omega0_sq * a**2, "energy": a, "action": a * np.sqrt(omega0_sq)}[
+        amplitude
+    ]
 
 
 # ------------------------------------------------------------------------------------------ integration
-def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps, t_grid,
-                       amplitude="theta", sliding="rest", guard=None, rtol=1e-12, atol=1e-13) -> AveragedSolution:
+def integrate_averaged(
+    model,
+    W0,
+    theta0,
+    c0,
+    *,
+    lam,
+    alpha=0.2,
+    mu=2.25,
+    rho=0.07,
+    eps,
+    t_grid,
+    amplitude="theta",
+    sliding="rest",
+    guard=None,
+    rtol=1e-12,
+    atol=1e-13,
+) -> AveragedSolution:
     """Integrate the first-order averaged slow system from (W0, Theta0, a = c0) over t_grid (increasing).
 
     c0 is the initial value of the amplitude measure `amplitude` ("theta", "paper", "energy" or "action", see
@@ -161,10 +185,15 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
     grid_dae = _grid_dae(law.name, amplitude)
     # A few hundred Adams steps cover a thousand smooth output intervals; chattering on a discontinuity of the
     # dry field exhausts any budget, so keep it small and let the event location below take over.
-    grid_opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 3000, "linear_multistep_method": "adams",
-                 "disable_internal_warnings": True}
+    grid_opts = {
+        "abstol": atol,
+        "reltol": rtol,
+        "max_num_steps": 3000,
+        "linear_multistep_method": "adams",
+        "disable_internal_warnings": True,
+    }
     diag = _diagnostics(law.name, amplitude)
-    jump_at_slip = "slip" in law.discontinuous_at   # dry friction: the slow field has the factor U/|U|
+    jump_at_slip = "slip" in law.discontinuous_at  # dry friction: the slow field has the factor U/|U|
     pvec = p4 + [top.eps]
 
     def advance(y, dt):
@@ -210,8 +239,13 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
         with np.errstate(all="ignore"):
             outs = diag.map(len(rows))(rows[:, 0].reshape(1, -1), rows[:, 1].reshape(1, -1), np.reshape(p4, (-1, 1)))
             rates, U = np.array(outs[0]), np.array(outs[1]).ravel()
-            ok = (np.all(np.isfinite(rows), axis=1) & (np.abs(np.sin(rows[:, 1])) >= SIN_THETA_MIN)
-                  & (np.abs(rows[:, 0]) >= W_MIN) & np.all(np.isfinite(rates), axis=0) & (np.sign(U) == sign))
+            ok = (
+                np.all(np.isfinite(rows), axis=1)
+                & (np.abs(np.sin(rows[:, 1])) >= SIN_THETA_MIN)
+                & (np.abs(rows[:, 0]) >= W_MIN)
+                & np.all(np.isfinite(rates), axis=0)
+                & (np.sign(U) == sign)
+            )
             if guard:
                 V2, w2, spin = (np.array(outs[i]).ravel() for i in (5, 6, 7))
                 ok &= guarded(rows[:, 0], rows[:, 1], rows[:, 2], U, V2, w2, spin)
@@ -240,7 +274,7 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
             # |U| ~ 1e-9: on the rolling curve to far better than the averaged theory itself can tell
             if abs(U_lo) < 1e-9 or hi - lo < 1e-13 * max(1.0, abs(t_now)):
                 break
-            dU = top.eps * float(np.dot(g_lo, r_lo[:2]))   # the rates are per eps
+            dU = top.eps * float(np.dot(g_lo, r_lo[:2]))  # the rates are per eps
             newton = lo - U_lo / dU if dU != 0 else np.nan
             mid = newton if lo < newton < hi else 0.5 * (lo + hi)
             z = fine(mid)
@@ -248,7 +282,7 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
                 lo, y_lo = mid, z
             else:
                 hi = mid
-                if mid == newton:   # overshot: fall back to the midpoint next time
+                if mid == newton:  # overshot: fall back to the midpoint next time
                     z = fine(0.5 * (lo + hi))
                     if z is not None:
                         lo, y_lo = 0.5 * (lo + hi), z
@@ -257,7 +291,7 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
         y_c = y_lo
         t_c = t_now + lo
         _r, U_c, gU, *_ = info(y_c)
-        if abs(U_c) > 1e-6:      # not at the rolling curve: a genuine exit from the domain
+        if abs(U_c) > 1e-6:  # not at the rolling curve: a genuine exit from the domain
             try:
                 why = bad(advance(y, hi)) or "integrator failed"
             except RuntimeError as exc:
@@ -274,7 +308,7 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
         ours[:2] += (-U_c + s * SIDE_OFFSET) * n
         dU_ours = float(np.dot(gU, info(ours)[0][:2]))
         dU_other = float(np.dot(gU, info(other)[0][:2]))
-        if s * dU_other < 0 and s * dU_ours < 0:   # both sides push across in the same direction
+        if s * dU_other < 0 and s * dU_ours < 0:  # both sides push across in the same direction
             events.append((t_c, "crossed U = 0 (dry friction: both sides push the same way)"))
             return ("cross", other, t_c)
         events.append((t_c, f"sliding on U = 0 (dU/dt = {dU_ours:.3g} before, {dU_other:.3g} beyond)"))
@@ -303,7 +337,7 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
                     t_hit = t_now - 0.8 * U_now / dU
                     m = min(m, max(1, int(np.searchsorted(t, t_hit)) - 1 - k))
             try:
-                integ = ca.integrator("avg_grid", "cvodes", grid_dae, t_now, list(t[k + 1:k + 1 + m]), grid_opts)
+                integ = ca.integrator("avg_grid", "cvodes", grid_dae, t_now, list(t[k + 1 : k + 1 + m]), grid_opts)
                 rows = np.array(integ(x0=y, p=pvec)["xf"]).T
                 j = first_event(y, rows)
             except RuntimeError:
@@ -313,7 +347,7 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
                 continue
             span = len(t) - 1
             if j > 0:
-                Y[k + 1:k + 1 + j] = rows[:j]
+                Y[k + 1 : k + 1 + j] = rows[:j]
                 y, t_now, k = rows[j - 1], float(t[k + j]), k + j
                 continue
             status = careful(y, t_now, float(t[k + 1]))
@@ -327,7 +361,7 @@ def integrate_averaged(model, W0, theta0, c0, *, lam, alpha=0.2, mu=2.25, rho=0.
                 reason = f"{SLIDING_REASON} at t = {t_stop:.6g}"
                 if sliding == "rest":
                     reason += ": (W, Theta) at rest at the rolling precession (Filippov), amplitude undefined"
-                    Y[k + 1:] = [status[1][0], status[1][1], np.nan]
+                    Y[k + 1 :] = [status[1][0], status[1][1], np.nan]
                 break
             else:
                 reason, t_stop = status[1], status[2]
@@ -366,8 +400,8 @@ class ValidationResult:
 _CANDIDATE_W = (-2.6, -1.8, -1.1, -0.7, 0.7, 1.1, 1.8, 2.6)
 _CANDIDATE_THETA = (0.35, 0.8, 1.25, 1.7, 2.15, 2.6)
 DEFAULT_C0 = 0.05
-C_RESOLVED = 10.0          # ln c is compared where both amplitudes exceed C_RESOLVED * eps (see _compare_one)
-DEFAULT_T_MAX_SLOW = 3.0   # t_max = this / eps: a few slow time units
+C_RESOLVED = 10.0  # ln c is compared where both amplitudes exceed C_RESOLVED * eps (see _compare_one)
+DEFAULT_T_MAX_SLOW = 3.0  # t_max = this / eps: a few slow time units
 
 
 def valid_until(model, sol: AveragedSolution, *, lam, alpha=0.2, mu=2.25, rho=0.07) -> float:
@@ -401,8 +435,9 @@ def _guard(law):
     return g
 
 
-def default_starts(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, t_max=None, c0=DEFAULT_C0,
-                   n=3) -> list[tuple[float, float, float]]:
+def default_starts(
+    model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, t_max=None, c0=DEFAULT_C0, n=3
+) -> list[tuple[float, float, float]]:
     """n starts (W0, Theta0, c0) spread over the window whose averaged motion stays in the theory's domain.
 
     Candidates on a grid over W in [-2.6, 2.6], Theta in [0.35, 2.6] (the nutation frequency kept away from
@@ -421,8 +456,21 @@ def default_starts(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, t_max=
                 continue
             if abs(abs(W0) - float(ev["omega0"])) < 0.15:
                 continue
-            sol = integrate_averaged(law.name, W0, th0, c0, lam=lam, alpha=alpha, mu=mu, rho=rho, eps=eps,
-                                     t_grid=grid, amplitude="theta", sliding="stop", guard=_guard(law))
+            sol = integrate_averaged(
+                law.name,
+                W0,
+                th0,
+                c0,
+                lam=lam,
+                alpha=alpha,
+                mu=mu,
+                rho=rho,
+                eps=eps,
+                t_grid=grid,
+                amplitude="theta",
+                sliding="stop",
+                guard=_guard(law),
+            )
             scored.append((W0, th0, valid_until(law.name, sol, lam=lam, alpha=alpha, mu=mu, rho=rho)))
     best = max((s[2] for s in scored), default=0.0)
     if best <= 0:
@@ -431,8 +479,10 @@ def default_starts(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, t_max=
     chosen = [max(pool, key=lambda s: s[2])]
     scale = np.array([1 / 3.0, 1 / np.pi])
     while len(chosen) < min(n, len(pool)):
+
         def gap(s):
             return min(np.linalg.norm((np.array(s[:2]) - np.array(c[:2])) * scale) for c in chosen)
+
         chosen.append(max((s for s in pool if s not in chosen), key=gap))
     return [(float(W0), float(th0), float(c0)) for W0, th0, _ in chosen]
 
@@ -448,14 +498,26 @@ def _compare_one(model, top, W0, th0, c0, t_max, amplitude, samples_per_period):
     traj = simulate(model, x0, top, t_full, chunk=4000)
     slow = project(traj, W0)
     log_a_full = np.log(slow.amplitude[amplitude])
-    ts, Ws, Ts, las, Es, Ls = stroboscopic_samples(traj.t, traj.column("Omega_x"), slow.W, slow.theta, log_a_full,
-                                                   traj.energy, traj.jellett)
+    ts, Ws, Ts, las, Es, Ls = stroboscopic_samples(
+        traj.t, traj.column("Omega_x"), slow.W, slow.theta, log_a_full, traj.energy, traj.jellett
+    )
     # the averaged run starts from the projected slow state of the full one at t = 0 (W0, Theta0 exactly; the
     # amplitude in the requested measure, equal to c0 for "theta")
     a0 = float(slow.amplitude[amplitude][0])
     t_avg = np.linspace(0.0, t_max, 2001)
-    sol = integrate_averaged(model, W0, th0, a0, lam=top.lam, alpha=top.alpha, mu=top.mu, rho=top.rho,
-                             eps=top.eps, t_grid=t_avg, amplitude=amplitude)
+    sol = integrate_averaged(
+        model,
+        W0,
+        th0,
+        a0,
+        lam=top.lam,
+        alpha=top.alpha,
+        mu=top.mu,
+        rho=top.rho,
+        eps=top.eps,
+        t_grid=t_avg,
+        amplitude=amplitude,
+    )
     # compare at the full run's once-per-period samples; the averaged solution is smooth on a grid 1e-3 t_max
     # fine, so linear interpolation adds ~(eps dt)^2, far below what is measured
     ok_avg = np.isfinite(sol.W) & np.isfinite(sol.log_a)
@@ -469,37 +531,91 @@ def _compare_one(model, top, W0, th0, c0, t_max, amplitude, samples_per_period):
         dT = Ts[mask] - np.interp(ts[mask], sol.t[ok_avg], sol.theta[ok_avg])
         dl = las[mask] - np.interp(ts[mask], sol.t[ok_avg], sol.log_a[ok_avg])
         dl = np.where(np.isfinite(dl), dl, np.nan)
-        row |= {"t_end": float(ts[mask][-1]), "max_dW": float(np.max(np.abs(dW))),
-                "max_dTheta": float(np.max(np.abs(dT))), "max_dlnc": float(np.nanmax(np.abs(dl))),
-                "final_dW": float(dW[-1]), "final_dTheta": float(dT[-1]), "final_dlnc": float(dl[-1])}
+        row |= {
+            "t_end": float(ts[mask][-1]),
+            "max_dW": float(np.max(np.abs(dW))),
+            "max_dTheta": float(np.max(np.abs(dT))),
+            "max_dlnc": float(np.nanmax(np.abs(dl))),
+            "final_dW": float(dW[-1]),
+            "final_dTheta": float(dT[-1]),
+            "final_dlnc": float(dl[-1]),
+        }
         # The nutation seen in the full motion carries an O(eps) forced part (friction moves the centre Theta
         # of the oscillation), so first-order averaging predicts ln c only to O(eps/c): where c has decayed
         # to a few eps the comparison says nothing about the theory.  Resolved: both amplitudes >= 10 eps.
         c_f = np.nan_to_num(np.exp(las[mask]), nan=0.0)
         c_a = np.exp(np.interp(ts[mask], sol.t[ok_avg], sol.log_a[ok_avg]))
-        res = (np.minimum(c_f, c_a) >= C_RESOLVED * top.eps) if amplitude in ("theta", "paper") else np.ones_like(c_f, bool)
-        row |= {"t_resolved": float(ts[mask][res][-1]) if res.any() else float(ts[mask][0]),
-                "max_dlnc_resolved": float(np.nanmax(np.abs(dl[res]))) if res.any() else np.nan}
+        res = (
+            (np.minimum(c_f, c_a) >= C_RESOLVED * top.eps)
+            if amplitude in ("theta", "paper")
+            else np.ones_like(c_f, bool)
+        )
+        row |= {
+            "t_resolved": float(ts[mask][res][-1]) if res.any() else float(ts[mask][0]),
+            "max_dlnc_resolved": float(np.nanmax(np.abs(dl[res]))) if res.any() else np.nan,
+        }
     else:
-        row |= {k: np.nan for k in ("t_end", "max_dW", "max_dTheta", "max_dlnc", "final_dW", "final_dTheta",
-                                    "final_dlnc", "t_resolved", "max_dlnc_resolved")}
+        row |= {
+            k: np.nan
+            for k in (
+                "t_end",
+                "max_dW",
+                "max_dTheta",
+                "max_dlnc",
+                "final_dW",
+                "final_dTheta",
+                "final_dlnc",
+                "t_resolved",
+                "max_dlnc_resolved",
+            )
+        }
     # how much the slow state actually moved: the errors only mean something against this
-    row |= {"W_excursion": float(np.nanmax(np.abs(Ws - W0))) if len(Ws) else np.nan,
-            "theta_excursion": float(np.nanmax(np.abs(Ts - th0))) if len(Ts) else np.nan,
-            "L_drift_full": float(np.nanmax(np.abs(traj.jellett - traj.jellett[0]))),
-            "L_drift_avg": float(np.nanmax(np.abs(sol.jellett - sol.jellett[0]))) if np.isfinite(sol.jellett).any()
-            else np.nan,
-            "stop_full": traj.stop_reason, "stop_avg": sol.stop_reason}
+    row |= {
+        "W_excursion": float(np.nanmax(np.abs(Ws - W0))) if len(Ws) else np.nan,
+        "theta_excursion": float(np.nanmax(np.abs(Ts - th0))) if len(Ts) else np.nan,
+        "L_drift_full": float(np.nanmax(np.abs(traj.jellett - traj.jellett[0]))),
+        "L_drift_avg": float(np.nanmax(np.abs(sol.jellett - sol.jellett[0])))
+        if np.isfinite(sol.jellett).any()
+        else np.nan,
+        "stop_full": traj.stop_reason,
+        "stop_avg": sol.stop_reason,
+    }
     decim = max(1, len(traj.t) // 4000)
-    series = {"t_full": ts, "W_full": Ws, "theta_full": Ts, "c_full": np.exp(las), "E_full": Es, "L_full": Ls,
-              "t_avg": sol.t, "W_avg": sol.W, "theta_avg": sol.theta, "c_avg": sol.a, "E_avg": sol.energy,
-              "L_avg": sol.jellett, "t_raw": traj.t[::decim], "theta_raw": traj.column("theta")[::decim],
-              "stop_full": traj.stop_reason, "stop_avg": sol.stop_reason, "amplitude": amplitude}
+    series = {
+        "t_full": ts,
+        "W_full": Ws,
+        "theta_full": Ts,
+        "c_full": np.exp(las),
+        "E_full": Es,
+        "L_full": Ls,
+        "t_avg": sol.t,
+        "W_avg": sol.W,
+        "theta_avg": sol.theta,
+        "c_avg": sol.a,
+        "E_avg": sol.energy,
+        "L_avg": sol.jellett,
+        "t_raw": traj.t[::decim],
+        "theta_raw": traj.column("theta")[::decim],
+        "stop_full": traj.stop_reason,
+        "stop_avg": sol.stop_reason,
+        "amplitude": amplitude,
+    }
     return row, series
 
 
-def validate_averaging(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, starts=None, t_max=None,
-                       amplitude="theta", samples_per_period=40) -> ValidationResult:
+def validate_averaging(
+    model,
+    *,
+    lam,
+    alpha=0.2,
+    mu=2.25,
+    rho=0.07,
+    eps=0.05,
+    starts=None,
+    t_max=None,
+    amplitude="theta",
+    samples_per_period=40,
+) -> ValidationResult:
     """Full motion against the averaged slow system from the same slow state, for each start.
 
     starts      list of (W0, Theta0, c0): regular precession (W0, Theta0) plus nutation Omega_x = c0 omega0
@@ -525,5 +641,11 @@ def validate_averaging(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, st
     return ValidationResult(rows, series)
 
 
-__all__ = ["AveragedSolution", "ValidationResult", "integrate_averaged", "validate_averaging", "default_starts",
-           "SLIDING_REASON"]
+__all__ = [
+    "AveragedSolution",
+    "ValidationResult",
+    "integrate_averaged",
+    "validate_averaging",
+    "default_starts",
+    "SLIDING_REASON",
+]

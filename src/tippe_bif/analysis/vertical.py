@@ -42,6 +42,7 @@ How the thresholds are defined for each law at zero slip:
     parameter).  The threshold is that of this frozen-spin problem; the pivot torque enters it at O(eps)
     (there is no Jellett integral), so unlike the other two laws it may depend on eps.
 """
+
 from __future__ import annotations
 
 import casadi as ca
@@ -90,7 +91,7 @@ def _reduced_field(model: str, state: str):
         q = ca.vertcat(1 + c, -eta, xi, 0)
     else:
         e_zeta = ca.vertcat(xi, eta, -c)
-        flip = ca.DM([0.0, 1.0, 0.0, 0.0])                  # half turn about X: e_z -> -e_Z
+        flip = ca.DM([0.0, 1.0, 0.0, 0.0])  # half turn about X: e_z -> -e_Z
         q = _quat_mul_sx(ca.vertcat(1 + c, eta, -xi, 0), flip)  # then the shortest rotation -e_Z -> e_zeta
     x = ca.vertcat(0, 0, v_x, v_y, q, omega)
     assert x.shape[0] == N_STATE
@@ -125,9 +126,11 @@ def _jacobian_function(model: str, state: str) -> ca.Function:
         b_mat = ca.substitute(ca.jacobian(dz_f, f), f, traction)
         k_mat = ca.substitute(-ca.jacobian(trac_s, s), s, slip)
         _JAC_CACHE[key] = ca.Function(
-            f"vertical_jac_{key[0]}_{state}", [z, p, delta],
+            f"vertical_jac_{key[0]}_{state}",
+            [z, p, delta],
             [dz, ca.jacobian(dz, z), a_mat, b_mat, ca.jacobian(slip, z), k_mat],
-            ["z", "p", "delta"], ["dz", "J", "A", "B", "C", "K"],
+            ["z", "p", "delta"],
+            ["dz", "J", "A", "B", "C", "K"],
         )
     return _JAC_CACHE[key]
 
@@ -143,8 +146,9 @@ def _evaluate(model, n, state, lam, alpha, mu, rho, eps, delta):
     return [np.array(v) for v in fn(z0, _params(lam, alpha, mu, rho, eps), float(delta))]
 
 
-def linearisation(model, n, *, state="upright", lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05,
-                  delta=DEFAULT_SLIP_REGULARISATION):
+def linearisation(
+    model, n, *, state="upright", lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, delta=DEFAULT_SLIP_REGULARISATION
+):
     """(J6, J7, f7): the 6x6 Jacobian of the tilting modes, the full 7x7 reduced Jacobian, and the reduced
     field at the vertical state spinning at n (f7 vanishes except, for Contensou, its last entry: the spin decay)."""
     dz, j7, *_ = _evaluate(model, n, state, lam, alpha, mu, rho, eps, delta)
@@ -178,8 +182,19 @@ def _polish(s, a, b, c, k_inv, iters=8):
     return s if abs(s - s0) <= 1e-6 * (1 + abs(s0)) else s0
 
 
-def tilt_eigenvalues(model, n, *, state="upright", lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05,
-                     delta=DEFAULT_SLIP_REGULARISATION, polish=True) -> np.ndarray:
+def tilt_eigenvalues(
+    model,
+    n,
+    *,
+    state="upright",
+    lam,
+    alpha=0.2,
+    mu=2.25,
+    rho=0.07,
+    eps=0.05,
+    delta=DEFAULT_SLIP_REGULARISATION,
+    polish=True,
+) -> np.ndarray:
     """Eigenvalues of the six tilting modes at the vertical state spinning at n (each polished by `_polish`)."""
     _dz, j7, a7, b7, c7, k = _evaluate(model, n, state, lam, alpha, mu, rho, eps, delta)
     sl = slice(0, N_TILT)
@@ -217,7 +232,7 @@ def _threshold(model, state, kw, n_min=N_MIN, n_max=N_MAX, n_scan=N_SCAN, xtol=1
     # Tilting modes can be exactly neutral (Re = 0 to rounding); only a definite sign counts.
     tol = 1e-12 * max(1.0, float(np.max(np.abs(g))))
     sign = np.where(g > tol, 1, np.where(g < -tol, -1, 0))
-    want_above = 1 if state == "upright" else -1   # upright: unstable above; inverted: stable above
+    want_above = 1 if state == "upright" else -1  # upright: unstable above; inverted: stable above
     if sign[-1] != want_above:
         return None
     # the last change of sign: the spin above which the state keeps the asymptotic behaviour
@@ -232,8 +247,16 @@ def _threshold(model, state, kw, n_min=N_MIN, n_max=N_MAX, n_scan=N_SCAN, xtol=1
     if len(below) == 0:
         return float("nan")  # only neutral scan points below: no bracketed change of stability
     a, b = grid[below[-1]], grid[k]
-    return float(brentq(lambda n: growth_rate(model, n, state=state, **kw), a, b, xtol=xtol, rtol=4 * np.finfo(float).eps,
-                        maxiter=500))
+    return float(
+        brentq(
+            lambda n: growth_rate(model, n, state=state, **kw),
+            a,
+            b,
+            xtol=xtol,
+            rtol=4 * np.finfo(float).eps,
+            maxiter=500,
+        )
+    )
 
 
 # The regularised dry law is, to first order at zero slip, viscous with coefficient 1/delta, so every
@@ -258,6 +281,11 @@ def vertical_thresholds(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, d
 
 
 __all__ = [
-    "STATES", "REDUCED_NAMES", "linearisation", "tilt_eigenvalues", "growth_rate", "rolling_family_vertical_spins",
+    "STATES",
+    "REDUCED_NAMES",
+    "linearisation",
+    "tilt_eigenvalues",
+    "growth_rate",
+    "rolling_family_vertical_spins",
     "vertical_thresholds",
 ]

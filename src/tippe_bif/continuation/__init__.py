@@ -4,8 +4,9 @@ of all components of an implicit curve f(x, y) = 0 in a 2-D window.
 
 Knows nothing about tops; depends only on casadi and numpy (and scipy for brentq).
 """
-from .curves import DEFAULT_CURVE_SETTINGS, find_curve_components, find_curve_seeds
+
 from .branch import STOP_REASONS, Branch, BranchPoints, SpecialPoint, StopReason
+from .curves import DEFAULT_CURVE_SETTINGS, find_curve_components, find_curve_seeds
 from .problem import ContinuationProblem
 from .tracer import ContinuationSettings, continue_branch
 

@@ -1,5 +1,6 @@
 """Result containers of the continuation core: branches, their per-point arrays,
 special points and the fixed vocabulary of reasons why a branch ends."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field

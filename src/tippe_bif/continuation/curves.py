@@ -15,6 +15,7 @@ Tracing happens in cell units (scale = grid spacing per axis), so step sizes and
 ``cover_radius`` in the settings are measured in cells, whatever the aspect
 ratio of the window.
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -29,7 +30,10 @@ from .problem import ContinuationProblem, TestFunctionSpec
 from .tracer import ContinuationSettings, continue_branch
 
 DEFAULT_CURVE_SETTINGS = ContinuationSettings(
-    initial_step=0.25, max_step=0.5, min_step=1e-7, max_points=200_000,
+    initial_step=0.25,
+    max_step=0.5,
+    min_step=1e-7,
+    max_points=200_000,
 )
 
 
@@ -86,6 +90,7 @@ def _sample(f2: ca.Function, window, grid):
 def _refine_edge(problem, settings, f2, pa, pb, va, vb, axis):
     """Point of f = 0 on the grid edge pa-pb (sign change va*vb < 0), or None
     for a pole, a jump or anything the corrector cannot certify."""
+
     def phi(s):
         v = float(f2(pa + s * (pb - pa)))
         if not np.isfinite(v):
@@ -106,8 +111,16 @@ def _refine_edge(problem, settings, f2, pa, pb, va, vb, axis):
     fixed = 1 - axis  # a horizontal edge (axis 0) has y fixed
     c = np.zeros(2)
     c[fixed] = 1.0
-    res = nw.bordered_newton(problem, u, c, float(u[fixed]), ftol=settings.ftol, xtol=settings.xtol,
-                             max_iter=settings.newton_max_iter, max_distance=1.0)
+    res = nw.bordered_newton(
+        problem,
+        u,
+        c,
+        float(u[fixed]),
+        ftol=settings.ftol,
+        xtol=settings.xtol,
+        max_iter=settings.newton_max_iter,
+        max_distance=1.0,
+    )
     if not res.ok:
         return None
     uu = res.u.copy()
@@ -118,8 +131,14 @@ def _refine_edge(problem, settings, f2, pa, pb, va, vb, axis):
     return problem.to_external(uu)
 
 
-def find_curve_seeds(problem: ContinuationProblem, f2: ca.Function, window, grid,
-                     settings: ContinuationSettings, edge_refinement: int = 1) -> np.ndarray:
+def find_curve_seeds(
+    problem: ContinuationProblem,
+    f2: ca.Function,
+    window,
+    grid,
+    settings: ContinuationSettings,
+    edge_refinement: int = 1,
+) -> np.ndarray:
     """Certified points of f = 0 on grid edges (and exact zeros at nodes), in grid order, then the zeros on
     the window's sides sampled `edge_refinement` times finer."""
     xs, ys, V = _sample(f2, window, grid)
@@ -208,8 +227,12 @@ def find_curve_components(
     f2 = _planar_function(f, params)
     cell = np.array([(x1 - x0) / (nx - 1), (y1 - y0) / (ny - 1)])
     problem = ContinuationProblem(
-        f2, test_functions, parameter_index=parameter_index, detect_bp=detect_bp,
-        bounds=([x0, y0], [x1, y1]), scale=cell,
+        f2,
+        test_functions,
+        parameter_index=parameter_index,
+        detect_bp=detect_bp,
+        bounds=([x0, y0], [x1, y1]),
+        scale=cell,
     )
     seeds = find_curve_seeds(problem, f2, (x0, x1, y0, y1), (nx, ny), s, edge_refinement)
     seeds_u = seeds / cell if len(seeds) else seeds

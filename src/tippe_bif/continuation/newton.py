@@ -7,6 +7,7 @@ boundary, target, grid edge), with c a chord direction it parametrises a
 branch piece for locating zeros of test functions. Failures are reported with
 a cause so that the tracer can give an honest stop reason.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -14,12 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 
 CONVERGED = "converged"
-DOMAIN = "domain"          # F or J non-finite, or domain predicate false
-SINGULAR = "singular"      # bordered matrix exactly singular, or rank-deficient J at the result
-DIVERGED = "diverged"      # Newton steps stopped contracting
+DOMAIN = "domain"  # F or J non-finite, or domain predicate false
+SINGULAR = "singular"  # bordered matrix exactly singular, or rank-deficient J at the result
+DIVERGED = "diverged"  # Newton steps stopped contracting
 MAX_ITER = "max_iterations"
-TOO_FAR = "too_far"        # the iterate wandered beyond the allowed distance
-STAGNATED = "stagnated"    # steps at roundoff level but |F| > ftol: ftol unreachable here
+TOO_FAR = "too_far"  # the iterate wandered beyond the allowed distance
+STAGNATED = "stagnated"  # steps at roundoff level but |F| > ftol: ftol unreachable here
 
 
 @dataclass
@@ -35,8 +36,7 @@ class NewtonResult:
         return self.status == CONVERGED
 
 
-def bordered_newton(problem, u0, c, c_value, *, ftol, xtol, max_iter, max_distance=np.inf,
-                    polish=0) -> NewtonResult:
+def bordered_newton(problem, u0, c, c_value, *, ftol, xtol, max_iter, max_distance=np.inf, polish=0) -> NewtonResult:
     """Newton on [F(u); c.u - c_value] = 0 starting at u0.
 
     Converged when max|F| <= ftol at an iterate reached by a step with

@@ -5,17 +5,18 @@ Everything the tracer does happens in scaled coordinates u = x / scale, so that
 arclength, step sizes and tolerances can be expressed in units natural for each
 coordinate; callers only ever see original coordinates x (tangents are mapped back).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, Union
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from .branch import RESERVED_LABELS
 
-TestFunctionSpec = Union[Mapping[str, Any], Sequence[tuple[str, Any]], None]
+TestFunctionSpec = Mapping[str, Any] | Sequence[tuple[str, Any]] | None
 
 
 def _numel_in(f: ca.Function) -> int:

@@ -10,6 +10,7 @@ point another solution curve is within reach of the corrector, so every trial
 point must also pass a reversibility test (predicting back from it recovers its
 source point); failing trials are approached in halved chord steps instead.
 """
+
 from __future__ import annotations
 
 import math
@@ -26,10 +27,10 @@ class TracePoint:
 
     u: np.ndarray
     t: np.ndarray
-    g: np.ndarray          # test values, in problem.labels order
+    g: np.ndarray  # test values, in problem.labels order
     iterations: int
     step: float
-    det: float = 0.0       # det [J; t^T], used by the tracer's branch-jump check
+    det: float = 0.0  # det [J; t^T], used by the tracer's branch-jump check
 
 
 @dataclass
@@ -62,14 +63,21 @@ class _ChordPiece:
         delta = abs(sigma - src_sigma)
         pred = src_u + (sigma - src_sigma) / dt * src_t
         res = bordered_newton(
-            self.p, pred, d, float(d @ self.a.u) + sigma,
-            ftol=s.ftol, xtol=s.xtol, max_iter=s.newton_max_iter,
-            max_distance=2.0 * delta / dt + 10.0 * s.xtol, polish=2,
+            self.p,
+            pred,
+            d,
+            float(d @ self.a.u) + sigma,
+            ftol=s.ftol,
+            xtol=s.xtol,
+            max_iter=s.newton_max_iter,
+            max_distance=2.0 * delta / dt + 10.0 * s.xtol,
+            polish=2,
         )
         return res if res.ok else None
 
-    def _attempt(self, sigma: float, src_sigma: float, src: TracePoint,
-                 src_t: np.ndarray) -> tuple[TracePoint, np.ndarray] | None:
+    def _attempt(
+        self, sigma: float, src_sigma: float, src: TracePoint, src_t: np.ndarray
+    ) -> tuple[TracePoint, np.ndarray] | None:
         s = self.s
         res = self._correct(sigma, src_sigma, src.u, src_t)
         if res is None:

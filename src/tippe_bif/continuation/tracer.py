@@ -26,6 +26,7 @@ since the last accepted point: any non-finite F/J -> "left the domain (F
 undefined)", else any singular system -> "singular Jacobian", else "step below
 minimum".
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -52,21 +53,21 @@ class ContinuationSettings:
     initial_step: float = 0.01
     min_step: float = 1e-8
     max_step: float = 0.1
-    max_points: int = 2000          # accepted continuation points per traced direction
+    max_points: int = 2000  # accepted continuation points per traced direction
     step_grow: float = 1.5
     step_shrink: float = 0.5
-    fast_iterations: int = 3        # Newton iterations <= this: grow the step
-    slow_iterations: int = 6        # Newton iterations >= this: shrink the step
+    fast_iterations: int = 3  # Newton iterations <= this: grow the step
+    slow_iterations: int = 6  # Newton iterations >= this: shrink the step
     newton_max_iter: int = 12
-    ftol: float = 1e-12             # max |F| at every returned point
-    xtol: float = 1e-10             # last Newton step must be below this
-    max_angle: float = 0.3          # radians between consecutive tangents
-    rank_tol: float = 1e-12         # relative singular-value threshold for J
-    locate_tol: float = 1e-12       # special-point location tolerance on the chord
+    ftol: float = 1e-12  # max |F| at every returned point
+    xtol: float = 1e-10  # last Newton step must be below this
+    max_angle: float = 0.3  # radians between consecutive tangents
+    rank_tol: float = 1e-12  # relative singular-value threshold for J
+    locate_tol: float = 1e-12  # special-point location tolerance on the chord
     locate_max_iter: int = 100
-    closure_tol: float = 1e-8       # distance at which a returning branch counts as closed
-    jump_angle: float = 0.01        # tangent turns above this are checked by the jump guard
-    jump_factor: float = 2.5        # ... and rejected if the turning rate grew more than this
+    closure_tol: float = 1e-8  # distance at which a returning branch counts as closed
+    jump_angle: float = 0.01  # tangent turns above this are checked by the jump guard
+    jump_factor: float = 2.5  # ... and rejected if the turning rate grew more than this
 
     def __post_init__(self) -> None:
         if not (0 < self.min_step <= self.max_step):
@@ -80,7 +81,7 @@ class ContinuationSettings:
         if not (0 < self.max_angle < math.pi / 2):
             raise ValueError("max_angle must lie in (0, pi/2)")
 
-    def replace(self, **changes) -> "ContinuationSettings":
+    def replace(self, **changes) -> ContinuationSettings:
         return dataclasses.replace(self, **changes)
 
 
@@ -93,8 +94,9 @@ class _Half:
 
 
 class _Tracer:
-    def __init__(self, problem: ContinuationProblem, settings: ContinuationSettings,
-                 target: tuple[int, float] | None) -> None:
+    def __init__(
+        self, problem: ContinuationProblem, settings: ContinuationSettings, target: tuple[int, float] | None
+    ) -> None:
         self.p = problem
         self.s = settings
         self.target = target
@@ -107,13 +109,20 @@ class _Tracer:
             return nw.SINGULAR
         if t @ t_ref < 0:
             t = -t
-        return TracePoint(res.u, t, self.p.test_values(res.u, res.J, t), res.iterations, step,
-                          bordered_det(res.J, t))
+        return TracePoint(res.u, t, self.p.test_values(res.u, res.J, t), res.iterations, step, bordered_det(res.J, t))
 
     def _step(self, cur: TracePoint, h: float, prev_rate: float | None) -> TracePoint | str:
         pred = cur.u + h * cur.t
-        res = nw.bordered_newton(self.p, pred, cur.t, float(cur.t @ pred), ftol=self.s.ftol,
-                                 xtol=self.s.xtol, max_iter=self.s.newton_max_iter, max_distance=h)
+        res = nw.bordered_newton(
+            self.p,
+            pred,
+            cur.t,
+            float(cur.t @ pred),
+            ftol=self.s.ftol,
+            xtol=self.s.xtol,
+            max_iter=self.s.newton_max_iter,
+            max_distance=h,
+        )
         if not res.ok:
             return res.status
         pt = self._point_at(res, cur.t, h)
@@ -146,8 +155,16 @@ class _Tracer:
         plane = float(cur.t @ (cur.u + h * cur.t))
         dt = float(cur.t @ mid.t)
         pred = mid.u + (plane - float(cur.t @ mid.u)) / dt * mid.t
-        res = nw.bordered_newton(self.p, pred, cur.t, plane, ftol=self.s.ftol, xtol=self.s.xtol,
-                                 max_iter=self.s.newton_max_iter, max_distance=h)
+        res = nw.bordered_newton(
+            self.p,
+            pred,
+            cur.t,
+            plane,
+            ftol=self.s.ftol,
+            xtol=self.s.xtol,
+            max_iter=self.s.newton_max_iter,
+            max_distance=h,
+        )
         tol = 1e-8 * (1.0 + float(np.max(np.abs(new.u))))
         return res.ok and float(np.linalg.norm(res.u - new.u)) <= tol
 
@@ -185,8 +202,16 @@ class _Tracer:
             guess[i] = value
             c = np.zeros(self.p.dim)
             c[i] = 1.0
-            res = nw.bordered_newton(self.p, guess, c, value, ftol=self.s.ftol, xtol=self.s.xtol,
-                                     max_iter=self.s.newton_max_iter, max_distance=2.0 * reach + 1e-12)
+            res = nw.bordered_newton(
+                self.p,
+                guess,
+                c,
+                value,
+                ftol=self.s.ftol,
+                xtol=self.s.xtol,
+                max_iter=self.s.newton_max_iter,
+                max_distance=2.0 * reach + 1e-12,
+            )
             if not res.ok:
                 return None
             u = res.u.copy()
@@ -215,9 +240,16 @@ class _Tracer:
         if dist > 1.2 * h or sigma <= 0 or cur.t @ start.t < self.cos_max:
             return None
         pred = cur.u + sigma * cur.t
-        res = nw.bordered_newton(self.p, pred, cur.t, float(cur.t @ pred), ftol=self.s.ftol,
-                                 xtol=self.s.xtol, max_iter=self.s.newton_max_iter,
-                                 max_distance=dist + 1e-12)
+        res = nw.bordered_newton(
+            self.p,
+            pred,
+            cur.t,
+            float(cur.t @ pred),
+            ftol=self.s.ftol,
+            xtol=self.s.xtol,
+            max_iter=self.s.newton_max_iter,
+            max_distance=dist + 1e-12,
+        )
         if not res.ok or np.linalg.norm(res.u - start.u) > self.s.closure_tol:
             return None
         return TracePoint(start.u.copy(), start.t.copy(), start.g.copy(), res.iterations, sigma, start.det)
@@ -329,8 +361,11 @@ def _start_point(p: ContinuationProblem, s: ContinuationSettings, x0, direction)
     if np.max(np.abs(ev[0])) > s.ftol:
         res = nw.min_norm_newton(p, u0, ftol=s.ftol, xtol=s.xtol, max_iter=4 * s.newton_max_iter)
         if not res.ok:
-            hint = (" (|F| cannot reach ftol there at this floating-point resolution;"
-                    " raise ftol or rescale F)") if res.status == nw.STAGNATED else ""
+            hint = (
+                (" (|F| cannot reach ftol there at this floating-point resolution; raise ftol or rescale F)")
+                if res.status == nw.STAGNATED
+                else ""
+            )
             raise ValueError(f"could not correct the start point onto F = 0 ({res.status}){hint}")
         u0, ev, iterations = res.u, (res.F, res.J), res.iterations
     if not p.inside(u0):
@@ -362,8 +397,9 @@ def _flip(pt: TracePoint, oriented: np.ndarray) -> TracePoint:
     return TracePoint(pt.u, -pt.t, g, pt.iterations, pt.step, -pt.det)
 
 
-def _assemble(p: ContinuationProblem, s: ContinuationSettings, pts: list[TracePoint],
-              ends: list[tuple[str, str]], closed: bool) -> Branch:
+def _assemble(
+    p: ContinuationProblem, s: ContinuationSettings, pts: list[TracePoint], ends: list[tuple[str, str]], closed: bool
+) -> Branch:
     """Locate and insert special points, convert to original coordinates."""
     L = len(p.labels)
     inserts: dict[int, list[tuple[float, TracePoint, list[tuple[int, float, str]]]]] = {}
@@ -411,9 +447,13 @@ def _assemble(p: ContinuationProblem, s: ContinuationSettings, pts: list[TracePo
     tan = p.tangent_to_external(np.array([q.t for q in out]))
     G = np.array([q.g for q in out]) if L else np.zeros((len(out), 0))
     test_values = {lab: G[:, k].copy() for k, lab in enumerate(p.labels)}
-    bp = BranchPoints(x=x, tangent=tan, test_values=test_values,
-                      newton_iterations=np.array([q.iterations for q in out], dtype=int),
-                      step_sizes=np.array([q.step for q in out], dtype=float))
+    bp = BranchPoints(
+        x=x,
+        tangent=tan,
+        test_values=test_values,
+        newton_iterations=np.array([q.iterations for q in out], dtype=int),
+        step_sizes=np.array([q.step for q in out], dtype=float),
+    )
     sps = [SpecialPoint(p.labels[k], x[idx].copy(), idx, val, note) for idx, k, val, note in specials]
     m = len(out)
     if not closed:

@@ -25,11 +25,11 @@ drift.  Supported measures:
   energy : h
   action : h / omega0, the adiabatic invariant of the nutation
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import tempfile
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -40,8 +40,22 @@ from tippe_bif.model.friction import FrictionLaw, get_friction_law
 
 AMPLITUDE_MEASURES = ("paper", "theta", "energy", "action")
 VERTICAL_GUARD = 1e-6  # |sin Theta| below which the first-order rates are returned as NaN
-OUTPUT_NAMES = ("W", "theta", "c_paper", "c_theta", "c_energy", "c_action", "U", "spin_r", "L", "L_rate", "u_rate",
-                "ups_rate", "omega0", "D")
+OUTPUT_NAMES = (
+    "W",
+    "theta",
+    "c_paper",
+    "c_theta",
+    "c_energy",
+    "c_action",
+    "U",
+    "spin_r",
+    "L",
+    "L_rate",
+    "u_rate",
+    "ups_rate",
+    "omega0",
+    "D",
+)
 
 
 def averaged_expressions(law: FrictionLaw, W, theta, p) -> dict[str, ca.SX]:
@@ -73,8 +87,8 @@ def averaged_expressions(law: FrictionLaw, W, theta, p) -> dict[str, ca.SX]:
 
     omega0_sq = pq.omega0_sq
     mean_shift = (pq.mass_slope * omega0_sq - pq.V3) / (4 * pq.V2)
-    mean_Q = Q_d * mean_shift + 0.25 * Q_dd + 0.25 * omega0_sq * Q_oo     # per c^2
-    h_rate = mean_Q / (0.5 * pq.V2)                                         # (1/h) dh/dt / eps
+    mean_Q = Q_d * mean_shift + 0.25 * Q_dd + 0.25 * omega0_sq * Q_oo  # per c^2
+    h_rate = mean_Q / (0.5 * pq.V2)  # (1/h) dh/dt / eps
 
     J = ca.jacobian(ca.vertcat(pq.u, pq.ups), ca.vertcat(W, theta))
     slow = ca.solve(J, ca.vertcat(u_rate, ups_rate))
@@ -123,9 +137,16 @@ def _jit_or_none(name, args):
     Plain -O2 without fast-math, so that NaN marks undefined points exactly as in CasADi's virtual machine.
     """
     try:
-        return ca.Function(f"averaged_{name}_c", *args,
-                           {"jit": True, "compiler": "shell", "jit_cleanup": True,
-                            "jit_options": {"flags": ["-O2"], "verbose": False, "directory": tempfile.gettempdir() + "/"}})
+        return ca.Function(
+            f"averaged_{name}_c",
+            *args,
+            {
+                "jit": True,
+                "compiler": "shell",
+                "jit_cleanup": True,
+                "jit_options": {"flags": ["-O2"], "verbose": False, "directory": tempfile.gettempdir() + "/"},
+            },
+        )
     except Exception:  # no compiler on this machine: the virtual machine gives the same numbers, slower
         return None
 
@@ -186,8 +207,8 @@ def evaluate_field(model: str, W, theta, params) -> dict:
         # a kink of the law (zero slip, zero vertical spin): |value| below round-off of its closed form is zero
         roundoff = 1e-12 * (1 + np.abs(Wb) + 1 / np.abs(Wb))
         at = {"slip": np.abs(result["U"]) <= roundoff, "spin": np.abs(result["spin_r"]) <= roundoff}
-    no_rates = singular.copy()      # where even the drift of (W, Theta) is undefined
-    no_growth = singular.copy()     # where the second-order expansion behind the nutation rate fails
+    no_rates = singular.copy()  # where even the drift of (W, Theta) is undefined
+    no_growth = singular.copy()  # where the second-order expansion behind the nutation rate fails
     for kink in field.law.discontinuous_at:
         no_rates |= at[kink]
     for kink in field.law.not_differentiable_at:
@@ -228,6 +249,13 @@ def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplit
         raise ValueError(f"amplitude must be one of {', '.join(map(repr, AMPLITUDE_MEASURES))}; got {amplitude!r}")
     top = TopParameters(lam, alpha, mu, rho)
     res = evaluate_field(model, W, theta, [top.lam, top.alpha, top.mu, top.rho])
-    out = {"W": res["W"], "theta": res["theta"], "c": res[f"c_{amplitude}"], "U": res["U"],
-           "L": res["L"], "L_rate": res["L_rate"], "omega0": res["omega0"]}
+    out = {
+        "W": res["W"],
+        "theta": res["theta"],
+        "c": res[f"c_{amplitude}"],
+        "U": res["U"],
+        "L": res["L"],
+        "L_rate": res["L_rate"],
+        "omega0": res["omega0"],
+    }
     return out

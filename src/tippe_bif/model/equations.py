@@ -11,6 +11,7 @@ r_GP = alpha e_zeta - e_Z.  The normal force N (units of mg) follows from the ve
 N = 1 + mu alpha^2 (Omega_x^2 cos theta + dOmega_x/dt sin theta), and since dOmega_x/dt itself contains the
 friction torque (proportional to N for all our laws), N is the solution of a linear equation.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -98,7 +99,7 @@ def invariant_expressions(x, p):
     return energy, u, upsilon, upsilon - alpha * u
 
 
-_CACHE: dict[str, "FullModel"] = {}
+_CACHE: dict[str, FullModel] = {}
 
 
 @dataclass(frozen=True)
@@ -127,8 +128,9 @@ def build_model(law: FrictionLaw, x, p, delta, rhs_fn, invariants_fn, prefix: st
         rhs=ca.Function(prefix + "rhs", xpd, [rhs], names, ["xdot"]),
         normal=ca.Function(prefix + "normal", xpd, [normal], names, ["N"]),
         power=ca.Function(prefix + "power", xpd, [power], names, ["power"]),
-        invariants=ca.Function(prefix + "invariants", [x, p], [energy, u, upsilon, jellett], ["x", "p"],
-                               ["E", "u", "upsilon", "L"]),
+        invariants=ca.Function(
+            prefix + "invariants", [x, p], [energy, u, upsilon, jellett], ["x", "p"], ["E", "u", "upsilon", "L"]
+        ),
         jacobian=ca.Function(prefix + "rhs_jacobian", xpd, [ca.jacobian(rhs, x)], names, ["J"]),
     )
 
@@ -151,6 +153,14 @@ def regular_precession_state(W, theta, lam, omega_x=0.0, v_g=(0.0, 0.0), psi=0.0
 
 
 __all__ = [
-    "STATE_NAMES", "PARAM_NAMES", "FullModel", "full_model", "contact_kinematics", "contact_torque_per_normal",
-    "rhs_expressions", "invariant_expressions", "regular_precession_state", "DEFAULT_SLIP_REGULARISATION",
+    "STATE_NAMES",
+    "PARAM_NAMES",
+    "FullModel",
+    "full_model",
+    "contact_kinematics",
+    "contact_torque_per_normal",
+    "rhs_expressions",
+    "invariant_expressions",
+    "regular_precession_state",
+    "DEFAULT_SLIP_REGULARISATION",
 ]

@@ -14,6 +14,7 @@ The reduced (Routh) dynamics of theta at fixed (u, ups) is that of the Lagrangia
   V = (ups - u cos theta)^2 / (2 sin^2 theta) + u^2/(2 lam) - cos theta,
 whose critical points are the regular precessions; omega0^2 = V''(Theta)/m(Theta).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -74,11 +75,11 @@ class PrecessionQuantities:
     spin_r: ca.SX
     omega0_sq: ca.SX
     mass: ca.SX
-    V2: ca.SX          # V''(Theta) at fixed (u, ups)
-    V3: ca.SX          # V'''(Theta)
+    V2: ca.SX  # V''(Theta) at fixed (u, ups)
+    V3: ca.SX  # V'''(Theta)
     mass_slope: ca.SX  # m'(Theta)
-    D: ca.SX           # d(u, ups)/d(W, Theta)
-    dE0_du: ca.SX      # dE0/du at fixed ups, E0(u, ups) = V(Theta(u, ups); u, ups)
+    D: ca.SX  # d(u, ups)/d(W, Theta)
+    dE0_du: ca.SX  # dE0/du at fixed ups, E0(u, ups) = V(Theta(u, ups); u, ups)
     dE0_dups: ca.SX
 
 
@@ -102,10 +103,22 @@ def precession_quantities(W, theta, p) -> PrecessionQuantities:
     mt, m1t = sub(m), sub(ca.gradient(m, ang))
     D = ca.det(ca.jacobian(ca.vertcat(u, ups), ca.vertcat(W, theta)))
     return PrecessionQuantities(
-        u=u, ups=ups, jellett=ups - alpha * u, omega_y0=omega_y0, omega_z0=omega_z0, slip_U=slip_U,
-        rolling_residual=rolling_residual, spin_r=spin_r,
-        omega0_sq=V2t / mt, mass=mt, V2=V2t, V3=V3t, mass_slope=m1t, D=D,
-        dE0_du=sub(ca.gradient(V, us)), dE0_dups=sub(ca.gradient(V, vs)),
+        u=u,
+        ups=ups,
+        jellett=ups - alpha * u,
+        omega_y0=omega_y0,
+        omega_z0=omega_z0,
+        slip_U=slip_U,
+        rolling_residual=rolling_residual,
+        spin_r=spin_r,
+        omega0_sq=V2t / mt,
+        mass=mt,
+        V2=V2t,
+        V3=V3t,
+        mass_slope=m1t,
+        D=D,
+        dE0_du=sub(ca.gradient(V, us)),
+        dE0_dups=sub(ca.gradient(V, vs)),
     )
 
 

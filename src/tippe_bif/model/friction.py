@@ -17,16 +17,17 @@ to a relative error delta^2/(2|v|^2).  The averaged theory uses delta = 0, which
 first-order rate NaN on the set U = 0 where the law is not differentiable.  Contensou-Zhuravlev
 friction uses the same regularised norm for |v| and for |omega_vertical|.
 """
+
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import casadi as ca
 
 # The Pade constants of the Contensou-Zhuravlev law for a Hertzian pressure distribution in a circular patch.
-CONTENSOU_FORCE_SPIN_WEIGHT = 8.0 / (3.0 * ca.pi)    # |v| + (8/3pi) rho |w|
-CONTENSOU_TORQUE_SLIP_WEIGHT = 5.0                   # 5|v| + (16/3pi) rho |w|
+CONTENSOU_FORCE_SPIN_WEIGHT = 8.0 / (3.0 * ca.pi)  # |v| + (8/3pi) rho |w|
+CONTENSOU_TORQUE_SLIP_WEIGHT = 5.0  # 5|v| + (16/3pi) rho |w|
 CONTENSOU_TORQUE_SPIN_WEIGHT = 16.0 / (3.0 * ca.pi)
 
 DEFAULT_SLIP_REGULARISATION = 1e-6
@@ -54,9 +55,9 @@ class FrictionLaw:
     name: str
     title: str
     traction: TractionFn
-    has_pivot_torque: bool   # False: Jellett's integral survives (the contact force acts at P only)
+    has_pivot_torque: bool  # False: Jellett's integral survives (the contact force acts at P only)
     not_differentiable_at: frozenset = frozenset()  # subset of {"slip", "spin"}: where the law has a kink
-    discontinuous_at: frozenset = frozenset()       # where the force itself jumps (dry friction at zero slip)
+    discontinuous_at: frozenset = frozenset()  # where the force itself jumps (dry friction at zero slip)
 
     @property
     def smooth_at_zero_slip(self) -> bool:
@@ -85,10 +86,19 @@ def _contensou(slip_x, slip_y, spin, rho, delta):
 
 FRICTION_LAWS: dict[str, FrictionLaw] = {
     "viscous": FrictionLaw("viscous", "viscous", _viscous, has_pivot_torque=False),
-    "dry": FrictionLaw("dry", "dry (Coulomb)", _dry, has_pivot_torque=False,
-                       not_differentiable_at=frozenset({"slip"}), discontinuous_at=frozenset({"slip"})),
+    "dry": FrictionLaw(
+        "dry",
+        "dry (Coulomb)",
+        _dry,
+        has_pivot_torque=False,
+        not_differentiable_at=frozenset({"slip"}),
+        discontinuous_at=frozenset({"slip"}),
+    ),
     "contensou": FrictionLaw(
-        "contensou", "Contensou-Zhuravlev", _contensou, has_pivot_torque=True,
+        "contensou",
+        "Contensou-Zhuravlev",
+        _contensou,
+        has_pivot_torque=True,
         not_differentiable_at=frozenset({"slip", "spin"}),
     ),
 }

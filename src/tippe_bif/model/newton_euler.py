@@ -48,6 +48,7 @@ Invariants (the same quantities as `equations.invariant_expressions`, so they ar
     upsilon = e_Z.(I omega)                     (vertical angular momentum about G)
     L       = upsilon - alpha u                 (Jellett's integral)
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -100,9 +101,9 @@ def symmetry_axis(q):
 class _Kinematics:
     e_zeta: ca.SX
     omega: ca.SX
-    v_g: ca.SX          # 3-vector, vertical component from the constraint
+    v_g: ca.SX  # 3-vector, vertical component from the constraint
     r_gp: ca.SX
-    slip: ca.SX         # v_P, 3-vector with zero Z component (identically, by the constraint)
+    slip: ca.SX  # v_P, 3-vector with zero Z component (identically, by the constraint)
     spin: ca.SX
 
 
@@ -136,7 +137,9 @@ def rhs_expressions(law: FrictionLaw, x, p, delta):
     b = ca.mtimes(inv_inertia, m1)
     c = -ca.mtimes(inv_inertia, ca.cross(omega, ca.mtimes(inertia, omega)))
     centripetal = ca.cross(omega, ca.cross(omega, e_zeta))
-    normal = (1 - mu * alpha**2 * (ca.cross(c, e_zeta)[2] + centripetal[2])) / (1 + mu * alpha**2 * ca.cross(b, e_zeta)[2])
+    normal = (1 - mu * alpha**2 * (ca.cross(c, e_zeta)[2] + centripetal[2])) / (
+        1 + mu * alpha**2 * ca.cross(b, e_zeta)[2]
+    )
 
     d_omega = normal * b + c
     d_v = eps * normal * f / (mu * alpha)
@@ -248,7 +251,7 @@ def to_euler_angles(x_ne, unwrap=True):
     e_zeta = rot[:, :, 2]
     theta = np.arctan2(np.hypot(e_zeta[:, 0], e_zeta[:, 1]), e_zeta[:, 2])
     psi = np.arctan2(e_zeta[:, 0], -e_zeta[:, 1])
-    phi = np.arctan2(rot[:, 2, 0], rot[:, 2, 1])   # third row of Rz Rx Rz: (s_theta s_phi, s_theta c_phi, c_theta)
+    phi = np.arctan2(rot[:, 2, 0], rot[:, 2, 1])  # third row of Rz Rx Rz: (s_theta s_phi, s_theta c_phi, c_theta)
     st, ct, sp, cp = np.sin(theta), np.cos(theta), np.sin(psi), np.cos(psi)
     omega = xs[:, OMEGA]
     om_x = omega[:, 0] * cp + omega[:, 1] * sp
@@ -271,8 +274,19 @@ def param_vector(params):
 
 
 __all__ = [
-    "STATE_NAMES", "PARAM_NAMES", "N_STATE", "QUATERNION_STABILISATION", "NewtonEulerModel",
-    "newton_euler_model", "rhs_expressions", "invariant_expressions", "attitude_matrix", "symmetry_axis",
-    "rotation_matrices", "quaternion_from_euler", "from_euler_state", "to_euler_angles",
+    "STATE_NAMES",
+    "PARAM_NAMES",
+    "N_STATE",
+    "QUATERNION_STABILISATION",
+    "NewtonEulerModel",
+    "newton_euler_model",
+    "rhs_expressions",
+    "invariant_expressions",
+    "attitude_matrix",
+    "symmetry_axis",
+    "rotation_matrices",
+    "quaternion_from_euler",
+    "from_euler_state",
+    "to_euler_angles",
     "param_vector",
 ]

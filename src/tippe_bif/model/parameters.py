@@ -4,6 +4,7 @@ Dimensionless groups of the seed: lam = C/A, alpha = a/R, mu = m R^2/A, rho = si
 small friction constant eps.  Anything that is not a physical top is rejected here, so that no
 other layer has to guess what a negative inertia ratio would mean.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, replace
@@ -65,7 +66,7 @@ class TopParameters:
         for name in PARAMETER_RANGES:
             object.__setattr__(self, name, check_parameter(name, getattr(self, name)))
 
-    def with_(self, **changes) -> "TopParameters":
+    def with_(self, **changes) -> TopParameters:
         return replace(self, **changes)
 
     def as_dict(self) -> dict[str, float]:

@@ -5,6 +5,7 @@ the lam in upsilon).  They are not used by the package's computations, only by t
 them with the general averaging procedure of `averaged`.  The rate of c they give is the growth rate of the
 'paper' amplitude c~ (nutation energy h = omega0^2 c~^2 / 2).
 """
+
 from __future__ import annotations
 
 import casadi as ca
@@ -20,9 +21,9 @@ def seed_closed_forms(model: str, W, theta, p) -> dict[str, ca.SX]:
     L = pq.jellett
     L_W, L_T = ca.gradient(L, W), ca.gradient(L, theta)
     w2 = pq.omega0_sq
-    jac_w2_L = ca.gradient(w2, W) * L_T - ca.gradient(w2, theta) * L_W   # d(omega0^2, L)/d(W, Theta)
+    jac_w2_L = ca.gradient(w2, W) * L_T - ca.gradient(w2, theta) * L_W  # d(omega0^2, L)/d(W, Theta)
     D, U = pq.D, pq.slip_U
-    xi1 = -(1 - alpha * co) ** 2 / (2 * alpha * (1 + mu * alpha**2 * s**2))
+    xi1 = -((1 - alpha * co) ** 2) / (2 * alpha * (1 + mu * alpha**2 * s**2))
     if model == "viscous":
         factor = U
         xi2 = s / alpha * (L / 2 - (1 - alpha * co) * W) * L_W

@@ -6,6 +6,7 @@
 
 The file format is documented in `tippe_bif.study.schema` and docs/study-format.md.
 """
+
 from tippe_bif.study.loader import OutputFolderError, StudyError, load_study, load_study_text, validate_study_data
 from tippe_bif.study.runner import (
     TASKS,

@@ -12,6 +12,7 @@ CSV files are *tidy* (one row per point, one column per variable) and determinis
 written with ``repr`` (shortest round-trip form), rows in the order given, ``\\n`` line ends, no
 timestamps.  Timings and versions go into the JSON run record only.
 """
+
 from __future__ import annotations
 
 import csv
@@ -21,9 +22,10 @@ import math
 import os
 import platform
 import tempfile
+from collections.abc import Iterable, Mapping, Sequence
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
 from tippe_bif.study.loader import OutputFolderError
 
@@ -115,8 +117,9 @@ def csv_text(rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | None = 
     return buf.getvalue()
 
 
-def write_csv_atomic(path: str | os.PathLike, rows: Sequence[Mapping[str, Any]],
-                     columns: Sequence[str] | None = None) -> Path:
+def write_csv_atomic(
+    path: str | os.PathLike, rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | None = None
+) -> Path:
     return write_text_atomic(path, csv_text(rows, columns))
 
 
@@ -145,8 +148,13 @@ def library_versions() -> dict[str, str]:
     return out
 
 
-def write_run_record(path: str | os.PathLike, *, study: Mapping[str, Any], timings: Iterable[Mapping[str, Any]],
-                     extra: Mapping[str, Any] | None = None) -> Path:
+def write_run_record(
+    path: str | os.PathLike,
+    *,
+    study: Mapping[str, Any],
+    timings: Iterable[Mapping[str, Any]],
+    extra: Mapping[str, Any] | None = None,
+) -> Path:
     """The JSON run record: the study as run (normalised), versions, platform, timings."""
     from tippe_bif import __version__
 

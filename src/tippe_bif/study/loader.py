@@ -9,6 +9,7 @@ Every failure raises `StudyError` whose message is a single line:
 Only the first problem is reported (with a count of the others), so that fixing the file goes one
 step at a time.  `load_study` never raises anything but StudyError for a bad file.
 """
+
 from __future__ import annotations
 
 import os
@@ -75,11 +76,12 @@ class _StudyLoader(yaml.SafeLoader):
             raise
         except (ValueError, TypeError, OverflowError, ArithmeticError) as exc:
             raise yaml.constructor.ConstructorError(
-                None, None, f"cannot read value {_short(node.value) if isinstance(node, yaml.ScalarNode) else ''}"
-                f" ({type(exc).__name__}: {exc})", node.start_mark
+                None,
+                None,
+                f"cannot read value {_short(node.value) if isinstance(node, yaml.ScalarNode) else ''}"
+                f" ({type(exc).__name__}: {exc})",
+                node.start_mark,
             ) from None
-
-
 
 
 def _yaml_error_message(source: str, exc: yaml.YAMLError) -> str:
@@ -153,7 +155,8 @@ def _error_message(err: dict) -> tuple[str, str]:
         if hint:
             return _loc_text(loc), f"unknown key {_short(key)}; {hint}"
         return _loc_text(loc), f"unknown key {_short(key)}{_did_you_mean(key, allowed)}" + (
-            f"; allowed: {', '.join(allowed)}" if allowed else "")
+            f"; allowed: {', '.join(allowed)}" if allowed else ""
+        )
     if kind == "missing":
         return _loc_text(loc), "required key is missing"
     if kind == "value_error" and isinstance(ctx.get("error"), _KeyError):

@@ -46,6 +46,7 @@ kill during computation leaves a stale ``.<name>.partial-XXXX`` that can be dele
 Files: ``<table>.csv`` (deterministic: identical runs give byte-identical CSVs),
 ``figures/*.png|pdf`` and ``run.json`` (the normalised study, versions, timings).
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -56,10 +57,11 @@ import shutil
 import sys
 import time
 import uuid
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Callable, Literal, Mapping, Optional, Sequence
+from typing import Any, Literal
 
 from tippe_bif.study.io import (
     _fsync_dir,
@@ -98,18 +100,18 @@ class TaskOutput:
 
 @dataclass(frozen=True)
 class TaskSpec:
-    fn: Callable[[Study, Optional[str], Optional[float]], Any]
+    fn: Callable[[Study, str | None, float | None], Any]
     scope: Scope = "model_lambda"
-    requires: tuple[str, ...] = ()   # what the task calls: "name" (tippe_bif.name) or "pkg.module:name"
+    requires: tuple[str, ...] = ()  # what the task calls: "name" (tippe_bif.name) or "pkg.module:name"
 
 
 @dataclass(frozen=True)
 class ProgressEvent:
-    index: int           # 1-based
+    index: int  # 1-based
     total: int
     task: str
-    model: Optional[str]
-    lam: Optional[float]
+    model: str | None
+    lam: float | None
     phase: Literal["start", "done"]
     seconds: float = 0.0
 
@@ -128,7 +130,7 @@ class RunResult:
     notes: list[str] = field(default_factory=list)
 
 
-def task_label(task: str, model: Optional[str], lam: Optional[float]) -> str:
+def task_label(task: str, model: str | None, lam: float | None) -> str:
     parts = [p for p in (model, None if lam is None else f"lam={lam:g}") if p]
     return f"{task} ({', '.join(parts)})" if parts else task
 
@@ -137,7 +139,9 @@ def task_label(task: str, model: Optional[str], lam: Optional[float]) -> str:
 # the loop
 
 
-def plan_tasks(study: Study, tasks: Mapping[str, TaskSpec | Callable]) -> list[tuple[str, TaskSpec, Optional[str], Optional[float]]]:
+def plan_tasks(
+    study: Study, tasks: Mapping[str, TaskSpec | Callable]
+) -> list[tuple[str, TaskSpec, str | None, float | None]]:
     """The ordered list of (name, spec, model, lam) calls for the enabled compute items."""
     specs = {}
     for name in study.enabled_outputs():
@@ -166,7 +170,7 @@ def _coerce(name: str, result: Any) -> TaskOutput:
     raise TypeError(f"task {name!r} returned {type(result).__name__}; expected TaskOutput or (rows, figures)")
 
 
-def _prefixed(rows: Sequence[Mapping[str, Any]], model: Optional[str], lam: Optional[float]) -> list[dict]:
+def _prefixed(rows: Sequence[Mapping[str, Any]], model: str | None, lam: float | None) -> list[dict]:
     out = []
     for row in rows:
         head: dict[str, Any] = {}
@@ -179,7 +183,7 @@ def _prefixed(rows: Sequence[Mapping[str, Any]], model: Optional[str], lam: Opti
     return out
 
 
-def _finite_cells(table: str, rows: list[dict]) -> Optional[str]:
+def _finite_cells(table: str, rows: list[dict]) -> str | None:
     """Replace non-finite floats by None (an empty cell) in place; a note if there were any."""
     bad = 0
     for row in rows:
@@ -330,8 +334,6 @@ def _save_figure(tmp: Path, stem: str, make: Callable[[], Any], study: Study, ex
     return written
 
 
-
-
 # ---------------------------------------------------------------------------------------------
 # physics availability
 
@@ -355,8 +357,9 @@ def resolve_requirement(req: str) -> Callable:
         module = importlib.import_module(module_name)
     except ModuleNotFoundError as exc:
         if exc.name and (module_name == exc.name or module_name.startswith(exc.name + ".")):
-            raise PhysicsUnavailable(f"this version of the package does not provide {dotted} "
-                                     f"(no module {module_name})") from None
+            raise PhysicsUnavailable(
+                f"this version of the package does not provide {dotted} (no module {module_name})"
+            ) from None
         raise PhysicsUnavailable(f"{module_name} could not be imported: {type(exc).__name__}: {exc}") from None
     except Exception as exc:  # noqa: BLE001 - a broken module is reported, not raised as a traceback
         raise PhysicsUnavailable(f"{module_name} could not be imported: {type(exc).__name__}: {exc}") from None

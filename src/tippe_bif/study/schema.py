@@ -40,11 +40,12 @@ an error (e.g. ``compute.lambda_continuation`` without ``lambda_range``).
 Unknown keys are errors (with a "did you mean" suggestion); numbers are not parsed from strings,
 booleans are not numbers, integers are accepted where a real number is expected.
 """
+
 from __future__ import annotations
 
 import math
 import re
-from typing import Any, Literal, Optional
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -107,8 +108,8 @@ class LambdaRange(_Section):
 
     min: float
     max: float
-    points: Optional[int] = None
-    step: Optional[float] = None
+    points: int | None = None
+    step: float | None = None
 
     @field_validator("min", "max")
     @classmethod
@@ -189,13 +190,13 @@ class Window(_Section):
 class Compute(_Section):
     """Which outputs to produce.  None = not set by the user; Study resolves it to a default."""
 
-    phase_portraits: Optional[bool] = None
-    equilibria: Optional[bool] = None
-    nutation_boundaries: Optional[bool] = None
-    lambda_continuation: Optional[bool] = None
-    stability_chart: Optional[bool] = None
-    comparison: Optional[bool] = None
-    validation: Optional[bool] = None
+    phase_portraits: bool | None = None
+    equilibria: bool | None = None
+    nutation_boundaries: bool | None = None
+    lambda_continuation: bool | None = None
+    stability_chart: bool | None = None
+    comparison: bool | None = None
+    validation: bool | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -206,8 +207,12 @@ class Compute(_Section):
                 if not isinstance(item, str):
                     raise _KeyError(f"[{i}]", f"expected an output name; got {_short(item)}", join="")
                 if item not in COMPUTE_ITEMS:
-                    raise _KeyError(f"[{i}]", f"unknown output {item!r}{_did_you_mean(item, COMPUTE_ITEMS)}; "
-                                    f"allowed: {', '.join(COMPUTE_ITEMS)}", join="")
+                    raise _KeyError(
+                        f"[{i}]",
+                        f"unknown output {item!r}{_did_you_mean(item, COMPUTE_ITEMS)}; "
+                        f"allowed: {', '.join(COMPUTE_ITEMS)}",
+                        join="",
+                    )
                 if item in out:
                     raise _KeyError(f"[{i}]", f"{item!r} is listed twice", join="")
                 out[item] = True
@@ -306,14 +311,14 @@ class Study(_Section):
     """One validated study.  See the module docstring for the file format."""
 
     name: str
-    description: Optional[str] = None
+    description: str | None = None
     top: Top = Field(default_factory=Top)
     models: list[str] = Field(default_factory=lambda: list(MODEL_NAMES), min_length=1)
-    lambdas: Optional[list[float]] = Field(None, min_length=1)
-    lambda_range: Optional[LambdaRange] = None
+    lambdas: list[float] | None = Field(None, min_length=1)
+    lambda_range: LambdaRange | None = None
     window: Window = Field(default_factory=Window)
     compute: Compute = Field(default_factory=Compute)
-    lambda_continuation: Optional[LambdaContinuation] = None
+    lambda_continuation: LambdaContinuation | None = None
     numerics: Numerics = Field(default_factory=Numerics)
     output: Output = Field(default_factory=Output)
 
@@ -333,8 +338,9 @@ class Study(_Section):
         allowed = ", ".join(MODEL_NAMES)
         for i, m in enumerate(v):
             if m not in MODEL_NAMES:
-                raise _KeyError(f"[{i}]", f"unknown model {m!r}{_did_you_mean(m, MODEL_NAMES)}; allowed: {allowed}",
-                                join="")
+                raise _KeyError(
+                    f"[{i}]", f"unknown model {m!r}{_did_you_mean(m, MODEL_NAMES)}; allowed: {allowed}", join=""
+                )
             if m in v[:i]:
                 raise _KeyError(f"[{i}]", f"model {m!r} is listed twice", join="")
         return v
@@ -367,8 +373,9 @@ class Study(_Section):
             "lambda_continuation": self.lambda_range is not None and has_L,
             "validation": False,
         }
-        resolved = {k: (defaults[k] if getattr(self.compute, k) is None else getattr(self.compute, k))
-                    for k in COMPUTE_ITEMS}
+        resolved = {
+            k: (defaults[k] if getattr(self.compute, k) is None else getattr(self.compute, k)) for k in COMPUTE_ITEMS
+        }
         for item in PER_LAMBDA_ITEMS:
             if resolved[item] and self.lambdas is None:
                 raise _KeyError(f"compute.{item}", "needs a 'lambdas' list (it is a per-lambda analysis)")

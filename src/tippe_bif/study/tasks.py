@@ -34,12 +34,14 @@ no-slip curve -- the flow crosses it towards decreasing slip; nullclines -- empt
 `label` is the AUTO label (EP, LP, BP, HB, UZ) of a special point, which the continuation inserts
 into its branch, and empty elsewhere.  Non-finite points are dropped and counted in a note.
 """
+
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
-from typing import Any, Callable, Iterable, Mapping, Optional, Sequence
 
 from tippe_bif.study.runner import PhysicsUnavailable, TaskOutput, TaskSpec, resolve_requirement
 from tippe_bif.study.schema import Study
@@ -86,6 +88,7 @@ def _curve_kwargs(study: Study, lam: float) -> dict[str, Any]:
 
 def equilibria_of(study: Study, model: str, lam: float) -> list:
     """Equilibrium branches of (model, λ), computed once per run ([] for laws with pivot torque)."""
+
     def compute():
         if _has_pivot_torque(model):
             return []
@@ -95,13 +98,15 @@ def equilibria_of(study: Study, model: str, lam: float) -> list:
 
 
 def boundaries_of(study: Study, model: str, lam: float) -> list:
-    return _cached(("boundaries", _study_key(study), model, lam),
-                   lambda: _fn("nutation_boundaries")(model, **_curve_kwargs(study, lam),
-                                                      amplitude=study.numerics.amplitude))
+    return _cached(
+        ("boundaries", _study_key(study), model, lam),
+        lambda: _fn("nutation_boundaries")(model, **_curve_kwargs(study, lam), amplitude=study.numerics.amplitude),
+    )
 
 
 def organising_of(study: Study, model: str, lam: float) -> list:
     """No-slip curve and nullclines; only for laws without equilibria (Contensou), [] otherwise."""
+
     def compute():
         if not _has_pivot_torque(model):
             return []
@@ -111,9 +116,14 @@ def organising_of(study: Study, model: str, lam: float) -> list:
 
 
 # ------------------------------------------------------------------------------------------ tidy rows
-_KIND_SLUG = {"equilibria": "equilibrium", "nutation boundary": "nutation_boundary", "no-slip curve": "no_slip",
-              "nullcline dW=0": "nullcline_dW", "nullcline dTheta=0": "nullcline_dTheta",
-              "rolling family": "rolling_family"}
+_KIND_SLUG = {
+    "equilibria": "equilibrium",
+    "nutation boundary": "nutation_boundary",
+    "no-slip curve": "no_slip",
+    "nullcline dW=0": "nullcline_dW",
+    "nullcline dTheta=0": "nullcline_dTheta",
+    "rolling family": "rolling_family",
+}
 _LABEL_PRIORITY = {"BP": 0, "LP": 1, "HB": 2, "UZ": 3, "EP": 9}
 _NO_STABILITY = ("nullcline dW=0", "nullcline dTheta=0")
 
@@ -125,12 +135,13 @@ def _finite(x) -> bool:
         return False
 
 
-def _f(x) -> Optional[float]:
+def _f(x) -> float | None:
     return float(x) if _finite(x) else None
 
 
-def curve_rows(branches: Sequence, base: Mapping[str, Any], coords: Sequence[str] = ("W", "theta"),
-               counters: dict | None = None):
+def curve_rows(
+    branches: Sequence, base: Mapping[str, Any], coords: Sequence[str] = ("W", "theta"), counters: dict | None = None
+):
     """(points, specials, ends, notes) of a list of CurveBranch objects.
 
     base: leading columns of every row.  coords: the per-point arrays written (the special points'
@@ -168,22 +179,40 @@ def curve_rows(branches: Sequence, base: Mapping[str, Any], coords: Sequence[str
             k = int(idx[0]) if idx.size else None
             if k is not None:
                 at.setdefault(k, []).append(sp.label)
-            sp_rows.append({**base, "kind": kind, "branch": b, "point": k, "label": str(sp.label),
-                            **{c: float(v) for c, v in vals.items()},
-                            "test_value": _f(sp.test_value), "note": str(sp.note or "")})
+            sp_rows.append(
+                {
+                    **base,
+                    "kind": kind,
+                    "branch": b,
+                    "point": k,
+                    "label": str(sp.label),
+                    **{c: float(v) for c, v in vals.items()},
+                    "test_value": _f(sp.test_value),
+                    "note": str(sp.note or ""),
+                }
+            )
         specials += sp_rows
         for k in np.flatnonzero(ok):
             k = int(k)
             labels = sorted(set(at.get(k, ())), key=lambda lb: (_LABEL_PRIORITY.get(lb, 5), lb))
-            points.append({**base, "kind": kind, "branch": b, "point": k,
-                           **{c: float(arrays[c][k]) for c in coords},
-                           "stable": None if br.kind in _NO_STABILITY else bool(stable[k]),
-                           "label": labels[0] if labels else ""})
+            points.append(
+                {
+                    **base,
+                    "kind": kind,
+                    "branch": b,
+                    "point": k,
+                    **{c: float(arrays[c][k]) for c in coords},
+                    "stable": None if br.kind in _NO_STABILITY else bool(stable[k]),
+                    "label": labels[0] if labels else "",
+                }
+            )
         reasons = list(br.stop_reasons or [])
-        first, last = (np.flatnonzero(ok)[[0, -1]] if ok.any() else (None, None))
+        first, last = np.flatnonzero(ok)[[0, -1]] if ok.any() else (None, None)
         end = {**base, "kind": kind, "branch": b, "points": int(ok.sum()), "closed": bool(br.closed)}
-        for side, k, reason in (("start", first, reasons[0] if len(reasons) >= 2 else ""),
-                                ("end", last, reasons[-1] if reasons else "")):
+        for side, k, reason in (
+            ("start", first, reasons[0] if len(reasons) >= 2 else ""),
+            ("end", last, reasons[-1] if reasons else ""),
+        ):
             for c in coords:
                 end[f"{side}_{c}"] = float(arrays[c][k]) if k is not None else None
             end[f"{side}_stop_reason"] = reason
@@ -195,7 +224,7 @@ def curve_rows(branches: Sequence, base: Mapping[str, Any], coords: Sequence[str
     return points, specials, ends, notes
 
 
-def _base(study: Study, model: str, lam: Optional[float], **extra) -> dict[str, Any]:
+def _base(study: Study, model: str, lam: float | None, **extra) -> dict[str, Any]:
     out: dict[str, Any] = {"model": model}
     if lam is not None:
         out["lam"] = lam
@@ -227,18 +256,28 @@ def task_phase_portraits(study: Study, model: str, lam: float) -> TaskOutput:
     rows = tuple(sum((p[i] for p in parts), []) for i in range(4))
     notes = rows[3]
     if _has_pivot_torque(model):
-        notes = notes + [f"{model} friction has no equilibria in the (W, theta) plane: its no-slip curve and "
-                         "nullclines are drawn instead"]
+        notes = notes + [
+            f"{model} friction has no equilibria in the (W, theta) plane: its no-slip curve and "
+            "nullclines are drawn instead"
+        ]
 
     def make():
         from tippe_bif.plots import phase_portrait
 
-        return phase_portrait(None, model, lam=lam, **_top(study), window=study.window.as_tuple(), equilibria=eq,
-                              boundaries=nb, curves=oc, grid=tuple(study.numerics.grid),
-                              amplitude=study.numerics.amplitude)
+        return phase_portrait(
+            None,
+            model,
+            lam=lam,
+            **_top(study),
+            window=study.window.as_tuple(),
+            equilibria=eq,
+            boundaries=nb,
+            curves=oc,
+            grid=tuple(study.numerics.grid),
+            amplitude=study.numerics.amplitude,
+        )
 
-    return TaskOutput(_tables("phase_portraits", rows), {f"phase_portrait_{model}_lam{_slug_number(lam)}": make},
-                      notes)
+    return TaskOutput(_tables("phase_portraits", rows), {f"phase_portrait_{model}_lam{_slug_number(lam)}": make}, notes)
 
 
 def task_equilibria(study: Study, model: str, lam: float) -> TaskOutput:
@@ -273,15 +312,25 @@ def task_comparison(study: Study, model: None = None, lam: None = None) -> TaskO
             eq = equilibria_of(study, m, lam)
             n_eq = sum(len(b) for b in eq)
             n_st = sum(int(np.sum(b.stable)) for b in eq)
-            rows.append({"model": m, "lam": lam, **_top(study), "eps": study.top.eps,
-                         "amplitude": study.numerics.amplitude, "grid_points": int(c.size),
-                         "undefined_fraction": float(1 - defined.mean()),
-                         "growth_fraction": float((c[defined] > 0).mean()) if defined.any() else None,
-                         "equilibrium_branches": len(eq), "equilibrium_points": n_eq,
-                         "stable_equilibrium_points": n_st,
-                         "special_points": " ".join(sorted(sp.label for b in eq for sp in b.special_points
-                                                           if sp.label != "EP")),
-                         "nutation_boundaries": len(boundaries_of(study, m, lam))})
+            rows.append(
+                {
+                    "model": m,
+                    "lam": lam,
+                    **_top(study),
+                    "eps": study.top.eps,
+                    "amplitude": study.numerics.amplitude,
+                    "grid_points": int(c.size),
+                    "undefined_fraction": float(1 - defined.mean()),
+                    "growth_fraction": float((c[defined] > 0).mean()) if defined.any() else None,
+                    "equilibrium_branches": len(eq),
+                    "equilibrium_points": n_eq,
+                    "stable_equilibrium_points": n_st,
+                    "special_points": " ".join(
+                        sorted(sp.label for b in eq for sp in b.special_points if sp.label != "EP")
+                    ),
+                    "nutation_boundaries": len(boundaries_of(study, m, lam)),
+                }
+            )
             if not defined.any():
                 notes.append(f"{m}, lam={lam:g}: the nutation rate is undefined on the whole grid")
 
@@ -289,18 +338,30 @@ def task_comparison(study: Study, model: None = None, lam: None = None) -> TaskO
         def make():
             from tippe_bif.plots import overlay_models
 
-            data = {m: {"equilibria": equilibria_of(study, m, lam), "boundaries": boundaries_of(study, m, lam)}
-                    for m in models}
+            data = {
+                m: {"equilibria": equilibria_of(study, m, lam), "boundaries": boundaries_of(study, m, lam)}
+                for m in models
+            }
             return overlay_models(lam, data, **_top(study), window=w.as_tuple())
+
         return make
 
     def grid():
         from tippe_bif.plots import comparison_grid
 
-        cells = {(m, lam): dict(**_top(study), window=w.as_tuple(), equilibria=equilibria_of(study, m, lam),
-                                boundaries=boundaries_of(study, m, lam), curves=organising_of(study, m, lam),
-                                grid=tuple(study.numerics.grid), amplitude=study.numerics.amplitude)
-                 for m in models for lam in lams}
+        cells = {
+            (m, lam): dict(
+                **_top(study),
+                window=w.as_tuple(),
+                equilibria=equilibria_of(study, m, lam),
+                boundaries=boundaries_of(study, m, lam),
+                curves=organising_of(study, m, lam),
+                grid=tuple(study.numerics.grid),
+                amplitude=study.numerics.amplitude,
+            )
+            for m in models
+            for lam in lams
+        }
         return comparison_grid(cells, models, lams)
 
     figures = {"comparison_grid": grid}
@@ -313,8 +374,11 @@ def task_lambda_continuation(study: Study, model: str, lam: None = None) -> Task
     lr = study.lambda_range
     empty = {"lambda_continuation": [], "lambda_continuation_special_points": [], "lambda_continuation_branches": []}
     if _has_pivot_torque(model):
-        return TaskOutput(empty, {}, [f"{model} friction has no rolling equilibria and no Jellett integral: "
-                                      "no lambda-continuation at fixed L"])
+        return TaskOutput(
+            empty,
+            {},
+            [f"{model} friction has no rolling equilibria and no Jellett integral: no lambda-continuation at fixed L"],
+        )
     fn = _fn("lambda_continuation")
     tables = {k: list(v) for k, v in empty.items()}
     figures, notes = {}, [UNUSED_NUMERICS]
@@ -325,8 +389,9 @@ def task_lambda_continuation(study: Study, model: str, lam: None = None) -> Task
             tables[name] += part
         notes += [f"L={L:g}: {n}" for n in rows[3]]
         if not branches:
-            notes.append(f"L={L:g}: no rolling precession with this Jellett constant for lam in "
-                         f"[{lr.min:g}, {lr.max:g}]")
+            notes.append(
+                f"L={L:g}: no rolling precession with this Jellett constant for lam in [{lr.min:g}, {lr.max:g}]"
+            )
 
         def make(branches=branches, L=L):
             from tippe_bif.plots import bifurcation_diagram
@@ -337,14 +402,20 @@ def task_lambda_continuation(study: Study, model: str, lam: None = None) -> Task
     return TaskOutput(tables, figures, notes)
 
 
-UNUSED_NUMERICS = ("numerics.ds, ds_min, ds_max and max_points are not used: the physics API's continuation "
-                   "settings are fixed (tippe_bif.analysis.curves.LAMBDA_CONTINUATION_SETTINGS)")
+UNUSED_NUMERICS = (
+    "numerics.ds, ds_min, ds_max and max_points are not used: the physics API's continuation "
+    "settings are fixed (tippe_bif.analysis.curves.LAMBDA_CONTINUATION_SETTINGS)"
+)
 
-_LOCUS_LABELS = {"BP0": "BP Θ = 0 (meets upright spinning)", "BPpi": "BP Θ = π (meets inverted spinning)",
-                 "LP": "LP (fold)", "HB": "HB (nutation stability changes)"}
+_LOCUS_LABELS = {
+    "BP0": "BP Θ = 0 (meets upright spinning)",
+    "BPpi": "BP Θ = π (meets inverted spinning)",
+    "LP": "LP (fold)",
+    "HB": "HB (nutation stability changes)",
+}
 
 
-def _jellett_of_vertical(state: str, lam: float, alpha: float, n: Optional[float]) -> Optional[float]:
+def _jellett_of_vertical(state: str, lam: float, alpha: float, n: float | None) -> float | None:
     """Jellett's L of vertical spinning at spin n: lam n (1 - alpha) upright, lam n (1 + alpha) inverted."""
     if n is None or not _finite(n):
         return None
@@ -382,16 +453,21 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
     if n_bad:
         notes.append(f"vertical thresholds: {n_bad} lambda(s) without a change of stability in the scanned spins")
     if failed:
-        notes.append(f"vertical thresholds failed at lam = {', '.join(failed)} (empty cells; see the note column "
-                     "of vertical_thresholds.csv)")
+        notes.append(
+            f"vertical thresholds failed at lam = {', '.join(failed)} (empty cells; see the note column "
+            "of vertical_thresholds.csv)"
+        )
 
     loci, points = [], []
     if _has_pivot_torque(model):
-        notes.append(f"{model} friction has no rolling equilibria and no Jellett integral: the chart shows the "
-                     "vertical thresholds only (as the Jellett value of the vertical state at the threshold spin)")
+        notes.append(
+            f"{model} friction has no rolling equilibria and no Jellett integral: the chart shows the "
+            "vertical thresholds only (as the Jellett value of the vertical state at the threshold spin)"
+        )
     else:
-        loci, points = _fn("stability_chart")(model, lam_range=(lr.min, lr.max), **_top(study),
-                                              amplitude=study.numerics.amplitude)
+        loci, points = _fn("stability_chart")(
+            model, lam_range=(lr.min, lr.max), **_top(study), amplitude=study.numerics.amplitude
+        )
     chart_rows, point_rows, dropped = [], [], 0
     for i, lc in enumerate(loci):
         arrs = [np.asarray(getattr(lc, a), dtype=float) for a in ("lam", "L", "W", "theta")]
@@ -399,28 +475,62 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
         dropped += int((~ok).sum())
         reasons = list(lc.stop_reasons or [])
         for k in np.flatnonzero(ok):
-            chart_rows.append({"model": model, "locus": lc.label, "locus_id": i, "note": lc.note, "point": int(k),
-                               **_top(study), "amplitude": study.numerics.amplitude,
-                               "lam": float(arrs[0][k]), "L": float(arrs[1][k]), "W": float(arrs[2][k]),
-                               "theta": float(arrs[3][k]),
-                               "stop_reason": (reasons[0] if k == 0 and len(reasons) >= 2 else
-                                               reasons[-1] if k == len(ok) - 1 and reasons else "")})
+            chart_rows.append(
+                {
+                    "model": model,
+                    "locus": lc.label,
+                    "locus_id": i,
+                    "note": lc.note,
+                    "point": int(k),
+                    **_top(study),
+                    "amplitude": study.numerics.amplitude,
+                    "lam": float(arrs[0][k]),
+                    "L": float(arrs[1][k]),
+                    "W": float(arrs[2][k]),
+                    "theta": float(arrs[3][k]),
+                    "stop_reason": (
+                        reasons[0]
+                        if k == 0 and len(reasons) >= 2
+                        else reasons[-1]
+                        if k == len(ok) - 1 and reasons
+                        else ""
+                    ),
+                }
+            )
     for p in points:
         if not all(_finite(getattr(p, a)) for a in ("lam", "L", "W", "theta")):
             dropped += 1
             continue
-        point_rows.append({"model": model, "label": p.label, **_top(study), "lam": float(p.lam), "L": float(p.L),
-                           "W": float(p.W), "theta": float(p.theta), "note": p.note})
+        point_rows.append(
+            {
+                "model": model,
+                "label": p.label,
+                **_top(study),
+                "lam": float(p.lam),
+                "L": float(p.L),
+                "W": float(p.W),
+                "theta": float(p.theta),
+                "note": p.note,
+            }
+        )
     if dropped:
         notes.append(f"{dropped} non-finite locus point(s) dropped")
 
     def make():
         from tippe_bif.plots import stability_chart as draw_chart
 
-        shown = [dict(label=_LOCUS_LABELS.get(lc.label, lc.label), lam=np.asarray(lc.lam, float),
-                      L=np.asarray(lc.L, float)) for lc in loci if np.nanmax(np.asarray(lc.L, float)) > 0]
-        thr = {s: (np.array([r["lam"] for r in thr_rows if r[f"L_{s}"] is not None]),
-                   np.array([r[f"L_{s}"] for r in thr_rows if r[f"L_{s}"] is not None])) for s in ("upright", "inverted")}
+        shown = [
+            dict(label=_LOCUS_LABELS.get(lc.label, lc.label), lam=np.asarray(lc.lam, float), L=np.asarray(lc.L, float))
+            for lc in loci
+            if np.nanmax(np.asarray(lc.L, float)) > 0
+        ]
+        thr = {
+            s: (
+                np.array([r["lam"] for r in thr_rows if r[f"L_{s}"] is not None]),
+                np.array([r[f"L_{s}"] for r in thr_rows if r[f"L_{s}"] is not None]),
+            )
+            for s in ("upright", "inverted")
+        }
         if _has_pivot_torque(model):
             shown = [dict(label=f"{s} threshold (full equations)", lam=x, L=y) for s, (x, y) in thr.items() if len(x)]
             markers = None
@@ -429,12 +539,18 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
         pts = [dict(label=r["label"], lam=r["lam"], L=r["L"]) for r in point_rows if r["L"] > 0]
         L_top = _chart_L_top(shown, markers)
         t = study.top
-        return draw_chart(shown, points=pts, regions=chart_regions(thr_rows, (lr.min, lr.max), (0.0, L_top)),
-                          lam_range=(lr.min, lr.max), L_range=(0.0, L_top), **_top(study),
-                          title=f"{_title(model)} friction: " + ("vertical states, L = λn(1 ∓ α)\n" if
-                                                                  _has_pivot_torque(model) else "stability chart, W > 0\n")
-                                + f"(α = {t.alpha:g}, μ = {t.mu:g}, ρ = {t.rho:g})",
-                          thresholds=markers)
+        return draw_chart(
+            shown,
+            points=pts,
+            regions=chart_regions(thr_rows, (lr.min, lr.max), (0.0, L_top)),
+            lam_range=(lr.min, lr.max),
+            L_range=(0.0, L_top),
+            **_top(study),
+            title=f"{_title(model)} friction: "
+            + ("vertical states, L = λn(1 ∓ α)\n" if _has_pivot_torque(model) else "stability chart, W > 0\n")
+            + f"(α = {t.alpha:g}, μ = {t.mu:g}, ρ = {t.rho:g})",
+            thresholds=markers,
+        )
 
     # how the nutation boundaries move with lam: the curves at a few lam across the range
     family_lams = [float(v) for v in np.linspace(lr.min, lr.max, 7)]
@@ -444,9 +560,18 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
         for b_id, br in enumerate(branches):
             for k, (W, th) in enumerate(zip(br.W, br.theta)):
                 if _finite(W) and _finite(th):
-                    family_rows.append({"model": model, "lam": lm, **_top(study),
-                                        "amplitude": study.numerics.amplitude, "branch": b_id, "point": k,
-                                        "W": float(W), "theta": float(th)})
+                    family_rows.append(
+                        {
+                            "model": model,
+                            "lam": lm,
+                            **_top(study),
+                            "amplitude": study.numerics.amplitude,
+                            "branch": b_id,
+                            "point": k,
+                            "W": float(W),
+                            "theta": float(th),
+                        }
+                    )
 
     def make_family():
         from tippe_bif.plots import boundary_family
@@ -456,12 +581,17 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
     tables = {"vertical_thresholds": thr_rows, "nutation_family": family_rows}
     if not _has_pivot_torque(model):
         tables.update({"stability_chart": chart_rows, "stability_chart_points": point_rows})
-    return TaskOutput(tables, {f"stability_chart_{model}": make, f"nutation_boundaries_vs_lam_{model}": make_family},
-                      notes)
+    return TaskOutput(
+        tables, {f"stability_chart_{model}": make, f"nutation_boundaries_vs_lam_{model}": make_family}, notes
+    )
 
 
-REGION_TEXT = {(False, False): "upright stable", (True, False): "neither vertical\nstate stable",
-               (True, True): "upright unstable,\ninverted stable", (False, True): "both vertical\nstates stable"}
+REGION_TEXT = {
+    (False, False): "upright stable",
+    (True, False): "neither vertical\nstate stable",
+    (True, True): "upright unstable,\ninverted stable",
+    (False, True): "both vertical\nstates stable",
+}
 
 
 def chart_regions(thr_rows: Sequence[Mapping], lam_range, L_range, n_L: int = 80) -> list[dict]:
@@ -495,8 +625,9 @@ def chart_regions(thr_rows: Sequence[Mapping], lam_range, L_range, n_L: int = 80
         # distance to the other regions and to the frame (a label must not sit on the axes)
         d = np.minimum.reduce([px, 1 - px, py, 1 - py]) * 1.5
         if ox.size:
-            d = np.minimum(d, np.sqrt(np.min((px[:, None] - ox[None, :]) ** 2 + (py[:, None] - oy[None, :]) ** 2,
-                                             axis=1)))
+            d = np.minimum(
+                d, np.sqrt(np.min((px[:, None] - ox[None, :]) ** 2 + (py[:, None] - oy[None, :]) ** 2, axis=1))
+            )
         k = int(np.argmax(d))
         out.append({"text": text, "lam": float(lam[KK[mine][k]]), "L": float(LL[mine][k])})
     return out
@@ -536,8 +667,13 @@ def task_validation(study: Study, model: str, lam: float) -> TaskOutput:
     import inspect
 
     fn = _fn(VALIDATION)
-    wanted = {"lam": lam, **_top(study), "eps": study.top.eps, "window": study.window.as_tuple(),
-              "amplitude": study.numerics.amplitude}
+    wanted = {
+        "lam": lam,
+        **_top(study),
+        "eps": study.top.eps,
+        "window": study.window.as_tuple(),
+        "amplitude": study.numerics.amplitude,
+    }
     try:
         params = inspect.signature(fn).parameters
         if not any(p.kind is p.VAR_KEYWORD for p in params.values()):
@@ -565,24 +701,43 @@ def _validation_figures(study: Study, model: str, lam: float, series: list) -> d
     from tippe_bif import plots
 
     def overlay():
-        fig = plots.phase_portrait(None, model, lam=lam, **_top(study), window=study.window.as_tuple(),
-                                   equilibria=equilibria_of(study, model, lam),
-                                   boundaries=boundaries_of(study, model, lam),
-                                   curves=organising_of(study, model, lam), amplitude=study.numerics.amplitude)
+        fig = plots.phase_portrait(
+            None,
+            model,
+            lam=lam,
+            **_top(study),
+            window=study.window.as_tuple(),
+            equilibria=equilibria_of(study, model, lam),
+            boundaries=boundaries_of(study, model, lam),
+            curves=organising_of(study, model, lam),
+            amplitude=study.numerics.amplitude,
+        )
         ax = fig.axes[0]
         for k, s in enumerate(series):
             ok = np.isfinite(s["W_full"]) & np.isfinite(s["theta_full"])
-            ax.plot(np.asarray(s["W_full"])[ok], np.asarray(s["theta_full"])[ok], color="#D55E00", lw=1.2,
-                    label="full equations (ε = %g)" % study.top.eps if k == 0 else None)
+            ax.plot(
+                np.asarray(s["W_full"])[ok],
+                np.asarray(s["theta_full"])[ok],
+                color="#D55E00",
+                lw=1.2,
+                label=f"full equations (ε = {study.top.eps:g})" if k == 0 else None,
+            )
             ok = np.isfinite(s["W_avg"]) & np.isfinite(s["theta_avg"])
-            ax.plot(np.asarray(s["W_avg"])[ok], np.asarray(s["theta_avg"])[ok], color="black", lw=1.5,
-                    ls=(0, (4, 2)), label="averaged equations" if k == 0 else None)
+            ax.plot(
+                np.asarray(s["W_avg"])[ok],
+                np.asarray(s["theta_avg"])[ok],
+                color="black",
+                lw=1.5,
+                ls=(0, (4, 2)),
+                label="averaged equations" if k == 0 else None,
+            )
             ax.plot([s["W_full"][0]], [s["theta_full"][0]], "o", color="#D55E00", ms=4)
         ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
         return fig
 
     figures = {f"validation_{model}_lam{lam:g}": overlay}
     for k, s in enumerate(series):
+
         def ts(s=s, k=k):
             # theta itself (the nutation seen in full), against the slow quantities sampled once per period
             t_raw = np.asarray(s["t_raw"])
@@ -597,20 +752,35 @@ def _validation_figures(study: Study, model: str, lam: float, series: list) -> d
                 return np.where(inside, np.interp(t_raw, slow_t[ok], y[ok]), np.nan)
 
             L0 = float(np.asarray(s["L_avg"])[0])
-            full = {"theta": np.asarray(s["theta_raw"]), "c": on_raw("c_full"), "E": on_raw("E_full"),
-                    "L": on_raw("L_full") - L0}
-            avg = {"theta": np.asarray(s["theta_avg"]), "c": np.asarray(s["c_avg"]), "E": np.asarray(s["E_avg"]),
-                   "L": np.asarray(s["L_avg"]) - L0}
-            return plots.time_series(t_raw, full, averaged=avg, t_averaged=s["t_avg"],
-                                     labels={"theta": "ϑ, Θ (rad)", "L": "L − L(0)"},
-                                     title=f"{_title(model)}, λ = {lam:g}, start {k + 1}")
+            full = {
+                "theta": np.asarray(s["theta_raw"]),
+                "c": on_raw("c_full"),
+                "E": on_raw("E_full"),
+                "L": on_raw("L_full") - L0,
+            }
+            avg = {
+                "theta": np.asarray(s["theta_avg"]),
+                "c": np.asarray(s["c_avg"]),
+                "E": np.asarray(s["E_avg"]),
+                "L": np.asarray(s["L_avg"]) - L0,
+            }
+            return plots.time_series(
+                t_raw,
+                full,
+                averaged=avg,
+                t_averaged=s["t_avg"],
+                labels={"theta": "ϑ, Θ (rad)", "L": "L − L(0)"},
+                title=f"{_title(model)}, λ = {lam:g}, start {k + 1}",
+            )
+
         figures[f"validation_{model}_lam{lam:g}_start{k + 1}"] = ts
     return figures
 
 
 TASKS: dict[str, TaskSpec] = {
-    "phase_portraits": TaskSpec(task_phase_portraits, "model_lambda",
-                                ("equilibrium_branches", "nutation_boundaries", "organising_curves")),
+    "phase_portraits": TaskSpec(
+        task_phase_portraits, "model_lambda", ("equilibrium_branches", "nutation_boundaries", "organising_curves")
+    ),
     "equilibria": TaskSpec(task_equilibria, "model_lambda", ("equilibrium_branches",)),
     "nutation_boundaries": TaskSpec(task_nutation_boundaries, "model_lambda", ("nutation_boundaries",)),
     "lambda_continuation": TaskSpec(task_lambda_continuation, "model", ("lambda_continuation",)),
@@ -619,5 +789,12 @@ TASKS: dict[str, TaskSpec] = {
     "validation": TaskSpec(task_validation, "model_lambda", (VALIDATION,)),
 }
 
-__all__ = ["TASKS", "clear_cache", "curve_rows", "equilibria_of", "boundaries_of", "organising_of",
-           "PhysicsUnavailable"]
+__all__ = [
+    "TASKS",
+    "clear_cache",
+    "curve_rows",
+    "equilibria_of",
+    "boundaries_of",
+    "organising_of",
+    "PhysicsUnavailable",
+]
