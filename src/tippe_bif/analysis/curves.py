@@ -462,7 +462,7 @@ def stability_chart(
             F, None, parameter_index=1, detect_bp=False, bounds=([-W_max, lo], [W_max, hi]), scale=[1.0, 0.2]
         )
         for sign in (1.0, -1.0):
-            seed = _vertical_seed(sf, theta_v, sign, lo, hi, alpha)
+            seed = _vertical_seed(sf, theta_v, sign, lo, hi, alpha, W_max)
             if seed is None:
                 continue
             br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
@@ -539,14 +539,32 @@ def stability_chart(
     return loci, points
 
 
-def _vertical_seed(sf, theta_v, sign, lo, hi, alpha):
-    """A point (W, lam) of the rolling family at the vertical state theta_v, for the sign of W, if any."""
+def _vertical_seed(sf, theta_v, sign, lo, hi, alpha, W_max, margin=0.05):
+    """A point (W, lam) of the rolling family at the vertical state theta_v, for the sign of W, well inside the
+    bounds |W| <= W_max, lo <= lam <= hi; None when the family has no such point.
+
+    On the vertical the family is the closed form W^2 = 1/den, den = (1 - lam) cos(theta_v) + lam alpha (exact
+    zeros of `rolling`, so the corrector does not move the seed).  den is linear in lam, so the lam where
+    |W| <= W_max / (1 + margin) form one interval; the seed is its first point on a 41-point lam grid (or its
+    midpoint when it falls between grid points).  The whole locus is then traced from there: it is the graph
+    W(lam), connected in the window.
+    """
     c = np.cos(theta_v)
-    for lam in np.linspace(lo, hi, 41):
-        den = (1 - lam) * c + lam * alpha
-        if den > 0:
-            return np.array([sign / np.sqrt(den), lam])
-    return None
+    den_min = ((1 + margin) / W_max) ** 2  # |W| <= W_max / (1 + margin)
+    slope, at_lo = alpha - c, c  # den(lam) = c + lam (alpha - c)
+    lams = np.linspace(lo, hi, 41)
+    ok = c + lams * slope >= den_min
+    if ok.any():
+        lam = float(lams[np.argmax(ok)])
+    else:  # the interval {den >= den_min} may lie between two grid points
+        if slope == 0:
+            return None
+        edge = (den_min - at_lo) / slope
+        a, b = (max(lo, edge), hi) if slope > 0 else (lo, min(hi, edge))
+        if not a < b:
+            return None
+        lam = 0.5 * (a + b)
+    return np.array([sign / np.sqrt(c + lam * slope), lam])
 
 
 def nutation_boundary_family(model, lams, **kwargs):
