@@ -313,8 +313,11 @@ def lambda_continuation(
     nutation_known = "slip" not in law.discontinuous_at
     tests = {}
     if nutation_known:
-        growth = sf["growth"]
-        tests["HB"] = lambda yy: float(growth([yy[0], np.arccos(np.clip(yy[1], -1, 1)), yy[2]]))
+        # the nutation growth rate as a function of y = (W, cos Theta, lam); a CasADi Function, evaluated in place
+        # by the core (a Python callable would cost a DM conversion per point)
+        yh = ca.SX.sym("y", 3)
+        theta_of_y = ca.acos(ca.fmin(ca.fmax(yh[1], -1.0), 1.0))
+        tests["HB"] = ca.Function("HB_y", [yh], [sf["growth"](ca.vertcat(yh[0], theta_of_y, yh[2]))])
     problem = ContinuationProblem(
         F,
         tests,

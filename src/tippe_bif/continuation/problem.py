@@ -27,6 +27,43 @@ def _numel_out(f: ca.Function) -> int:
     return int(f.size1_out(0) * f.size2_out(0))
 
 
+class InPlaceFunction:
+    """A CasADi Function of one dense input evaluated in place on preallocated numpy arrays.
+
+    Calling a Function with numpy arguments converts them to DM and back, ~30 us per call for the small
+    functions of a continuation; CasADi's buffer interface runs the same virtual machine (or compiled code) on
+    the arrays directly in ~0.2 us, with bit-identical results.  The outputs must be dense (``ca.densify``).
+    Not picklable (the buffer holds raw pointers): it is rebuilt after unpickling.
+    """
+
+    def __init__(self, fn: ca.Function) -> None:
+        self.fn = fn
+        self._setup()
+
+    def _setup(self) -> None:
+        fn = self.fn
+        self.arg = np.zeros(_numel_in(fn))
+        # CasADi stores matrices column-major: a Fortran-ordered array, passed through its C-ordered transpose
+        self.res = [np.zeros((fn.size1_out(i), fn.size2_out(i)), order="F") for i in range(fn.n_out())]
+        self._buf, self._run = fn.buffer()
+        self._buf.set_arg(0, memoryview(self.arg))
+        for i, r in enumerate(self.res):
+            self._buf.set_res(i, memoryview(r.T))
+
+    def __call__(self, u: np.ndarray) -> list[np.ndarray]:
+        """The outputs at u, as views of the internal arrays (overwritten by the next call: copy to keep)."""
+        self.arg[:] = u
+        self._run()
+        return self.res
+
+    def __getstate__(self) -> dict:
+        return {"fn": self.fn}
+
+    def __setstate__(self, state: dict) -> None:
+        self.fn = state["fn"]
+        self._setup()
+
+
 def bordered_det(J: np.ndarray, t: np.ndarray) -> float:
     """det([J; t^T]): zero exactly where J loses rank along the curve (a branch
     point) and continuous in t, so with a consistently oriented tangent it changes
@@ -114,13 +151,13 @@ class ContinuationProblem:
         x = u * ca.DM(self.scale)
         y = F(ca.reshape(x, F.size1_in(0), F.size2_in(0)))
         y = ca.reshape(y, n, 1)
-        fj = ca.Function("FJ_scaled", [u], [y, ca.jacobian(y, u)])
+        fj = ca.Function("FJ_scaled", [u], [ca.densify(y), ca.densify(ca.jacobian(y, u))])
         try:
             # SX evaluation is much cheaper per call; not every MX graph expands.
             fj = fj.expand()
         except Exception:  # noqa: BLE001 - any expansion failure just means "keep MX"
             pass
-        self._fj = fj
+        self._fj = InPlaceFunction(fj)
 
         self._user_labels, self._user_funcs = self._parse_test_functions(test_functions)
         ca_funcs = [(k, g) for k, g in enumerate(self._user_funcs) if isinstance(g, ca.Function)]
@@ -132,7 +169,8 @@ class ContinuationProblem:
                 if g.n_in() != 1 or _numel_in(g) != dim or _numel_out(g) != 1:
                     raise ValueError("each CasADi test function must map R^(n+1) -> R")
                 outs.append(ca.reshape(g(ca.reshape(x, g.size1_in(0), g.size2_in(0))), 1, 1))
-            self._G = ca.Function("G_scaled", [u], [ca.vertcat(*outs)])
+            G = ca.Function("G_scaled", [u], [ca.densify(ca.vertcat(*outs))])
+            self._G: InPlaceFunction | None = InPlaceFunction(G)
         else:
             self._G = None
 
@@ -202,9 +240,9 @@ class ContinuationProblem:
             return None
         if self.domain is not None and not self.domain(self.to_external(u)):
             return None
-        Fv, Jv = self._fj(u)
-        Fv = np.asarray(Fv.full()).reshape(-1)
-        Jv = np.asarray(Jv.full())
+        Fo, Jo = self._fj(u)
+        Fv = Fo.reshape(-1).copy()
+        Jv = np.ascontiguousarray(Jo)
         if not (np.all(np.isfinite(Fv)) and np.all(np.isfinite(Jv))):
             return None
         return Fv, Jv
@@ -224,7 +262,7 @@ class ContinuationProblem:
         if self._user_funcs:
             user = np.empty(len(self._user_funcs))
             if self._G is not None:
-                user[self._ca_index] = np.asarray(self._G(u).full()).reshape(-1)
+                user[self._ca_index] = self._G(u)[0].reshape(-1)
             if self._py_funcs:
                 x = self.to_external(u)
                 for k, g in self._py_funcs:
