@@ -73,7 +73,7 @@ def check_chart(model, lo, hi, alpha):
 
 
 @pytest.mark.slow
-@settings(max_examples=2, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=10, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(
     lo=st.floats(0.05, 1.9),
     width=st.floats(0.02, 1.0),

@@ -380,13 +380,15 @@ def lambda_continuation(
     return branches
 
 
-def _trace_new_branches(problem, seeds, traced, scale=(1.0, 0.2, 0.2), cover=0.05):
-    """Trace each seed not already within `cover` (scaled) of a branch in `traced`; `traced` grows in place."""
+def _trace_new_branches(problem, seeds, traced, scale=(1.0, 0.2, 0.2), cover=0.05, hold=None):
+    """Trace each seed not already within `cover` (scaled) of a branch in `traced`; `traced` grows in place.
+
+    hold: a coordinate kept fixed while the seed is corrected onto the curve (see `continue_branch`)."""
     for seed in seeds:
         if any(np.min(np.linalg.norm((Y - seed) / np.asarray(scale), axis=1)) < cover for Y in traced):
             continue
         try:
-            br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
+            br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True, hold=hold)
         except ValueError:
             continue  # the seed could not be corrected onto the curve: nothing to trace from it
         if len(br) < 2:
@@ -494,52 +496,75 @@ def stability_chart(
         problem = ContinuationProblem(
             F, None, parameter_index=2, detect_bp=False, bounds=(lower, upper), scale=[1.0, 0.2, 0.2]
         )
-        traced = []
-        for lam in np.linspace(lo, hi, lambda_seeds):
-            for eq in equilibrium_branches(
-                law.name,
-                lam=float(lam),
-                alpha=alpha,
-                mu=mu,
-                rho=rho,
-                window=(-W_max, W_max, 1e-3, np.pi - 1e-3),
-                grid=(121, 121),
-                amplitude=amplitude,
-            ):
-                seeds = [
-                    np.array([sp.W, np.cos(sp.theta) if in_cos else sp.theta, lam])
-                    for sp in eq.special_points
-                    if sp.label == label
-                ]
-                for br in _trace_new_branches(problem, seeds, traced):
-                    Y = br.x
-                    theta = np.arccos(np.clip(Y[:, 1], -1, 1)) if in_cos else Y[:, 1]
-                    X = np.column_stack([Y[:, 0], theta, Y[:, 2]])
-                    locus = Locus(
-                        label,
-                        X[:, 2].copy(),
-                        _evaluate(sf, "L", X),
-                        X[:, 0].copy(),
-                        theta.copy(),
-                        list(br.stop_reasons),
+        traced: list = []
+        seeds = _locus_seeds(vc["fold"] if in_cos else sf["growth"], in_cos, lo, hi, lambda_seeds, alpha, W_max)
+        for br in _trace_new_branches(problem, seeds, traced, hold=2):
+            Y = br.x
+            theta = np.arccos(np.clip(Y[:, 1], -1, 1)) if in_cos else Y[:, 1]
+            X = np.column_stack([Y[:, 0], theta, Y[:, 2]])
+            locus = Locus(
+                label,
+                X[:, 2].copy(),
+                _evaluate(sf, "L", X),
+                X[:, 0].copy(),
+                theta.copy(),
+                list(br.stop_reasons),
+            )
+            loci.append(locus)
+            for end in (0, -1):
+                vertical = in_cos and abs(abs(Y[end, 1]) - 1) < 1e-12
+                if vertical:
+                    where = "upright" if Y[end, 1] > 0 else "inverted"
+                    points.append(
+                        CurvePoint(
+                            f"{label}-BP",
+                            float(X[end, 0]),
+                            float(theta[end]),
+                            0.0,
+                            f"codimension 2: the {label} locus ends on the {where} BP locus",
+                            lam=float(X[end, 2]),
+                            L=float(locus.L[end]),
+                        )
                     )
-                    loci.append(locus)
-                    for end in (0, -1):
-                        vertical = in_cos and abs(abs(Y[end, 1]) - 1) < 1e-12
-                        if vertical:
-                            where = "upright" if Y[end, 1] > 0 else "inverted"
-                            points.append(
-                                CurvePoint(
-                                    f"{label}-BP",
-                                    float(X[end, 0]),
-                                    float(theta[end]),
-                                    0.0,
-                                    f"codimension 2: the {label} locus ends on the {where} BP locus",
-                                    lam=float(X[end, 2]),
-                                    L=float(locus.L[end]),
-                                )
-                            )
     return loci, points
+
+
+LOCUS_SEED_THETAS = 241  # Theta samples of the no-slip curve per lam when the LP / HB loci are seeded
+
+
+def _locus_seeds(test, in_cos, lo, hi, n_lam, alpha, W_max, n_theta=LOCUS_SEED_THETAS):
+    """Approximate zeros of a test function (fold or nutation growth) on the rolling family, at n_lam values of lam.
+
+    At fixed lam the family is the no-slip curve in closed form, W = +-1/sqrt(den), den = (1 - lam) cos Theta +
+    lam alpha (exact zeros of `rolling`), so one mapped call evaluates the test function on the whole
+    (lam, Theta) sample and its sign changes between neighbouring Theta are the seeds, linearly interpolated:
+    rows (W, cos Theta or Theta, lam), ordered by lam, then Theta, then W (the corrector refines them at fixed lam).
+    """
+    lams = np.linspace(lo, hi, n_lam)
+    th = np.linspace(1e-3, np.pi - 1e-3, n_theta)
+    LAM, TH = np.meshgrid(lams, th, indexing="ij")
+    X = np.cos(TH)
+    den = (1 - LAM) * X + LAM * alpha
+    found = []
+    for sign in (1.0, -1.0):
+        with np.errstate(all="ignore"):
+            W = sign / np.sqrt(den)
+        ok = np.isfinite(W) & (np.abs(W) < W_max)
+        vals = np.full(W.shape, np.nan)
+        if ok.any():
+            Z = np.column_stack([W[ok], X[ok] if in_cos else TH[ok], LAM[ok]])
+            with np.errstate(all="ignore"):
+                vals[ok] = np.asarray(test.map(len(Z))(Z.T)).ravel()
+        a, b = vals[:, :-1], vals[:, 1:]
+        with np.errstate(invalid="ignore"):
+            change = np.isfinite(a) & np.isfinite(b) & (a * b <= 0) & (a != b)
+        for i, k in zip(*np.nonzero(change)):
+            t = th[k] + (th[k + 1] - th[k]) * a[i, k] / (a[i, k] - b[i, k])
+            lam = lams[i]
+            W_t = sign / np.sqrt((1 - lam) * np.cos(t) + lam * alpha)
+            found.append((lam, t, W_t, np.array([W_t, np.cos(t) if in_cos else t, lam])))
+    found.sort(key=lambda f: f[:3])
+    return [f[3] for f in found]
 
 
 def _vertical_seed(sf, theta_v, sign, lo, hi, alpha, W_max, margin=0.05):

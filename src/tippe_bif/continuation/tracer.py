@@ -350,7 +350,9 @@ def _as_problem(problem) -> ContinuationProblem:
     raise TypeError("problem must be a ContinuationProblem or a casadi.Function")
 
 
-def _start_point(p: ContinuationProblem, s: ContinuationSettings, x0, direction) -> tuple[TracePoint, bool]:
+def _start_point(
+    p: ContinuationProblem, s: ContinuationSettings, x0, direction, hold: int | None = None
+) -> tuple[TracePoint, bool]:
     u0 = p.to_internal(x0)
     if u0.shape != (p.dim,) or not np.all(np.isfinite(u0)):
         raise ValueError(f"start point must hold {p.dim} finite numbers")
@@ -359,7 +361,20 @@ def _start_point(p: ContinuationProblem, s: ContinuationSettings, x0, direction)
         raise ValueError("F is undefined (non-finite or outside the domain) at the start point")
     iterations = 0
     if np.max(np.abs(ev[0])) > s.ftol:
-        res = nw.min_norm_newton(p, u0, ftol=s.ftol, xtol=s.xtol, max_iter=4 * s.newton_max_iter)
+        if hold is None:
+            res = nw.min_norm_newton(p, u0, ftol=s.ftol, xtol=s.xtol, max_iter=4 * s.newton_max_iter)
+        else:
+            pin = np.zeros(p.dim)
+            pin[hold] = 1.0
+            res = nw.bordered_newton(
+                p, u0, pin, float(u0[hold]), ftol=s.ftol, xtol=s.xtol, max_iter=4 * s.newton_max_iter
+            )
+            if res.ok and res.u is not None:  # keep the held coordinate exactly (re-certified below)
+                u_held = res.u.copy()
+                u_held[hold] = u0[hold]
+                ev_held = p.eval_FJ(u_held)
+                if ev_held is not None and np.max(np.abs(ev_held[0])) <= s.ftol:
+                    res = nw.NewtonResult(nw.CONVERGED, res.iterations, u_held, ev_held[0], ev_held[1])
         if not res.ok:
             hint = (
                 (" (|F| cannot reach ftol there at this floating-point resolution; raise ftol or rescale F)")
@@ -482,6 +497,7 @@ def continue_branch(
     direction: float | Sequence[float] = 1,
     both_directions: bool = False,
     target: tuple[int, float] | None = None,
+    hold: int | None = None,
 ) -> Branch:
     """Trace the solution curve of F = 0 through (a point near) ``x0``.
 
@@ -492,6 +508,9 @@ def continue_branch(
         into one branch ordered from the backward end to the forward end.
     target : (coordinate index, value); crossing it ends the branch ON that value
         with reason "reached target".
+    hold : coordinate index held fixed while x0 is corrected onto F = 0 (a bordered corrector
+        instead of the min-norm one), e.g. a parameter: a start point inside the window then
+        stays inside it even when it sits on a bound.
 
     x0 is corrected onto F = 0 (min-norm Newton) if needed; ValueError if that fails,
     if F is undefined there or x0 is outside the window. A start point with a
@@ -505,7 +524,9 @@ def continue_branch(
         if not 0 <= ti < p.dim:
             raise ValueError("target index out of range")
         tgt = (ti, float(target[1]) / p.scale[ti])
-    start, singular = _start_point(p, s, x0, direction)
+    if hold is not None and not 0 <= int(hold) < p.dim:
+        raise ValueError("hold index out of range")
+    start, singular = _start_point(p, s, x0, direction, None if hold is None else int(hold))
     if singular:
         n_ends = 2 if both_directions else 1
         ends = [(StopReason.SINGULAR, "rank-deficient Jacobian at the start point")] * 2
