@@ -10,6 +10,7 @@ a cause so that the tracer can give an honest stop reason.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,9 +45,17 @@ def bordered_newton(problem, u0, c, c_value, *, ftol, xtol, max_iter, max_distan
     at that very point. ``polish`` extra iterations are then taken while the
     steps keep shrinking: next to a branch point F is tiny over a whole
     neighbourhood of the curve, so |F| <= ftol alone does not pin the point
-    accurately enough for a good tangent there."""
+    accurately enough for a good tangent there.
+
+    This is the innermost loop of every continuation: the bordered matrix and right-hand side live in
+    preallocated arrays and each test is one reduction (the arithmetic is that of the textbook form)."""
     u = np.array(u0, dtype=float)
     c = np.asarray(c, dtype=float)
+    n = len(u) - 1
+    M = np.empty((n + 1, n + 1))
+    M[n] = c
+    r = np.empty(n + 1)
+    check_distance = max_distance != np.inf
     last_step = np.inf
     small_fails = 0
     good_at = 0  # iteration at which |F| first met ftol (set together with `good`)
@@ -56,39 +65,40 @@ def bordered_newton(problem, u0, c, c_value, *, ftol, xtol, max_iter, max_distan
         if ev is None:
             return good or NewtonResult(DOMAIN, k)
         F, J = ev
-        fnorm = float(np.max(np.abs(F)))
+        fnorm = float(np.abs(F).max())
         if good is None and last_step <= xtol and fnorm > ftol:
             # Roundoff-sized steps that do not reduce |F| below ftol.
             small_fails += 1
             if small_fails >= 2:
                 return NewtonResult(STAGNATED, k)
         if good is not None:
-            if np.max(np.abs(F)) > ftol:
+            if fnorm > ftol:
                 return good
             good = NewtonResult(CONVERGED, k, u, F, J)
             if k >= good_at + polish:
                 return good
-        elif np.max(np.abs(F)) <= ftol and last_step <= xtol:
+        elif fnorm <= ftol and last_step <= xtol:
             good = NewtonResult(CONVERGED, k, u, F, J)
             good_at = k
             if polish == 0:
                 return good
         if k == max_iter and good is None:
             return NewtonResult(MAX_ITER, k)
-        M = np.vstack([J, c[None, :]])
-        r = np.concatenate([F, [c @ u - c_value]])
+        M[:n] = J
+        r[:n] = F
+        r[n] = c @ u - c_value
         try:
             du = np.linalg.solve(M, -r)
         except np.linalg.LinAlgError:
             du = None
-        if du is None or not np.all(np.isfinite(du)):
+        if du is None or not np.isfinite(du).all():
             # Exactly singular (e.g. a trial point sitting on a branch point of a
             # one-equation problem, where J = 0): the least-squares step is still
             # meaningful and is zero when the point already solves the system.
             du = np.linalg.lstsq(M, -r, rcond=None)[0]
-            if not np.all(np.isfinite(du)):
+            if not np.isfinite(du).all():
                 return good or NewtonResult(SINGULAR, k)
-        step = float(np.max(np.abs(du)))
+        step = float(np.abs(du).max())
         if good is not None and (step >= last_step or step == 0.0):
             return good
         # A Newton step larger than the previous one (above roundoff level) means
@@ -96,8 +106,10 @@ def bordered_newton(problem, u0, c, c_value, *, ftol, xtol, max_iter, max_distan
         if k >= 1 and step > 10.0 * xtol and step > last_step:
             return NewtonResult(DIVERGED, k + 1)
         u = u + du
-        if np.linalg.norm(u - u0) > max_distance:
-            return good or NewtonResult(TOO_FAR, k + 1)
+        if check_distance:
+            d = u - u0
+            if math.sqrt(d @ d) > max_distance:
+                return good or NewtonResult(TOO_FAR, k + 1)
         last_step = step
     return good or NewtonResult(MAX_ITER, max_iter)
 
