@@ -22,11 +22,14 @@ from tippe_bif.analysis.curves import (
 from tippe_bif.analysis.inversion import invert
 from tippe_bif.analysis.simulation import simulate
 from tippe_bif.analysis.vertical import vertical_thresholds
+from tippe_bif.interrupt import install_if_default
 from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
 from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, get_friction_law
 from tippe_bif.model.parameters import ParameterError, TopParameters
 
 __version__ = "0.1.0"
+
+install_if_default()  # Ctrl-C stops long computations even inside CasADi calls (tippe_bif.interrupt)
 
 __all__ = [
     "ParameterError",

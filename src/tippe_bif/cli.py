@@ -104,6 +104,9 @@ def _cmd_run(args) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    from tippe_bif.interrupt import install as install_interrupt_handler
+
+    install_interrupt_handler()  # Ctrl-C stops even where a library swallows KeyboardInterrupt
     from tippe_bif.model.parameters import ParameterError
     from tippe_bif.study import PhysicsUnavailable, StudyError, TaskError
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from tippe_bif.interrupt import check_interrupt
 from tippe_bif.model.equations import N_STATE, STATE_NAMES, full_model, symbols
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION
 from tippe_bif.model.parameters import TopParameters
@@ -107,12 +108,14 @@ def integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check, renormalise=N
     reason = "reached end"
     i = 0
     while i < len(t_grid) - 1:
+        check_interrupt()
         j = min(i + chunk, len(t_grid) - 1)
         sub = t_grid[i : j + 1]
         integ = ca.integrator("sim", "cvodes", dae, float(sub[0]), list(sub[1:]), opts)
         try:
             out = np.array(integ(x0=xs[-1], p=pvec)["xf"]).T
         except RuntimeError as exc:
+            check_interrupt()  # an interrupt inside CVODES arrives as RuntimeError
             reason = f"integrator failed: {str(exc).splitlines()[0][:120]}"
             break
         bad, why = check(out)

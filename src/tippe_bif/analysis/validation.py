@@ -27,6 +27,7 @@ import numpy as np
 
 from tippe_bif.analysis.projection import project, stroboscopic_samples
 from tippe_bif.analysis.simulation import simulate
+from tippe_bif.interrupt import check_interrupt
 from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_field, evaluate_field
 from tippe_bif.model.equations import regular_precession_state
 from tippe_bif.model.evolutionary import effective_potential, precession_quantities, top_symbols
@@ -260,6 +261,7 @@ def integrate_averaged(
             try:
                 z = advance(y, h)
             except RuntimeError:
+                check_interrupt()
                 return None
             return z if bad(z) is None and np.sign(info(z)[1]) == sign else None
 
@@ -295,6 +297,7 @@ def integrate_averaged(
             try:
                 why = bad(advance(y, hi)) or "integrator failed"
             except RuntimeError as exc:
+                check_interrupt()
                 why = f"integrator failed: {str(exc).splitlines()[0][:100]}"
             return ("fail", why, t_c, y_c)
         s = np.sign(U_c) if U_c != 0 else sign
@@ -341,6 +344,7 @@ def integrate_averaged(
                 rows = np.array(integ(x0=y, p=pvec)["xf"]).T
                 j = first_event(y, rows)
             except RuntimeError:
+                check_interrupt()
                 rows, j = None, -1
             if rows is None and m > 1:
                 span = max(1, m // 2)

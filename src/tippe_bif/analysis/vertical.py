@@ -49,6 +49,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
+from tippe_bif.interrupt import check_interrupt
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, FrictionLaw, get_friction_law
 from tippe_bif.model.newton_euler import N_STATE, rhs_expressions, symbols
 from tippe_bif.model.parameters import TopParameters
@@ -140,6 +141,7 @@ def _params(lam, alpha, mu, rho, eps) -> list[float]:
 
 
 def _evaluate(model, n, state, lam, alpha, mu, rho, eps, delta):
+    check_interrupt()  # called once per scan point of the threshold search
     fn = _jacobian_function(model, state)
     z0 = np.zeros(len(REDUCED_NAMES))
     z0[6] = float(n)

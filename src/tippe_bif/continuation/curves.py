@@ -24,6 +24,8 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
+from tippe_bif.interrupt import check_interrupt
+
 from . import newton as nw
 from .branch import Branch
 from .problem import ContinuationProblem, TestFunctionSpec
@@ -90,6 +92,7 @@ def _sample(f2: ca.Function, window, grid):
 def _refine_edge(problem, settings, f2, pa, pb, va, vb, axis):
     """Point of f = 0 on the grid edge pa-pb (sign change va*vb < 0), or None
     for a pole, a jump or anything the corrector cannot certify."""
+    check_interrupt()
 
     def phi(s):
         v = float(f2(pa + s * (pb - pa)))
@@ -101,6 +104,7 @@ def _refine_edge(problem, settings, f2, pa, pb, va, vb, axis):
         s_root = brentq(phi, 0.0, 1.0, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
         v_root = phi(s_root)
     except (_NonFinite, ValueError, RuntimeError):
+        check_interrupt()  # an interrupt inside CasADi arrives as RuntimeError
         return None
     # A genuine simple zero makes |f| collapse to roundoff; a pole or jump keeps it
     # comparable to (or larger than) the bracket values.

@@ -37,6 +37,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from tippe_bif.interrupt import check_interrupt
+
 from . import newton as nw
 from .branch import Branch, BranchPoints, SpecialPoint, StopReason
 from .problem import ContinuationProblem, bordered_det
@@ -264,6 +266,7 @@ class _Tracer:
         accepted = 1
         prev_rate: float | None = None
         while True:
+            check_interrupt()  # CasADi may swallow the KeyboardInterrupt itself: see tippe_bif.interrupt
             if accepted >= s.max_points:
                 half.reason = StopReason.MAX_POINTS
                 return half

@@ -63,6 +63,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Literal
 
+from tippe_bif.interrupt import clear as clear_interrupt
+from tippe_bif.interrupt import interrupt_pending
 from tippe_bif.study.io import (
     _fsync_dir,
     ordered_columns,
@@ -273,6 +275,9 @@ def run_study(
             except (KeyboardInterrupt, PhysicsUnavailable, OutputFolderError):
                 raise
             except Exception as exc:
+                if interrupt_pending():  # Ctrl-C that a library turned into another exception
+                    clear_interrupt()
+                    raise KeyboardInterrupt from exc
                 raise TaskError(task_label(name, model, lam), exc) from exc
             dt = time.perf_counter() - t0
             timings.append({"task": name, "model": model, "lam": lam, "seconds": round(dt, 6)})
