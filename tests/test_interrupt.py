@@ -66,7 +66,7 @@ def _interrupt_after(cmd: list[str], delay: float, cwd: Path) -> tuple[int, floa
     [
         ("stability_chart", 4.0),  # inside the LP-locus seeding and tracing
         ("stability_chart", 9.0),  # inside the threshold scans of the chart
-        ("lambda_continuation", 2.5),
+        ("lambda_continuation, stability_chart", 2.5),  # inside the lambda-continuation
         ("validation", 5.0),  # inside CVODES runs of the full equations
     ],
 )
