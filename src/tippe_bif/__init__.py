@@ -26,6 +26,7 @@ from tippe_bif.interrupt import install_if_default
 from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
 from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, get_friction_law
 from tippe_bif.model.parameters import ParameterError, TopParameters
+from tippe_bif.model.physical import PhysicalTop, from_physical, moments_about_centre_of_mass
 
 __version__ = "0.1.0"
 
@@ -33,6 +34,9 @@ install_if_default()  # Ctrl-C stops long computations even inside CasADi calls 
 
 __all__ = [
     "ParameterError",
+    "PhysicalTop",
+    "from_physical",
+    "moments_about_centre_of_mass",
     "TopParameters",
     "FRICTION_LAWS",
     "MODEL_NAMES",

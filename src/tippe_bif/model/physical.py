@@ -1,0 +1,244 @@
+"""A top in SI units: its dimensionless groups, its time unit, and conversions of spin and time.
+
+The seed's scaling (and this package's) measures time in T = sqrt(A / (m g a)), angular velocities in 1/T,
+velocities in R/T, lengths in R and forces in m g.  The groups are
+
+    alpha = a / R,    mu = m R^2 / A,    lam = C / A,    rho = sigma / R,
+
+with A, C the transverse and axial principal moments of inertia about the CENTRE OF MASS (the seed's
+convention).  Moments measured about the sphere's geometric centre O convert by the parallel-axis theorem
+along the symmetry axis: A_G = A_O - m a^2, C_G = C_O (`moments_about_centre_of_mass`).
+
+The friction constant eps.  The centre of mass obeys m dv_G/dt = f.  With v = (R/T) V, t = T tau and
+f = m g F: m (R/T^2) dV/dtau = m g F, and g T^2 / R = A / (m a R) = 1 / (mu alpha), so dV/dtau = F / (mu alpha).
+The package's equations read mu dV/dtau = -(eps/alpha) N traction (traction from model/friction.py, per unit
+normal force; N = n / (m g)), i.e. the SI force is f = -eps n traction.  Hence
+
+* Coulomb-type laws (dry, Contensou-Zhuravlev), f = -k n v_P/|v_P| (...): traction is v_P/|v_P| (...), so
+  eps = k, the friction coefficient itself;
+* the seed's viscous law f = -e n v_P, e in s/m (force per unit normal force and unit slip speed): with
+  v_P = (R/T) V_P the traction is V_P, so eps = e R / T = e R sqrt(m g a / A), the slip-speed unit R/T over the
+  speed 1/e at which viscous friction would equal the normal force.
+
+The pivot torque of the Contensou laws scales the same way (torque unit m g a, patch radius rho = sigma/R), so
+no other constant appears.  tests/test_physical.py integrates the SI equations of the centre of mass in
+seconds and compares with the dimensionless ones.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from tippe_bif.model.friction import get_friction_law
+from tippe_bif.model.parameters import PARAMETER_RANGES, TopParameters, describe_range
+
+RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+STANDARD_GRAVITY = 9.80665
+
+
+def _positive(name: str, value: float, unit: str) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a positive number ({unit}); got {value!r}") from None
+    if not (math.isfinite(x) and x > 0):
+        raise ValueError(f"{name} = {value!r} must be positive and finite ({unit}), i.e. in (0, inf)")
+    return x
+
+
+def moments_about_centre_of_mass(A_centre: float, C_centre: float, *, mass: float, com_offset: float):
+    """(A, C) about the centre of mass from the moments about the sphere's centre (parallel axes, offset a along
+    the symmetry axis): A = A_centre - m a^2, C = C_centre.  Raises ValueError if A would not be positive."""
+    A_c = _positive("A_centre", A_centre, "kg m^2")
+    C_c = _positive("C_centre", C_centre, "kg m^2")
+    m = _positive("mass", mass, "kg")
+    a = _positive("com_offset", com_offset, "m")
+    A = A_c - m * a * a
+    if A <= 0:
+        raise ValueError(
+            f"A_centre = {A_c:g} kg m^2 must exceed m a^2 = {m * a * a:g} kg m^2 (the transverse moment about the "
+            "centre of mass, A_centre - m a^2, must be positive)"
+        )
+    return A, C_c
+
+
+@dataclass(frozen=True)
+class PhysicalTop:
+    """A real top: SI inputs and the dimensionless quantities the package works with.
+
+    Inputs (SI): radius R [m], com_offset a [m] (centre of mass below the sphere's centre when upright),
+    mass m [kg], A, C [kg m^2] principal moments about the centre of mass, friction_coefficient k [-] (dry and
+    Contensou laws), viscous_coefficient e [s/m] (viscous law f = -e n v_P), contact_radius sigma [m]
+    (Contensou laws), g [m/s^2].
+
+    Derived: alpha, mu, lam, rho (rho = 0 without a contact radius), time_unit T [s], eps_for(model).
+    """
+
+    radius: float
+    com_offset: float
+    mass: float
+    A: float
+    C: float
+    friction_coefficient: float | None = None
+    viscous_coefficient: float | None = None
+    contact_radius: float | None = None
+    g: float = 9.81
+
+    # ----- dimensionless groups
+    @property
+    def alpha(self) -> float:
+        return self.com_offset / self.radius
+
+    @property
+    def mu(self) -> float:
+        return self.mass * self.radius**2 / self.A
+
+    @property
+    def lam(self) -> float:
+        return self.C / self.A
+
+    @property
+    def rho(self) -> float:
+        return 0.0 if self.contact_radius is None else self.contact_radius / self.radius
+
+    @property
+    def time_unit(self) -> float:
+        """T = sqrt(A / (m g a)) in seconds: dimensionless time tau = t / T."""
+        return math.sqrt(self.A / (self.mass * self.g * self.com_offset))
+
+    @property
+    def velocity_unit(self) -> float:
+        """R / T in m/s."""
+        return self.radius / self.time_unit
+
+    @property
+    def eps_coulomb(self) -> float | None:
+        """eps of the dry and Contensou laws: the friction coefficient (None if not given)."""
+        return self.friction_coefficient
+
+    @property
+    def eps_viscous(self) -> float | None:
+        """eps of the viscous law: e R / T (None if no viscous coefficient was given)."""
+        return None if self.viscous_coefficient is None else self.viscous_coefficient * self.velocity_unit
+
+    @property
+    def eps(self) -> float | None:
+        """The Coulomb eps if a friction coefficient was given, else the viscous one (use `eps_for` per law)."""
+        return self.eps_coulomb if self.eps_coulomb is not None else self.eps_viscous
+
+    def eps_for(self, model: str) -> float:
+        """eps of the friction law `model`; ValueError naming the missing coefficient if it was not given."""
+        law = get_friction_law(model)
+        if law.name == "viscous":
+            if self.eps_viscous is None:
+                raise ValueError("viscous_coefficient is needed for the viscous law (s/m, in (0, inf))")
+            return self.eps_viscous
+        if self.eps_coulomb is None:
+            raise ValueError(f"friction_coefficient is needed for the {law.name} law (dimensionless, in (0, inf))")
+        if law.has_pivot_torque and self.contact_radius is None:
+            raise ValueError(f"contact_radius is needed for the {law.name} law (m, in (0, radius))")
+        return self.eps_coulomb
+
+    def parameters(self, model: str | None = None) -> TopParameters:
+        """The validated dimensionless TopParameters (eps of `model`, or `eps` when no model is named)."""
+        eps = self.eps_for(model) if model is not None else self.eps
+        return TopParameters(self.lam, self.alpha, self.mu, self.rho, 0.05 if eps is None else eps)
+
+    # ----- conversions
+    def spin_rad_s(self, n: float) -> float:
+        """A dimensionless angular velocity in rad/s."""
+        return float(n) / self.time_unit
+
+    def spin_rpm(self, n: float) -> float:
+        """A dimensionless angular velocity in revolutions per minute."""
+        return self.spin_rad_s(n) * RPM_PER_RAD_S
+
+    def spin_dimensionless(self, *, rad_s: float | None = None, rpm: float | None = None) -> float:
+        """rad/s or rpm (exactly one) to the package's dimensionless spin."""
+        if (rad_s is None) == (rpm is None):
+            raise ValueError("give exactly one of rad_s and rpm")
+        omega = float(rad_s) if rad_s is not None else float(rpm) / RPM_PER_RAD_S  # type: ignore[arg-type]
+        return omega * self.time_unit
+
+    def seconds(self, tau: float) -> float:
+        """Dimensionless time tau in seconds."""
+        return float(tau) * self.time_unit
+
+    def tau(self, seconds: float) -> float:
+        """Seconds in dimensionless time."""
+        return float(seconds) / self.time_unit
+
+    def as_dict(self) -> dict[str, float | None]:
+        """Both forms, JSON-ready: the SI inputs and the dimensionless groups."""
+        return {
+            "radius_m": self.radius,
+            "com_offset_m": self.com_offset,
+            "mass_kg": self.mass,
+            "A_kg_m2": self.A,
+            "C_kg_m2": self.C,
+            "friction_coefficient": self.friction_coefficient,
+            "viscous_coefficient_s_per_m": self.viscous_coefficient,
+            "contact_radius_m": self.contact_radius,
+            "g_m_s2": self.g,
+            "alpha": self.alpha,
+            "mu": self.mu,
+            "lam": self.lam,
+            "rho": self.rho,
+            "eps_coulomb": self.eps_coulomb,
+            "eps_viscous": self.eps_viscous,
+            "time_unit_s": self.time_unit,
+        }
+
+
+def _dimensionless_in_range(name: str, value: float, what: str) -> None:
+    lo, lo_in, hi, hi_in, meaning = PARAMETER_RANGES[name]
+    ok = (value >= lo if lo_in else value > lo) and (value <= hi if hi_in else value < hi)
+    if not ok:
+        raise ValueError(
+            f"{what} gives {name} = {value:.6g}, outside the allowed range {describe_range(name)} ({meaning})"
+        )
+
+
+def from_physical(
+    *,
+    radius: float,
+    com_offset: float,
+    mass: float,
+    A: float,
+    C: float,
+    friction_coefficient: float | None = None,
+    viscous_coefficient: float | None = None,
+    contact_radius: float | None = None,
+    g: float = 9.81,
+    moments_about: Literal["centre_of_mass", "sphere_centre"] = "centre_of_mass",
+) -> PhysicalTop:
+    """A top from SI quantities (see `PhysicalTop`); ValueError naming the quantity and its range otherwise.
+
+    A and C are the principal moments about the centre of mass (the seed's convention); with
+    moments_about="sphere_centre" they are taken about the sphere's centre and converted (A - m a^2, C).
+    """
+    R = _positive("radius", radius, "m")
+    a = _positive("com_offset", com_offset, "m")
+    m = _positive("mass", mass, "kg")
+    g_ = _positive("g", g, "m/s^2")
+    if moments_about == "sphere_centre":
+        A_, C_ = moments_about_centre_of_mass(A, C, mass=m, com_offset=a)
+    elif moments_about == "centre_of_mass":
+        A_, C_ = _positive("A", A, "kg m^2"), _positive("C", C, "kg m^2")
+    else:
+        raise ValueError(f"moments_about must be 'centre_of_mass' or 'sphere_centre'; got {moments_about!r}")
+    if a >= R:
+        raise ValueError(f"com_offset = {a:g} m must be smaller than radius = {R:g} m (a/R in (0, 1))")
+    k = None if friction_coefficient is None else _positive("friction_coefficient", friction_coefficient, "-")
+    e = None if viscous_coefficient is None else _positive("viscous_coefficient", viscous_coefficient, "s/m")
+    sigma = None
+    if contact_radius is not None:
+        sigma = _positive("contact_radius", contact_radius, "m")
+        if sigma >= R:
+            raise ValueError(f"contact_radius = {sigma:g} m must be smaller than radius = {R:g} m (sigma/R in [0, 1))")
+    top = PhysicalTop(R, a, m, A_, C_, k, e, sigma, g_)
+    _dimensionless_in_range("lam", top.lam, f"C/A = {C_:g}/{A_:g}")
+    _dimensionless_in_range("mu", top.mu, "m R^2/A")
+    return top
