@@ -130,3 +130,44 @@ def test_missing_coefficient_is_named_for_the_law():
         top.eps_for("viscous")
     with pytest.raises(ValueError, match="contact_radius is needed"):
         top.eps_for("contensou")
+
+
+# ---- the study file's top.physical ----------------------------------------------------------
+
+PHYS = (
+    "name: phys\n"
+    "top:\n"
+    "  physical: {radius: 0.015, com_offset: 0.003, mass: 0.015, A: 1.5e-6, C: 1.35e-6, "
+    "friction_coefficient: 0.3, contact_radius: 0.00105}\n"
+    "models: [dry, contensou]\n"
+)
+
+
+def test_study_with_a_physical_top_gets_its_groups_and_lambda():
+    from tippe_bif.study import load_study_text
+
+    study = load_study_text(PHYS, "s.yaml")
+    assert study.lambdas == [pytest.approx(0.9)]
+    assert (study.top.alpha, study.top.rho) == pytest.approx((0.2, 0.07))
+    assert study.top.eps_for("dry") == 0.3
+    dumped = study.normalised()["top"]
+    assert dumped["physical"]["radius"] == 0.015 and dumped["alpha"] == pytest.approx(0.2)  # both forms
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda t: t.replace("top:\n", "top:\n  alpha: 0.2\n"), "top.alpha: give either top.physical"),
+        (lambda t: t + "lambdas: [1.0]\n", "lambdas: is fixed by top.physical (C/A = 0.9)"),
+        (lambda t: t.replace("[dry, contensou]", "[viscous]"), "top.physical.viscous_coefficient: viscous_coeff"),
+        (lambda t: t.replace("com_offset: 0.003", "com_offset: 0.02"), "top.physical.com_offset: com_offset = 0.02"),
+        (lambda t: t.replace("C: 1.35e-6", "C: 3.5e-6"), "top.physical.C: C/A = 3.5e-06/1.5e-06 gives lam"),
+        (lambda t: t.replace("mass: 0.015", "mass: -1"), "top.physical.mass: mass = -1.0 must be positive"),
+    ],
+)
+def test_study_physical_top_errors_name_the_key(edit, message):
+    from tippe_bif.study import StudyError, load_study_text
+
+    with pytest.raises(StudyError) as info:
+        load_study_text(edit(PHYS), "s.yaml")
+    assert str(info.value).startswith("s.yaml: " + message), str(info.value)

@@ -121,7 +121,7 @@ def _loc_text(loc) -> str:
 def _allowed_keys(parent_loc) -> list[str]:
     if not parent_loc:
         return list(Study.model_fields)
-    model = SECTIONS.get(parent_loc[0]) if len(parent_loc) == 1 else None
+    model = SECTIONS.get(".".join(str(part) for part in parent_loc))
     return list(model.model_fields) if model is not None else []
 
 

@@ -89,18 +89,90 @@ class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
 
 
+class PhysicalTopSpec(_Section):
+    """A top in SI units (see tippe_bif.model.physical): the alternative to the dimensionless keys of `top`."""
+
+    radius: float  # m
+    com_offset: float  # m, centre of mass below the sphere's centre
+    mass: float  # kg
+    A: float  # kg m^2, transverse principal moment (about the centre of mass unless moments_about says otherwise)
+    C: float  # kg m^2, axial principal moment
+    moments_about: Literal["centre_of_mass", "sphere_centre"] = "centre_of_mass"
+    friction_coefficient: float | None = None  # dry and Contensou laws
+    viscous_coefficient: float | None = None  # s/m, the viscous law f = -e n v_P
+    contact_radius: float | None = None  # m, the Contensou laws' contact disc
+    g: float = 9.81  # m/s^2
+
+    def build(self):
+        from tippe_bif.model.physical import from_physical
+
+        return from_physical(**self.model_dump())
+
+
+_PHYSICAL_KEY = {
+    "radius": "radius",
+    "com_offset": "com_offset",
+    "mass": "mass",
+    "A": "A",
+    "C": "C",
+    "A_centre": "A",
+    "C_centre": "C",
+    "C/A": "C",
+    "m": "A",
+    "friction_coefficient": "friction_coefficient",
+    "viscous_coefficient": "viscous_coefficient",
+    "contact_radius": "contact_radius",
+    "g": "g",
+}
+
+
 class Top(_Section):
-    """The top's dimensionless parameters (lam is given per analysis by lambdas/lambda_range)."""
+    """The top: dimensionless parameters (lam is given per analysis by lambdas/lambda_range), or `physical`.
+
+    With `physical` (SI units) the dimensionless keys are derived from it and must not be given; lam is then
+    C/A of that top, eps depends on the law (`eps_for`).
+    """
 
     alpha: float = 0.2
     mu: float = 2.25
     rho: float = 0.07
     eps: float = 0.05
+    physical: PhysicalTopSpec | None = None
 
     @field_validator("alpha", "mu", "rho", "eps")
     @classmethod
     def _in_range(cls, v, info):
         return _check_physical(info.field_name, v)
+
+    @model_validator(mode="after")
+    def _from_physical(self):
+        if self.physical is None:
+            return self
+        both = sorted(set(self.model_fields_set) & {"alpha", "mu", "rho", "eps"})
+        if both:
+            raise _KeyError(
+                both[0], "give either top.physical (SI units) or the dimensionless keys alpha, mu, rho, eps, not both"
+            )
+        try:
+            phys = self.physical.build()
+        except ValueError as exc:
+            message = str(exc)
+            quantity = message.split(" ", 1)[0]
+            raise _KeyError(f"physical.{_PHYSICAL_KEY.get(quantity, quantity)}", message) from None
+        object.__setattr__(self, "alpha", phys.alpha)
+        object.__setattr__(self, "mu", phys.mu)
+        object.__setattr__(self, "rho", phys.rho)
+        object.__setattr__(self, "eps", phys.eps)
+        return self
+
+    def physical_top(self):
+        """The PhysicalTop (tippe_bif.model.physical), or None for a dimensionless top."""
+        return None if self.physical is None else self.physical.build()
+
+    def eps_for(self, model: str) -> float:
+        """eps of the friction law `model`: `eps` for a dimensionless top, the law's own for a physical one."""
+        phys = self.physical_top()
+        return self.eps if phys is None else phys.eps_for(model)
 
 
 class LambdaRange(_Section):
@@ -361,6 +433,21 @@ class Study(_Section):
 
     @model_validator(mode="after")
     def _resolve(self):
+        phys = self.top.physical_top()
+        if phys is not None:
+            if self.lambdas is not None:
+                raise _KeyError(
+                    "lambdas",
+                    f"is fixed by top.physical (C/A = {phys.lam:.6g}); remove 'lambdas' (lambda_range may still "
+                    "be given for a continuation in lambda)",
+                )
+            object.__setattr__(self, "lambdas", [phys.lam])
+            for model in self.models:
+                try:
+                    phys.eps_for(model)
+                except ValueError as exc:
+                    key = str(exc).split(" ", 1)[0]
+                    raise _KeyError(f"top.physical.{key}", f"{exc} (model {model!r} is listed)") from None
         if self.lambdas is None and self.lambda_range is None:
             raise _KeyError("lambdas", "required: give 'lambdas' (a list of lambda values) and/or 'lambda_range'")
         has_L = self.lambda_continuation is not None
@@ -398,10 +485,12 @@ class Study(_Section):
     def range_lambdas(self) -> list[float]:
         return self.lambda_range.values() if self.lambda_range is not None else []
 
-    def top_parameters(self, lam: float):
+    def top_parameters(self, lam: float, model: str | None = None):
+        """The validated TopParameters at lam (eps of `model` for a physical top; `top.eps` otherwise)."""
         from tippe_bif.model.parameters import TopParameters
 
-        return TopParameters(lam, alpha=self.top.alpha, mu=self.top.mu, rho=self.top.rho, eps=self.top.eps)
+        eps = self.top.eps if model is None else self.top.eps_for(model)
+        return TopParameters(lam, alpha=self.top.alpha, mu=self.top.mu, rho=self.top.rho, eps=eps)
 
     def normalised(self) -> dict[str, Any]:
         """The study as it will run, with every default filled in (JSON-ready)."""
@@ -451,6 +540,7 @@ def _short(value, limit: int = 60) -> str:
 
 SECTIONS: dict[str, type[BaseModel]] = {
     "top": Top,
+    "top.physical": PhysicalTopSpec,
     "lambda_range": LambdaRange,
     "window": Window,
     "compute": Compute,
