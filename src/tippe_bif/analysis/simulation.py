@@ -77,10 +77,10 @@ def _integrator(model: str, rtol: float, atol: float, max_steps: int):
     return _INTEGRATORS[key]
 
 
-def _along(model_fns, x, pvec, delta):
+def _along(model_fns, x, pvec, delta) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(E, u, upsilon, L, N) along the states x, by the formulation's mapped Functions."""
-    invariants = (np.array(v).ravel() for v in model_fns.invariants.map(len(x))(x.T, pvec))
-    return (*invariants, np.array(model_fns.normal.map(len(x))(x.T, pvec, delta)).ravel())
+    energy, u, upsilon, jellett = (np.array(v).ravel() for v in model_fns.invariants.map(len(x))(x.T, pvec))
+    return energy, u, upsilon, jellett, np.array(model_fns.normal.map(len(x))(x.T, pvec, delta)).ravel()
 
 
 def contact_check(normal_fn, pvec, delta, other_ok, other_reason):
@@ -163,8 +163,9 @@ def simulate(
     )
 
     x, reason = integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check)
+    energy, u, upsilon, jellett, normal = _along(fm, x, params.vector(), delta)
     return Trajectory(
-        t_grid[: len(x)], x, *_along(fm, x, params.vector(), delta), reason, params.as_dict() | {"model": model}
+        t_grid[: len(x)], x, energy, u, upsilon, jellett, normal, reason, params.as_dict() | {"model": model}
     )
 
 
@@ -205,6 +206,7 @@ def simulate_newton_euler(
 
     x0 = np.asarray(x0_ne, dtype=float).reshape(ne.N_STATE)
     xarr, reason = integrate_in_chunks(dae, opts, x0, np.array(pvec + [delta]), t_grid, chunk, check, normalised)
+    energy, u, upsilon, jellett, normal = _along(nem, xarr, pvec, delta)
     return NewtonEulerTrajectory(
-        t_grid[: len(xarr)], xarr, *_along(nem, xarr, pvec, delta), reason, pdict | {"model": nem.law.name}
+        t_grid[: len(xarr)], xarr, energy, u, upsilon, jellett, normal, reason, pdict | {"model": nem.law.name}
     )

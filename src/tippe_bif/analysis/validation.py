@@ -21,6 +21,7 @@ plus time series for plotting.  Everything is deterministic (no random starts).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -89,7 +90,7 @@ def _stepper(model: str, amplitude: str, rtol: float, atol: float):
         pp = ca.SX.sym("p", 6)  # lam, alpha, mu, rho, eps, T
         rates, _ = _rates_sx(model, amplitude, y, pp[:4])
         dae = {"x": y, "p": pp, "ode": pp[5] * pp[4] * rates}
-        opts = {
+        opts: dict[str, Any] = {
             "abstol": atol,
             "reltol": rtol,
             "max_num_steps": 1000,
@@ -319,7 +320,8 @@ def integrate_averaged(
 
     Y = np.full((len(t), 3), np.nan)
     y = np.array([W0, theta0, np.log(c0)], dtype=float)
-    reason, t_stop, events = "reached end", None, []
+    reason, t_stop = "reached end", None
+    events: list = []
     first = bad(y)
     if first:
         reason, t_stop = first, float(t[0])
@@ -350,7 +352,7 @@ def integrate_averaged(
                 span = max(1, m // 2)
                 continue
             span = len(t) - 1
-            if j > 0:
+            if j > 0 and rows is not None:
                 Y[k + 1 : k + 1 + j] = rows[:j]
                 y, t_now, k = rows[j - 1], float(t[k + j]), k + j
                 continue
@@ -419,6 +421,7 @@ def valid_until(model, sol: AveragedSolution, *, lam, alpha=0.2, mu=2.25, rho=0.
     law = get_friction_law(model)
     ok = np.isfinite(sol.W) & np.isfinite(sol.theta) & np.isfinite(sol.log_a)
     with np.errstate(invalid="ignore"):
+        assert sol.c_theta is not None  # filled by every averaged run
         ok &= (np.abs(np.sin(sol.theta)) >= 0.15) & (sol.c_theta <= 0.3)
         if law.not_differentiable_at:
             ok &= np.abs(sol.U) >= 0.2

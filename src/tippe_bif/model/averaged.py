@@ -171,14 +171,15 @@ def _evaluate_compiled(field: AveragedField, W: np.ndarray, theta: np.ndarray, p
     if key not in _MAPPED:
         if len(_MAPPED) > 8:
             _MAPPED.clear()
+        assert field.compiled is not None  # callers use this path only for compiled fields
         _MAPPED[key] = field.compiled.map("grid", "serial", n, [2], [])  # the parameters are shared
     mapped = _MAPPED[key]
     buf, run = mapped.buffer()
     outs = [np.empty(n) for _ in range(mapped.n_out())]
     for i, arr in enumerate((W, theta, params)):
-        buf.set_arg(i, memoryview(arr))
+        buf.set_arg(i, memoryview(arr))  # type: ignore[arg-type]  # numpy arrays are buffers
     for i, arr in enumerate(outs):
-        buf.set_res(i, memoryview(arr))
+        buf.set_res(i, memoryview(arr))  # type: ignore[arg-type]
     run()
     return outs
 

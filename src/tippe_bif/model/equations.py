@@ -139,7 +139,8 @@ def full_model(model: str | FrictionLaw) -> FullModel:
     """The Euler-angle Functions for a friction law (by name or FrictionLaw); cached per law."""
     law = get_friction_law(model)
     if law.name not in _CACHE or _CACHE[law.name].law is not law:
-        _CACHE[law.name] = build_model(law, *symbols(), rhs_expressions, invariant_expressions)
+        x, p, delta = symbols()
+        _CACHE[law.name] = build_model(law, x, p, delta, rhs_expressions, invariant_expressions)
     return _CACHE[law.name]
 
 

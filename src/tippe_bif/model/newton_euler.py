@@ -181,7 +181,8 @@ def newton_euler_model(model: str | FrictionLaw) -> NewtonEulerModel:
     """The Newton-Euler Functions for a friction law (by name or FrictionLaw); cached per law."""
     law = get_friction_law(model)
     if law.name not in _CACHE or _CACHE[law.name].law is not law:
-        _CACHE[law.name] = build_model(law, *symbols(), rhs_expressions, invariant_expressions, prefix="ne_")
+        x, p, delta = symbols()
+        _CACHE[law.name] = build_model(law, x, p, delta, rhs_expressions, invariant_expressions, prefix="ne_")
     return _CACHE[law.name]
 
 
