@@ -20,10 +20,11 @@ from tippe_bif.analysis.curves import (
     stability_chart,
 )
 from tippe_bif.analysis.inversion import invert
-from tippe_bif.analysis.simulation import simulate
+from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
 from tippe_bif.analysis.vertical import vertical_thresholds
 from tippe_bif.interrupt import install_if_default
 from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
+from tippe_bif.model.equations import STATE_NAMES, launch_state, regular_precession_state
 from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, get_friction_law
 from tippe_bif.model.parameters import ParameterError, TopParameters
 from tippe_bif.model.physical import PhysicalTop, from_physical, moments_about_centre_of_mass
@@ -50,6 +51,10 @@ __all__ = [
     "stability_chart",
     "vertical_thresholds",
     "simulate",
+    "simulate_newton_euler",
+    "STATE_NAMES",
+    "launch_state",
+    "regular_precession_state",
     "invert",
     "DEFAULT_WINDOW",
     "__version__",

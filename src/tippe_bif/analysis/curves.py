@@ -445,12 +445,14 @@ def stability_chart(
     Loci: "BP0" where the family meets upright spinning (Theta = 0), "BPpi" where it meets inverted spinning
     (Theta = pi), "LP" folds of the family (sigma = 0), "HB" changes of nutation stability (viscous only).
     Returns (loci, points): points are the codimension-2 ends of LP/HB loci on a BP locus, labelled "LP-BP" /
-    "HB-BP", as CurvePoint objects with lam and L set.
+    "HB-BP", as CurvePoint objects with lam and L set.  A law with a pivot torque (Contensou) has no rolling
+    family and no Jellett integral: both lists are empty (its vertical states still have spin thresholds:
+    `vertical_thresholds`), as in the study's chart, which then shows the thresholds only.
     """
     law = get_friction_law(model)
-    if law.has_pivot_torque:
-        raise ValueError(f"model {law.name!r} has no rolling equilibria (no Jellett integral): no stability chart")
     lo, hi = _lam_range(lam_range, alpha, mu, rho)
+    if law.has_pivot_torque:
+        return [], []  # no rolling family, so no loci (the study's chart then shows the vertical thresholds only)
     sf = slow_functions(law.name, lam=None, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
     loci = []
     # BP loci: rolling(W, Theta_v, lam) = 0 in (W, lam) at Theta_v = 0 and pi

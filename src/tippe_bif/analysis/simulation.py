@@ -144,6 +144,17 @@ def simulate(
 ) -> Trajectory:
     """Integrate the full Euler-angle equations from x0 over t_grid (increasing, t_grid[0] = start time).
 
+    State x (8 numbers, dimensionless; `tippe_bif.model.equations.STATE_NAMES`):
+      V_GX, V_GY        horizontal velocity of the centre of mass in the space frame, in units of R/T
+      Omega_x, Omega_y, Omega_z   angular velocity in the semifixed frame Gxyz (x along the line of nodes,
+                        z along the symmetry axis), in units of 1/T
+      theta, psi, phi   Euler angles (nutation, precession, proper rotation), rad
+    with T = sqrt(A/(m g a)) the time unit (t_grid is in units of T; `PhysicalTop.time_unit` converts).
+    Build states with `regular_precession_state(W, theta, lam, ...)` (a regular precession, optionally with a
+    nutation velocity omega_x) or `launch_state(spin, tilt)` (spin about the symmetry axis, tilted, centre of
+    mass at rest).  The Euler angles are singular at theta = 0 and pi: for launches from (near) vertical spin
+    use `simulate_newton_euler` (quaternions) with `tippe_bif.analysis.inversion.initial_state`.
+
     The grid is integrated in chunks of `chunk` output times; after each chunk the normal force and
     sin(theta) are checked, and the run stops at the last good chunk with a recorded reason if contact
     is lost (N <= 0) or the Euler angles become singular (|sin theta| < 1e-6).

@@ -153,7 +153,14 @@ def regular_precession_state(W, theta, lam, omega_x=0.0, v_g=(0.0, 0.0), psi=0.0
     return [v_g[0], v_g[1], omega_x, om_y, om_z, theta, psi, phi]
 
 
+def launch_state(spin, tilt, *, psi=0.0, phi=0.0):
+    """Full state of a launch: angular velocity `spin` about the symmetry axis, nutation `tilt` (rad, away
+    from 0 and pi where the Euler angles are singular), centre of mass at rest."""
+    return [0.0, 0.0, 0.0, 0.0, float(spin), float(tilt), float(psi), float(phi)]
+
+
 __all__ = [
+    "launch_state",
     "STATE_NAMES",
     "PARAM_NAMES",
     "FullModel",

@@ -35,6 +35,8 @@ def describe_range(name: str) -> str:
 def check_parameter(name: str, value) -> float:
     """Return value as float, or raise ParameterError naming the parameter and its allowed range."""
     lo, lo_in, hi, hi_in, meaning = PARAMETER_RANGES[name]
+    if isinstance(value, (str, bytes, bool)):  # as in study files: numbers are not parsed from text
+        raise ParameterError(f"{name} must be a number in {describe_range(name)} ({meaning}); got {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError):
