@@ -21,12 +21,14 @@ plus time series for plotting.  Everything is deterministic (no random starts).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from tippe_bif.analysis.projection import project, stroboscopic_samples
 from tippe_bif.analysis.simulation import simulate
+from tippe_bif.interrupt import check_interrupt
 from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_field, evaluate_field
 from tippe_bif.model.equations import regular_precession_state
 from tippe_bif.model.evolutionary import effective_potential, precession_quantities, top_symbols
@@ -88,7 +90,7 @@ def _stepper(model: str, amplitude: str, rtol: float, atol: float):
         pp = ca.SX.sym("p", 6)  # lam, alpha, mu, rho, eps, T
         rates, _ = _rates_sx(model, amplitude, y, pp[:4])
         dae = {"x": y, "p": pp, "ode": pp[5] * pp[4] * rates}
-        opts = {
+        opts: dict[str, Any] = {
             "abstol": atol,
             "reltol": rtol,
             "max_num_steps": 1000,
@@ -260,6 +262,7 @@ def integrate_averaged(
             try:
                 z = advance(y, h)
             except RuntimeError:
+                check_interrupt()
                 return None
             return z if bad(z) is None and np.sign(info(z)[1]) == sign else None
 
@@ -295,6 +298,7 @@ def integrate_averaged(
             try:
                 why = bad(advance(y, hi)) or "integrator failed"
             except RuntimeError as exc:
+                check_interrupt()
                 why = f"integrator failed: {str(exc).splitlines()[0][:100]}"
             return ("fail", why, t_c, y_c)
         s = np.sign(U_c) if U_c != 0 else sign
@@ -316,7 +320,8 @@ def integrate_averaged(
 
     Y = np.full((len(t), 3), np.nan)
     y = np.array([W0, theta0, np.log(c0)], dtype=float)
-    reason, t_stop, events = "reached end", None, []
+    reason, t_stop = "reached end", None
+    events: list = []
     first = bad(y)
     if first:
         reason, t_stop = first, float(t[0])
@@ -341,12 +346,13 @@ def integrate_averaged(
                 rows = np.array(integ(x0=y, p=pvec)["xf"]).T
                 j = first_event(y, rows)
             except RuntimeError:
+                check_interrupt()
                 rows, j = None, -1
             if rows is None and m > 1:
                 span = max(1, m // 2)
                 continue
             span = len(t) - 1
-            if j > 0:
+            if j > 0 and rows is not None:
                 Y[k + 1 : k + 1 + j] = rows[:j]
                 y, t_now, k = rows[j - 1], float(t[k + j]), k + j
                 continue
@@ -415,6 +421,7 @@ def valid_until(model, sol: AveragedSolution, *, lam, alpha=0.2, mu=2.25, rho=0.
     law = get_friction_law(model)
     ok = np.isfinite(sol.W) & np.isfinite(sol.theta) & np.isfinite(sol.log_a)
     with np.errstate(invalid="ignore"):
+        assert sol.c_theta is not None  # filled by every averaged run
         ok &= (np.abs(np.sin(sol.theta)) >= 0.15) & (sol.c_theta <= 0.3)
         if law.not_differentiable_at:
             ok &= np.abs(sol.U) >= 0.2
