@@ -406,26 +406,32 @@ def _lam_range(lam_range, alpha, mu, rho):
 
 
 def _family_seeds(sf, L, lo, hi, n_theta, n_lam, W_max):
-    """Points of the rolling family with Jellett constant L, found on a (lam, Theta) grid, both signs of W."""
+    """Points of the rolling family with Jellett constant L, found on a (lam, Theta) grid, both signs of W.
+
+    On the no-slip curve W^2 = 1/den (only used to seed Newton); L is evaluated on the whole grid in one mapped
+    call and the seeds are the sign changes of L - L0 between neighbouring Theta, ordered by lam, sign, Theta."""
+    lams = np.linspace(lo, hi, n_lam)
+    th = np.linspace(1e-3, np.pi - 1e-3, n_theta)
+    alpha = sf.params["alpha"]
+    den = (1 - lams[:, None]) * np.cos(th)[None, :] + lams[:, None] * alpha
+    signs = np.array([1.0, -1.0])
+    with np.errstate(all="ignore"):
+        W = signs[None, :, None] / np.sqrt(den)[:, None, :]  # (lam, sign, Theta)
+    ok = np.isfinite(W) & (np.abs(W) < W_max)
+    vals = np.full(W.shape, np.nan)
+    if ok.any():
+        TH = np.broadcast_to(th, W.shape)
+        LAM = np.broadcast_to(lams[:, None, None], W.shape)
+        Z = np.column_stack([W[ok], TH[ok], LAM[ok]])
+        vals[ok] = np.asarray(sf["L"].map(len(Z))(Z.T)).ravel() - L
+    a, b = vals[..., :-1], vals[..., 1:]
+    with np.errstate(invalid="ignore"):
+        change = np.isfinite(a) & np.isfinite(b) & (a * b <= 0) & (a != b)
     seeds = []
-    Lfn = sf["L"]
-    for lam in np.linspace(lo, hi, n_lam):
-        th = np.linspace(1e-3, np.pi - 1e-3, n_theta)
-        alpha = sf.params["alpha"]
-        den = (1 - lam) * np.cos(th) + lam * alpha  # no slip: W^2 = 1/den (only used to seed Newton)
-        for sign in (1.0, -1.0):
-            with np.errstate(all="ignore"):
-                W = sign / np.sqrt(den)
-            ok = np.isfinite(W) & (np.abs(W) < W_max)
-            vals = np.full(len(th), np.nan)
-            if ok.any():
-                Z = np.column_stack([W, th, np.full(len(th), lam)])[ok]
-                vals[ok] = np.array(Lfn.map(len(Z))(Z.T)).ravel() - L
-            for k in range(len(th) - 1):
-                a, b = vals[k], vals[k + 1]
-                if np.isfinite(a) and np.isfinite(b) and a * b <= 0 and a != b:
-                    t = th[k] + (th[k + 1] - th[k]) * a / (a - b)
-                    seeds.append((sign / np.sqrt((1 - lam) * np.cos(t) + lam * alpha), t, lam))
+    for i, j, k in zip(*np.nonzero(change)):
+        lam, sign, ak, bk = lams[i], signs[j], a[i, j, k], b[i, j, k]
+        t = th[k] + (th[k + 1] - th[k]) * ak / (ak - bk)
+        seeds.append((sign / np.sqrt((1 - lam) * np.cos(t) + lam * alpha), t, lam))
     return seeds
 
 

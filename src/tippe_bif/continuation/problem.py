@@ -230,42 +230,44 @@ class ContinuationProblem:
         return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
     def inside(self, u: np.ndarray) -> bool:
-        return bool(np.all(u >= self.lower_u) and np.all(u <= self.upper_u))
+        return bool((u >= self.lower_u).all() and (u <= self.upper_u).all())
 
     # -- evaluation --------------------------------------------------------
     def eval_FJ(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """(F, J) at u in scaled coordinates, or None outside the domain
         (non-finite values or the domain predicate says no)."""
-        if not np.all(np.isfinite(u)):
+        if not np.isfinite(u).all():
             return None
         if self.domain is not None and not self.domain(self.to_external(u)):
             return None
         Fo, Jo = self._fj(u)
-        Fv = Fo.reshape(-1).copy()
-        Jv = np.ascontiguousarray(Jo)
-        if not (np.all(np.isfinite(Fv)) and np.all(np.isfinite(Jv))):
+        if not (np.isfinite(Fo).all() and np.isfinite(Jo).all()):
             return None
-        return Fv, Jv
+        return Fo.reshape(-1).copy(), np.ascontiguousarray(Jo)
 
     def residual(self, x: Sequence[float]) -> float:
         """max |F(x)| in original coordinates (NaN/inf propagate)."""
         xv = np.asarray(x, dtype=float).reshape(-1)
         return float(np.max(np.abs(np.asarray(self.F(xv)).reshape(-1))))
 
-    def test_values(self, u: np.ndarray, J: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """All test-function values at a point, in the order of ``self.labels``."""
-        vals = []
+    def test_values(self, u: np.ndarray, J: np.ndarray, t: np.ndarray, det: float | None = None) -> np.ndarray:
+        """All test-function values at a point, in the order of ``self.labels``.
+
+        det: det [J; t^T] if the caller has it already (the BP test value)."""
+        vals = np.empty(len(self.labels))
+        k = 0
         if self.parameter_index is not None:
-            vals.append(float(t[self.parameter_index]))
+            vals[0] = t[self.parameter_index]
+            k = 1
         if self.detect_bp:
-            vals.append(bordered_det(J, t))
+            vals[k] = bordered_det(J, t) if det is None else det
+            k += 1
         if self._user_funcs:
-            user = np.empty(len(self._user_funcs))
+            user = vals[k:]
             if self._G is not None:
                 user[self._ca_index] = self._G(u)[0].reshape(-1)
             if self._py_funcs:
                 x = self.to_external(u)
-                for k, g in self._py_funcs:
-                    user[k] = float(np.asarray(g(x)).reshape(-1)[0])
-            vals.extend(user.tolist())
-        return np.asarray(vals, dtype=float)
+                for i, g in self._py_funcs:
+                    user[i] = float(np.asarray(g(x)).reshape(-1)[0])
+        return vals

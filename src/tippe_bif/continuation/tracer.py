@@ -111,7 +111,8 @@ class _Tracer:
             return nw.SINGULAR
         if t @ t_ref < 0:
             t = -t
-        return TracePoint(res.u, t, self.p.test_values(res.u, res.J, t), res.iterations, step, bordered_det(res.J, t))
+        det = bordered_det(res.J, t)
+        return TracePoint(res.u, t, self.p.test_values(res.u, res.J, t, det), res.iterations, step, det)
 
     def _step(self, cur: TracePoint, h: float, prev_rate: float | None) -> TracePoint | str:
         pred = cur.u + h * cur.t
