@@ -225,12 +225,14 @@ def special_points_package(branches):
     )
 
 
-def best_time(fn, repeats=7):
-    best = np.inf
+def best_times(fns, repeats=15):
+    """Smallest wall time of each function over `repeats` interleaved runs (robust on a shared machine)."""
+    best = [np.inf] * len(fns)
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
+        for i, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            best[i] = min(best[i], time.perf_counter() - t0)
     return best
 
 
@@ -244,8 +246,9 @@ def main():
             # cos Theta near the vertical: compare x directly (arccos would amplify rounding)
             worst = max(worst, max(abs(a[1] - b[1]), abs(a[2] - b[2]), abs(a[3] - b[3])))
         print(f"L = {L0}: " + ", ".join(f"{p[0]} at lam = {p[3]:.12f}" for p in ours))
-    t_pkg = best_time(lambda: [package_family(L0) for L0 in FAMILIES])
-    t_np = best_time(lambda: [numpy_family(L0) for L0 in FAMILIES])
+    t_pkg, t_np = best_times(
+        [lambda: [package_family(L0) for L0 in FAMILIES], lambda: [numpy_family(L0) for L0 in FAMILIES]]
+    )
     print(f"largest difference of the LP/BP points (W, cos Theta, lam) between the two: {worst:.1e}")
     print(
         f"lambda-continuation at L = {', '.join(map(str, FAMILIES))}: tippe_bif {t_pkg * 1e3:.1f} ms, "

@@ -8,6 +8,7 @@ coordinate; callers only ever see original coordinates x (tangents are mapped ba
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -44,7 +45,12 @@ class InPlaceFunction:
         fn = self.fn
         self.arg = np.zeros(_numel_in(fn))
         # CasADi stores matrices column-major: a Fortran-ordered array, passed through its C-ordered transpose
-        self.res = [np.zeros((fn.size1_out(i), fn.size2_out(i)), order="F") for i in range(fn.n_out())]
+        shapes = [(fn.size1_out(i), fn.size2_out(i)) for i in range(fn.n_out())]
+        self.flat = np.zeros(sum(r * c for r, c in shapes))  # all outputs, back to back (one finiteness check)
+        offsets = np.cumsum([0] + [r * c for r, c in shapes])
+        self.res = [
+            self.flat[a:b].reshape(shape, order="F") for (a, b), shape in zip(zip(offsets, offsets[1:]), shapes)
+        ]
         self._buf, self._run = fn.buffer()
         self._buf.set_arg(0, memoryview(self.arg))
         for i, r in enumerate(self.res):
@@ -158,6 +164,8 @@ class ContinuationProblem:
         except Exception:  # noqa: BLE001 - any expansion failure just means "keep MX"
             pass
         self._fj = InPlaceFunction(fj)
+        self._zeros_u = np.zeros(dim)
+        self._zeros_fj = np.zeros(self._fj.flat.size)
 
         self._user_labels, self._user_funcs = self._parse_test_functions(test_functions)
         ca_funcs = [(k, g) for k, g in enumerate(self._user_funcs) if isinstance(g, ca.Function)]
@@ -236,12 +244,13 @@ class ContinuationProblem:
     def eval_FJ(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """(F, J) at u in scaled coordinates, or None outside the domain
         (non-finite values or the domain predicate says no)."""
-        if not np.isfinite(u).all():
+        # x @ 0 is NaN exactly when x holds a NaN or an infinity (0 * inf = NaN): one BLAS call per check
+        if math.isnan(u @ self._zeros_u):
             return None
         if self.domain is not None and not self.domain(self.to_external(u)):
             return None
         Fo, Jo = self._fj(u)
-        if not (np.isfinite(Fo).all() and np.isfinite(Jo).all()):
+        if math.isnan(self._fj.flat @ self._zeros_fj):
             return None
         return Fo.reshape(-1).copy(), np.ascontiguousarray(Jo)
 
