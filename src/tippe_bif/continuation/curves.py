@@ -28,7 +28,7 @@ from tippe_bif.interrupt import check_interrupt
 
 from . import newton as nw
 from .branch import Branch
-from .problem import ContinuationProblem, TestFunctionSpec
+from .problem import ContinuationProblem, InPlaceFunction, TestFunctionSpec, lean_function
 from .tracer import ContinuationSettings, continue_branch
 
 DEFAULT_CURVE_SETTINGS = ContinuationSettings(
@@ -73,7 +73,7 @@ def _distance_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
 
 def sample_grid(f: ca.Function, window, grid, params=None):
     """Grid nodes xs (nx,), ys (ny,) and values V (ny, nx) of f (non-finite kept)."""
-    f2 = _planar_function(f, params)
+    f2 = lean_function(_planar_function(f, params))
     return _sample(f2, window, grid)
 
 
@@ -89,13 +89,13 @@ def _sample(f2: ca.Function, window, grid):
     return xs, ys, V
 
 
-def _refine_edge(problem, settings, f2, pa, pb, va, vb, axis):
+def _refine_edge(problem, settings, f_at: InPlaceFunction, pa, pb, va, vb, axis):
     """Point of f = 0 on the grid edge pa-pb (sign change va*vb < 0), or None
     for a pole, a jump or anything the corrector cannot certify."""
     check_interrupt()
 
     def phi(s):
-        v = float(f2(pa + s * (pb - pa)))
+        v = float(f_at(pa + s * (pb - pa))[0][0, 0])
         if not np.isfinite(v):
             raise _NonFinite
         return v
@@ -145,7 +145,10 @@ def find_curve_seeds(
 ) -> np.ndarray:
     """Certified points of f = 0 on grid edges (and exact zeros at nodes), in grid order, then the zeros on
     the window's sides sampled `edge_refinement` times finer."""
+    if not f2.is_a("SXFunction"):
+        f2 = lean_function(f2)
     xs, ys, V = _sample(f2, window, grid)
+    f_at = InPlaceFunction(f2)  # one in-place evaluator for every edge refinement
     ny, nx = V.shape
     finite = np.isfinite(V)
     seeds = []
@@ -162,14 +165,14 @@ def find_curve_seeds(
                     continue
                 if V[j, i] * V[jj, ii] < 0:
                     q = np.array([xs[ii], ys[jj]])
-                    x = _refine_edge(problem, settings, f2, p, q, V[j, i], V[jj, ii], axis)
+                    x = _refine_edge(problem, settings, f_at, p, q, V[j, i], V[jj, ii], axis)
                     if x is not None:
                         seeds.append(x)
-    seeds.extend(_boundary_seeds(problem, f2, xs, ys, settings, edge_refinement))
+    seeds.extend(_boundary_seeds(problem, f2, f_at, xs, ys, settings, edge_refinement))
     return np.array(seeds).reshape(-1, 2)
 
 
-def _boundary_seeds(problem, f2, xs, ys, settings, refinement):
+def _boundary_seeds(problem, f2, f_at, xs, ys, settings, refinement):
     """Zeros on the window's four sides, sampled `refinement` times finer than the grid.
 
     A component that dips into the window and out again between two grid nodes crosses no grid edge
@@ -188,7 +191,7 @@ def _boundary_seeds(problem, f2, xs, ys, settings, refinement):
         for k in range(len(pts) - 1):
             va, vb = vals[k], vals[k + 1]
             if np.isfinite(va) and np.isfinite(vb) and va * vb < 0:
-                x = _refine_edge(problem, settings, f2, pts[k], pts[k + 1], va, vb, axis)
+                x = _refine_edge(problem, settings, f_at, pts[k], pts[k + 1], va, vb, axis)
                 if x is not None:
                     out.append(x)
     return out
@@ -228,7 +231,7 @@ def find_curve_components(
     if not (x1 > x0 and y1 > y0) or nx < 2 or ny < 2:
         raise ValueError("need x_max > x_min, y_max > y_min and at least 2 x 2 grid nodes")
     s = settings or DEFAULT_CURVE_SETTINGS
-    f2 = _planar_function(f, params)
+    f2 = lean_function(_planar_function(f, params))
     cell = np.array([(x1 - x0) / (nx - 1), (y1 - y0) / (ny - 1)])
     problem = ContinuationProblem(
         f2,
