@@ -1,7 +1,7 @@
 """Benchmark: the averaged field on a 1000 x 1000 (W, Theta) grid.
 
-Baseline: CasADi's virtual machine, one mapped call.  Contender: the same Function compiled to C (JIT) and
-mapped over two threads, as `evaluate_field` does.  Both run in this process; the script prints wall
+Baseline: CasADi's virtual machine, one mapped call.  Contender: the same Function compiled to C (disk-cached,
+see tippe_bif.model.compiled) and evaluated in chunks through one mapped Function, as `evaluate_field` does.  Both run in this process; the script prints wall
 times, the ratio, and the largest difference between the two results (they must agree exactly).
 """
 

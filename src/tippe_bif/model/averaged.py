@@ -28,12 +28,12 @@ drift.  Supported measures:
 
 from __future__ import annotations
 
-import tempfile
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from tippe_bif.model.compiled import compiled_function
 from tippe_bif.model.equations import invariant_expressions, rhs_expressions
 from tippe_bif.model.evolutionary import precession_quantities, top_symbols
 from tippe_bif.model.friction import FrictionLaw, get_friction_law
@@ -131,24 +131,13 @@ class AveragedField:
 _FIELDS: dict[str, AveragedField] = {}
 
 
-def _jit_or_none(name, args):
-    """Compile the field with the system C compiler for grid evaluation; None where no compiler works.
+def _compiled_or_none(name, args):
+    """The field compiled to C for grid evaluation (disk-cached, see `compiled`); None where no compiler works.
 
-    Plain -O2 without fast-math, so that NaN marks undefined points exactly as in CasADi's virtual machine.
-    """
-    try:
-        return ca.Function(
-            f"averaged_{name}_c",
-            *args,
-            {
-                "jit": True,
-                "compiler": "shell",
-                "jit_cleanup": True,
-                "jit_options": {"flags": ["-O2"], "verbose": False, "directory": tempfile.gettempdir() + "/"},
-            },
-        )
-    except Exception:  # no compiler on this machine: the virtual machine gives the same numbers, slower
-        return None
+    Common subexpressions are merged first (ca.cse: the same operations, bit for bit, ~45 % fewer of them)."""
+    inputs, outputs, in_names, out_names = args
+    lean = ca.Function(f"averaged_{name}_c", inputs, list(ca.cse(list(outputs))), in_names, out_names)
+    return compiled_function(lean)
 
 
 def averaged_field(model: str | FrictionLaw) -> AveragedField:
@@ -157,31 +146,46 @@ def averaged_field(model: str | FrictionLaw) -> AveragedField:
         W, theta, p = top_symbols()
         ex = averaged_expressions(law, W, theta, p)
         args = ([W, theta, p], [ex[n] for n in OUTPUT_NAMES], ["W_in", "Theta_in", "p"], list(OUTPUT_NAMES))
-        _FIELDS[law.name] = AveragedField(law, ca.Function(f"averaged_{law.name}", *args), _jit_or_none(law.name, args))
+        _FIELDS[law.name] = AveragedField(
+            law, ca.Function(f"averaged_{law.name}", *args), _compiled_or_none(law.name, args)
+        )
     return _FIELDS[law.name]
 
 
 _MAPPED: dict = {}
 
 
+GRID_CHUNK = 8192  # points per call of the mapped compiled field: building a map over 10^6 points takes seconds
+
+
 def _evaluate_compiled(field: AveragedField, W: np.ndarray, theta: np.ndarray, params: np.ndarray) -> list:
-    """The compiled field mapped over n points, reading and writing numpy memory directly (no DM copies)."""
+    """The compiled field over n points, in chunks of GRID_CHUNK through one mapped Function whose buffer reads and
+    writes numpy memory directly (no DM copies).  The inputs are padded to whole chunks (the padding's outputs
+    are discarded); every point is evaluated on its own, so chunking does not change a bit."""
     n = W.size
-    key = (field.law.name, n)
+    key = field.law.name
     if key not in _MAPPED:
-        if len(_MAPPED) > 8:
-            _MAPPED.clear()
         assert field.compiled is not None  # callers use this path only for compiled fields
-        _MAPPED[key] = field.compiled.map("grid", "serial", n, [2], [])  # the parameters are shared
-    mapped = _MAPPED[key]
-    buf, run = mapped.buffer()
-    outs = [np.empty(n) for _ in range(mapped.n_out())]
-    for i, arr in enumerate((W, theta, params)):
-        buf.set_arg(i, memoryview(arr))  # type: ignore[arg-type]  # numpy arrays are buffers
-    for i, arr in enumerate(outs):
-        buf.set_res(i, memoryview(arr))  # type: ignore[arg-type]
-    run()
-    return outs
+        mapped = field.compiled.map("grid", "serial", GRID_CHUNK, [2], [])  # the parameters are shared
+        _MAPPED[key] = (mapped, *mapped.buffer())  # the buffer (work memory) is reused, its pointers set per chunk
+    mapped, buf, run = _MAPPED[key]
+    chunks = -(-n // GRID_CHUNK)
+    padded = chunks * GRID_CHUNK
+    ins = []
+    for arr in (W, theta):
+        full = np.full(padded, arr[-1] if n else 1.0)
+        full[:n] = arr
+        ins.append(full)
+    outs = [np.empty(padded) for _ in range(mapped.n_out())]
+    buf.set_arg(2, memoryview(params))  # type: ignore[arg-type]  # numpy arrays are buffers
+    for k in range(chunks):
+        part = slice(k * GRID_CHUNK, (k + 1) * GRID_CHUNK)
+        for i, arr in enumerate(ins):
+            buf.set_arg(i, memoryview(arr[part]))  # type: ignore[arg-type]
+        for i, arr in enumerate(outs):
+            buf.set_res(i, memoryview(arr[part]))  # type: ignore[arg-type]
+        run()
+    return [arr[:n] for arr in outs]
 
 
 def evaluate_field(model: str, W, theta, params) -> dict:
