@@ -127,7 +127,7 @@ def _refine_edge(problem, settings, f_at: InPlaceFunction, pa, pb, va, vb, axis)
     )
     if not res.ok:
         return None
-    uu = res.u.copy()
+    uu = res.solution()[0].copy()
     uu[fixed] = u[fixed]  # keep the seed exactly on its grid line (and inside the window)
     ev = problem.eval_FJ(uu)
     if ev is None or abs(ev[0][0]) > settings.ftol or not problem.inside(uu):

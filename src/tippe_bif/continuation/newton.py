@@ -36,6 +36,12 @@ class NewtonResult:
     def ok(self) -> bool:
         return self.status == CONVERGED
 
+    def solution(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(u, F, J) of a converged result (ValueError otherwise)."""
+        if self.u is None or self.F is None or self.J is None:
+            raise ValueError(f"Newton gave no point ({self.status})")
+        return self.u, self.F, self.J
+
 
 def bordered_newton(problem, u0, c, c_value, *, ftol, xtol, max_iter, max_distance=np.inf, polish=0) -> NewtonResult:
     """Newton on [F(u); c.u - c_value] = 0 starting at u0.

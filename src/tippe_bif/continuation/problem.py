@@ -68,9 +68,9 @@ class InPlaceFunction:
             self.flat[a:b].reshape(shape, order="F") for (a, b), shape in zip(zip(offsets, offsets[1:]), shapes)
         ]
         self._buf, self._run = fn.buffer()
-        self._buf.set_arg(0, memoryview(self.arg))
+        self._buf.set_arg(0, memoryview(self.arg))  # type: ignore[arg-type, call-arg]  # numpy arrays are buffers
         for i, r in enumerate(self.res):
-            self._buf.set_res(i, memoryview(r.T))
+            self._buf.set_res(i, memoryview(r.T))  # type: ignore[arg-type, call-arg]
 
     def __call__(self, u: np.ndarray) -> list[np.ndarray]:
         """The outputs at u, as views of the internal arrays (overwritten by the next call: copy to keep)."""
@@ -128,7 +128,7 @@ class ContinuationProblem:
         detect_bp: bool = True,
         bounds: tuple[Sequence[float], Sequence[float]] | None = None,
         domain: Callable[[np.ndarray], bool] | None = None,
-        scale: Sequence[float] | None = None,
+        scale: Sequence[float] | np.ndarray | None = None,
     ) -> None:
         if not isinstance(F, ca.Function):
             raise TypeError("F must be a casadi.Function")

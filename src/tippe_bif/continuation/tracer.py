@@ -106,13 +106,14 @@ class _Tracer:
 
     # -- one predictor-corrector step ---------------------------------------
     def _point_at(self, res: nw.NewtonResult, t_ref: np.ndarray, step: float) -> TracePoint | str:
-        t, singular = nw.null_vector(res.J, self.s.rank_tol)
+        u, _F, J = res.solution()
+        t, singular = nw.null_vector(J, self.s.rank_tol)
         if singular:
             return nw.SINGULAR
         if t @ t_ref < 0:
             t = -t
-        det = bordered_det(res.J, t)
-        return TracePoint(res.u, t, self.p.test_values(res.u, res.J, t, det), res.iterations, step, det)
+        det = bordered_det(J, t)
+        return TracePoint(u, t, self.p.test_values(u, J, t, det), res.iterations, step, det)
 
     def _step(self, cur: TracePoint, h: float, prev_rate: float | None) -> TracePoint | str:
         pred = cur.u + h * cur.t
@@ -217,7 +218,7 @@ class _Tracer:
             )
             if not res.ok:
                 return None
-            u = res.u.copy()
+            u = res.solution()[0].copy()
             if u[i] != value:
                 # Pin the coordinate exactly and certify F again at the pinned point.
                 u[i] = value
@@ -386,7 +387,8 @@ def _start_point(
                 else ""
             )
             raise ValueError(f"could not correct the start point onto F = 0 ({res.status}){hint}")
-        u0, ev, iterations = res.u, (res.F, res.J), res.iterations
+        u0, F0, J0 = res.solution()
+        ev, iterations = (F0, J0), res.iterations
     if not p.inside(u0):
         raise ValueError("start point lies outside the window (bounds)")
     J = ev[1]

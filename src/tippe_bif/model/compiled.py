@@ -68,7 +68,9 @@ def compiled_function(fn: ca.Function) -> ca.Function | None:
         cg.add(fn)
         cg.generate(tmp + os.sep)
         source = Path(tmp, f"{name}.c").read_bytes()
-        key = hashlib.sha256(source + " ".join((compiler, *COMPILER_FLAGS, ca.__version__)).encode()).hexdigest()[:20]
+        key = hashlib.sha256(
+            source + " ".join((compiler, *COMPILER_FLAGS, ca.CasadiMeta.version())).encode()
+        ).hexdigest()[:20]
         folder = cache_folder()
         library = folder / f"{name}_{key}.so"
         if not library.exists() and not _build(compiler, Path(tmp, f"{name}.c"), folder, library):
