@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import small_linalg
+
 CONVERGED = "converged"
 DOMAIN = "domain"  # F or J non-finite, or domain predicate false
 SINGULAR = "singular"  # bordered matrix exactly singular, or rank-deficient J at the result
@@ -93,11 +95,8 @@ def bordered_newton(problem, u0, c, c_value, *, ftol, xtol, max_iter, max_distan
         M[:n] = J
         r[:n] = F
         r[n] = c @ u - c_value
-        try:
-            du = np.linalg.solve(M, -r)
-        except np.linalg.LinAlgError:
-            du = None
-        if du is None or not np.isfinite(du).all():
+        du = small_linalg.solve(M, -r)  # non-finite where M is singular
+        if not np.isfinite(du).all():
             # Exactly singular (e.g. a trial point sitting on a branch point of a
             # one-equation problem, where J = 0): the least-squares step is still
             # meaningful and is zero when the point already solves the system.
@@ -154,7 +153,7 @@ def min_norm_newton(problem, u0, *, ftol, xtol, max_iter) -> NewtonResult:
 def null_vector(J: np.ndarray, rank_tol: float) -> tuple[np.ndarray, bool]:
     """Unit vector spanning ker J (J is n x (n+1)) and whether J is numerically
     rank deficient (then the kernel is at least 2-D and the vector arbitrary)."""
-    _, s, vt = np.linalg.svd(J, full_matrices=True)
+    s, vt = small_linalg.svd_full(J)
     t = vt[-1].copy()
     smax = s[0] if s.size else 0.0
     singular = bool(s.size == 0 or s[-1] <= rank_tol * max(1.0, smax))

@@ -15,6 +15,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from . import small_linalg
 from .branch import RESERVED_LABELS
 
 TestFunctionSpec = Mapping[str, Any] | Sequence[tuple[str, Any]] | None
@@ -92,7 +93,7 @@ def bordered_det(J: np.ndarray, t: np.ndarray) -> float:
     sign at simple branch points but not at folds. It is deliberately not
     normalised by the size of J: at a branch point of a one-equation problem J
     itself vanishes, and any such normalisation would turn the zero into a jump."""
-    return float(np.linalg.det(np.vstack([J, t[None, :]])))
+    return small_linalg.det(np.vstack([J, t[None, :]]))
 
 
 class ContinuationProblem:
