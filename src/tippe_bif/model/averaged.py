@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from tippe_bif.interrupt import check_interrupt
 from tippe_bif.model.compiled import compiled_function
 from tippe_bif.model.equations import invariant_expressions, rhs_expressions
 from tippe_bif.model.evolutionary import precession_quantities, top_symbols
@@ -179,6 +180,7 @@ def _evaluate_compiled(field: AveragedField, W: np.ndarray, theta: np.ndarray, p
     outs = [np.empty(padded) for _ in range(mapped.n_out())]
     buf.set_arg(2, memoryview(params))  # type: ignore[arg-type]  # numpy arrays are buffers
     for k in range(chunks):
+        check_interrupt()  # a 10^6-point grid takes about a second
         part = slice(k * GRID_CHUNK, (k + 1) * GRID_CHUNK)
         for i, arr in enumerate(ins):
             buf.set_arg(i, memoryview(arr[part]))  # type: ignore[arg-type]
