@@ -302,3 +302,19 @@ def test_both_directions_on_a_loop_and_start_on_the_boundary():
     assert np.all(np.linalg.norm(np.diff(br.x, axis=0), axis=1) > 0)
     np.testing.assert_allclose(np.abs(br.x[[0, -1], 1]), np.sqrt(0.75), atol=1e-12)
     assert np.all(br.x[:, 0] <= 0.5)
+
+
+def test_hold_keeps_a_start_point_on_the_bound_inside_the_window():
+    """A rough start point on the window's edge: the min-norm corrector moves it off the edge (outside), the
+    corrector with that coordinate held keeps it exactly there, on the curve (the circle's closed form)."""
+    F = fun(X**2 + L**2 - 1)
+    problem = ContinuationProblem(F, parameter_index=1, bounds=([-2.0, 0.5], [2.0, 2.0]))
+    x0 = [0.9, 0.5]  # on the bound L = 0.5, off the circle (the point of the circle there has x = sqrt(0.75))
+    with pytest.raises(ValueError, match="outside the window"):
+        continue_branch(problem, x0)
+    br = continue_branch(problem, x0, hold=1)
+    assert br.x[0, 1] == 0.5
+    assert br.x[0, 0] == pytest.approx(np.sqrt(0.75), abs=1e-12)
+    assert max_residual(F, br) <= 1e-12
+    with pytest.raises(ValueError, match="hold index"):
+        continue_branch(problem, x0, hold=2)
