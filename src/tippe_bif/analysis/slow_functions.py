@@ -67,8 +67,20 @@ def fold_expression(W, cos_theta, lam, alpha):
     return ca.substitute(ca.substitute(det, w, W), x, cos_theta)
 
 
+_VERTICAL_CACHE: dict = {}
+
+
 def vertical_chart_functions(alpha):
     """Functions of y = (W, cos Theta, lam) for continuation through the vertical states: rolling, L, fold."""
+    key = float(alpha)
+    if key not in _VERTICAL_CACHE:
+        if len(_VERTICAL_CACHE) > 64:
+            _VERTICAL_CACHE.clear()
+        _VERTICAL_CACHE[key] = _vertical_chart_functions(key)
+    return _VERTICAL_CACHE[key]
+
+
+def _vertical_chart_functions(alpha):
     y = ca.SX.sym("y", 3)
     W, x, lam = y[0], y[1], y[2]
     exprs = {
