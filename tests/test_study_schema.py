@@ -60,7 +60,7 @@ def test_defaults():
     s = load_study_text("name: d\nlambdas: [1]\n")
     assert (s.top.alpha, s.top.mu, s.top.rho, s.top.eps) == (0.2, 2.25, 0.07, 0.05)
     assert s.models == list(MODEL_NAMES)
-    assert s.window.as_tuple() == (-3.0, 3.0, 0.05, math.pi - 0.05)
+    assert s.window.as_tuple() == (-5.0, 5.0, 0.05, math.pi - 0.05)
     assert s.numerics.grid == [81, 81] and s.numerics.amplitude == "paper"
     assert s.output.folder == "results" and s.output.formats == ["png", "pdf"]
     # per-lambda items on, range items off, validation off

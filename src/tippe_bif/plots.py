@@ -35,7 +35,7 @@ LAMBDA_LABEL = "λ = C/A"
 L_LABEL = "Jellett constant L (dimensionless)"
 TIME_LABEL = "time τ (dimensionless)"
 
-DEFAULT_WINDOW = (-3.0, 3.0, 0.05, np.pi - 0.05)
+DEFAULT_WINDOW = (-5.0, 5.0, 0.05, np.pi - 0.05)
 
 # Okabe-Ito: distinguishable under the common colour-vision deficiencies and in greyscale print.
 MODEL_COLORS = {"viscous": "#0072B2", "dry": "#D55E00", "contensou": "#009E73"}

@@ -37,7 +37,7 @@ from tippe_bif.model.averaged import VERTICAL_GUARD  # |sin Theta| below which r
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import TopParameters
 
-DEFAULT_WINDOW = (-3.0, 3.0, 0.05, np.pi - 0.05)
+DEFAULT_WINDOW = (-5.0, 5.0, 0.05, np.pi - 0.05)
 DEFAULT_GRID = (81, 81)
 
 
@@ -150,7 +150,9 @@ def equilibrium_branches(
 ) -> list[CurveBranch]:
     """Regular-precession equilibria of the averaged (W, Theta) flow in the window, with stability.
 
-    window = (W_min, W_max, theta_min, theta_max), default (-3, 3, 0.05, pi - 0.05).  For viscous and dry
+    window = (W_min, W_max, theta_min, theta_max), default (-5, 5, 0.05, pi - 0.05).  No window shows a whole
+    rolling curve: W^2 = 1/((1 - lam) cos Theta + lam alpha) runs to infinity where the denominator vanishes (for
+    lam = 1.5 at Theta = 0.93); a branch cut by the window ends with the stop reason "left the window".  For viscous and dry
     friction these are the rolling precessions; for Contensou friction there are none (an empty list: see
     `organising_curves`).  Each branch has arrays W, theta, stable, special points (LP, HB, EP) and stop
     reasons for both ends.

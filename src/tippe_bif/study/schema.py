@@ -13,7 +13,7 @@ unless marked)::
     models: [viscous, dry, contensou]     # subset of MODEL_NAMES, no repeats
     lambdas: [0.6, 0.9, 1.1, 1.5]         # per-lambda analyses; each in (0, 2]   (no default)
     lambda_range: {min: 0.6, max: 1.5, points: 91}   # or step: 0.01 instead of points (no default)
-    window: {W_min: -3, W_max: 3, theta_min: 0.05, theta_max: 3.0916}   # theta_max default pi - 0.05
+    window: {W_min: -5, W_max: 5, theta_min: 0.05, theta_max: 3.0916}   # theta_max default pi - 0.05
     compute: [phase_portraits, comparison]   # or a mapping {phase_portraits: true, ...}
     lambda_continuation: {jellett_L: [0.5, 1.0]}   # needed by compute.lambda_continuation
     numerics:
@@ -229,8 +229,8 @@ class LambdaRange(_Section):
 class Window(_Section):
     """The rectangle of the (W, theta) plane that the analyses look at."""
 
-    W_min: float = -3.0
-    W_max: float = 3.0
+    W_min: float = -5.0
+    W_max: float = 5.0
     theta_min: float = 0.05
     theta_max: float = math.pi - 0.05
 
