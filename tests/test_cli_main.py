@@ -68,7 +68,10 @@ def test_run_with_fake_tasks(study_file, tmp_path, monkeypatch, capsys):
     assert cli.main(["run", study_file]) == 0
     out, err = capsys.readouterr()
     assert out.startswith("tippe-bif: wrote results/clirun (4 tasks")
-    assert err == ""  # stderr is not a TTY under pytest: no progress lines
+    # one plain line per task with its time, on stderr and in run.log
+    assert err.splitlines()[0].startswith("[1/4] equilibria (viscous, lam=0.6) done in ")
+    log = (tmp_path / "results" / "clirun" / "run.log").read_text()
+    assert "[4/4] equilibria (dry, lam=1.5) done in " in log
     csv = (tmp_path / "results" / "clirun" / "equilibria.csv").read_text()
     assert csv.splitlines() == [
         "model,lam,W,theta,stable",
@@ -87,7 +90,7 @@ def test_progress_on_a_tty(study_file, monkeypatch, capsys):
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
     assert cli.main(["run", study_file]) == 0
     err = capsys.readouterr().err.splitlines()
-    assert err[0] == "[1/4] equilibria (viscous, lam=0.6) ..." and err[-1].startswith(
+    assert err[0].startswith("[1/4] equilibria (viscous, lam=0.6) done") and err[-1].startswith(
         "[4/4] equilibria (dry, lam=1.5) done"
     )
 

@@ -37,8 +37,11 @@ STUDY = textwrap.dedent(
 
 
 def _tree_digest(folder: Path) -> str:
+    """Digest of every file below folder, except the work-unit cache a run keeps so that a rerun resumes."""
     h = hashlib.sha256()
     for p in sorted(folder.rglob("*")):
+        if ".busy.cache" in p.parts:
+            continue
         h.update(str(p.relative_to(folder)).encode())
         if p.is_file():
             h.update(p.read_bytes())
@@ -84,6 +87,8 @@ def test_cli_stops_promptly_and_keeps_results(tmp_path, items, delay):
     assert seconds < PROMPT_S, f"stopped {seconds:.1f} s after SIGINT"
     assert "interrupted" in err and "Traceback" not in err
     assert _tree_digest(tmp_path / "out") == before  # old results intact, no partial folder left behind
+    cache = tmp_path / "out" / ".busy.cache"  # finished work units only (complete files: no temporaries)
+    assert all(p.suffix == ".pkl" for p in cache.glob("*")) if cache.exists() else True
 
 
 @pytest.mark.slow

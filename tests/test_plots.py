@@ -61,6 +61,19 @@ def fake_boundary():
     return [FakeBranch(W, T, np.ones_like(T, dtype=bool), [FakeSpecialPoint("BP", W[10], T[10])])]
 
 
+def field_inputs(model, lam, grid=SMALL_GRID, window=WINDOW, alpha=0.2):
+    """What a stored portrait product gives the figure: the averaged field on a grid (computed here by the
+    product's own work unit, the figures never call the model), the law's title and whether L is conserved."""
+    from tippe_bif.model.friction import get_friction_law
+    from tippe_bif.study.products.portraits import averaged_field
+
+    law = get_friction_law(model)
+    field = averaged_field(
+        model, lam=lam, alpha=alpha, mu=2.25, rho=0.07, window=list(window), grid=list(grid), amplitude="paper"
+    )
+    return {"field": field, "conserves_jellett": not law.has_pivot_torque, "model_title": law.title}
+
+
 # ------------------------------------------------------------------------------------------ checks
 def all_lines(fig):
     return [ln for ax in fig.axes for ln in ax.get_lines()]
@@ -110,7 +123,7 @@ def test_phase_portrait_viscous(tmp_path):
         window=WINDOW,
         equilibria=closed_form_rolling(0.9),
         boundaries=fake_boundary(),
-        grid=SMALL_GRID,
+        **field_inputs("viscous", 0.9),
     )
     assert isinstance(fig, Figure) and len(fig.axes) == 1
     ax = fig.axes[0]
@@ -141,7 +154,9 @@ def test_stable_unstable_pieces_join():
 
 def test_rolling_curve_matches_closed_form_when_no_equilibria():
     lam, alpha = 0.9, 0.2
-    fig = plots.phase_portrait(None, "viscous", lam=lam, alpha=alpha, grid=(120, 100), flow="none")
+    fig = plots.phase_portrait(
+        None, "viscous", lam=lam, alpha=alpha, **field_inputs("viscous", lam, grid=(120, 100)), flow="none"
+    )
     ax = fig.axes[0]
     assert "U = 0 (rolling)" in [x.get_text() for x in ax.get_legend().get_texts()]
     pts = np.vstack([ln.get_xydata() for ln in ax.get_lines() if len(ln.get_xydata()) > 1])
@@ -154,19 +169,19 @@ def test_rolling_curve_matches_closed_form_when_no_equilibria():
 
 
 def test_contensou_uses_arrows_not_jellett_curves():
-    fig = plots.phase_portrait(None, "contensou", lam=1.1, grid=SMALL_GRID)
+    fig = plots.phase_portrait(None, "contensou", lam=1.1, **field_inputs("contensou", 1.1))
     ax = fig.axes[0]
     assert any(isinstance(c, Quiver) for c in ax.collections)
     assert "direction of (dW, dΘ)" in [x.get_text() for x in ax.get_legend().get_texts()]
     with pytest.raises(ValueError, match="Jellett"):
-        plots.phase_portrait(None, "contensou", lam=1.1, grid=SMALL_GRID, flow="jellett")
+        plots.phase_portrait(None, "contensou", lam=1.1, **field_inputs("contensou", 1.1), flow="jellett")
 
 
 def test_phase_portrait_into_given_axes_and_deterministic():
     def render():
         fig = Figure(figsize=(4, 3))
         ax = fig.add_subplot()
-        out = plots.phase_portrait(ax, "dry", lam=1.1, grid=SMALL_GRID, legend=False)
+        out = plots.phase_portrait(ax, "dry", lam=1.1, **field_inputs("dry", 1.1), legend=False)
         assert out is fig and ax.get_legend() is None
         import io
 
@@ -179,7 +194,11 @@ def test_phase_portrait_into_given_axes_and_deterministic():
 
 def test_comparison_grid(tmp_path):
     models, lams = ["viscous", "dry", "contensou"], [0.6, 0.9, 1.1, 1.5]
-    data = {(m, lam): dict(grid=(40, 32), flow="none", rolling_curve=True) for m in models for lam in lams}
+    data = {
+        (m, lam): dict(**field_inputs(m, lam, grid=(40, 32)), flow="none", rolling_curve=True)
+        for m in models
+        for lam in lams
+    }
     del data[("dry", 1.5)]  # a missing cell is left blank, not an error
     fig = plots.comparison_grid(data, models, lams)
     assert len(fig.axes) == 12
@@ -200,7 +219,8 @@ def test_overlay_models(tmp_path):
         m: {"equilibria": closed_form_rolling(lam), "boundaries": fake_boundary()}
         for m, lam in (("viscous", 0.9), ("dry", 0.95), ("contensou", 1.0))
     }
-    fig = plots.overlay_models(0.9, data, alpha=0.2, mu=2.25, rho=0.07)
+    titles = {"viscous": "viscous", "dry": "dry (Coulomb)", "contensou": "Contensou-Zhuravlev"}  # as stored
+    fig = plots.overlay_models(0.9, data, alpha=0.2, mu=2.25, rho=0.07, titles=titles)
     assert len(fig.axes) == 1
     ax = fig.axes[0]
     assert ax.get_xlabel() and ax.get_ylabel() and "λ = 0.9" in ax.get_title()

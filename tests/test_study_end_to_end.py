@@ -6,6 +6,7 @@ The smoke study (dry friction, lambda = 0.9, 21 x 21 grid) takes a few seconds p
 from __future__ import annotations
 
 import csv
+import importlib
 import json
 import math
 import re
@@ -17,7 +18,7 @@ import pytest
 
 from test_study_helpers import STUDIES, run_cli, snapshot
 from tippe_bif.study import PhysicsUnavailable, load_study
-from tippe_bif.study import tasks as study_tasks
+from tippe_bif.study import products as study_tasks
 from tippe_bif.study.runner import check_physics, plan_tasks, resolve_requirement
 
 AUTO_LABEL = re.compile(r"^(EP|LP|BP|HB|UZ)(-(BP|LP|HB))?$")
@@ -28,7 +29,11 @@ EXPECTED = [
     "phase_portraits.csv",
     "phase_portraits_branches.csv",
     "phase_portraits_special_points.csv",
+    "products/figures.json",
+    "products/portraits/dry_lam0.9.json",
+    "products/portraits/dry_lam0.9.npz",
     "run.json",
+    "run.log",
     "figures/phase_portrait_dry_lam0.9.png",
 ]
 
@@ -51,7 +56,8 @@ def test_smoke_study_runs_and_writes_the_expected_files(smoke_runs):
     base, procs = smoke_runs
     for proc in procs:
         assert proc.returncode == 0, proc.stderr
-        assert proc.stderr == ""
+        # one line per task with its time (stderr is not a terminal: no progress bar)
+        assert "[1/2] phase_portraits (dry, lam=0.9) done in" in proc.stderr and "\x1b" not in proc.stderr
         assert proc.stdout.startswith("tippe-bif: wrote a/smoke") or proc.stdout.startswith("tippe-bif: wrote b/smoke")
     out = base / "a" / "smoke"
     files = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file())
@@ -163,6 +169,7 @@ def test_curve_rows_drop_non_finite_points_and_label_special_points():
 
 
 def test_chart_regions_follow_the_thresholds():
+    chart_plots = importlib.import_module("tippe_bif.plots.stability_chart")  # the module, not its figure function
     rows = [
         {
             "lam": lam,
@@ -172,8 +179,8 @@ def test_chart_regions_follow_the_thresholds():
         }
         for lam in np.linspace(0.6, 1.5, 46)
     ]
-    regions = {r["text"]: r for r in study_tasks.chart_regions(rows, (0.6, 1.5), (0.0, 6.0))}
-    assert set(regions) == set(study_tasks.REGION_TEXT.values())
+    regions = {r["text"]: r for r in chart_plots.chart_regions(rows, (0.6, 1.5), (0.0, 6.0))}
+    assert set(regions) == set(chart_plots.REGION_TEXT.values())
     inv = regions["upright unstable,\ninverted stable"]
     assert 0.8 < inv["lam"] < 1.2 and inv["L"] > max(1.0 + inv["lam"], 4 - inv["lam"])
 
@@ -185,7 +192,7 @@ def test_missing_physics_module_is_one_clear_line(tmp_path):
     assert "\n" not in msg and "tippe_bif.analysis.no_such_module.validate_averaging" in msg
     with pytest.raises(PhysicsUnavailable, match="does not provide tippe_bif.no_such_function"):
         resolve_requirement("no_such_function")
-    assert study_tasks.TASKS["validation"].requires == ("tippe_bif.analysis.validation:validate_averaging",)
+    assert study_tasks.TASKS["validation"].requires[0] == "tippe_bif.analysis.validation:validate_averaging"
 
 
 def test_every_real_task_needs_only_physics_that_exists_except_validation():

@@ -13,6 +13,7 @@ import pytest
 
 from test_study_helpers import snapshot
 from tippe_bif.study import (
+    FigureSpec,
     OutputFolderError,
     PhysicsUnavailable,
     TaskError,
@@ -53,18 +54,22 @@ def fake_range(study, model, lam):
 
 
 def fake_comparison(study, model, lam):
-    """TEST DOUBLE: scope 'lambda', rows carry their own model column; draws a real figure."""
+    """TEST DOUBLE: scope 'lambda', rows carry their own model column; a stored product and a real figure of it."""
     assert model is None
-
-    def make():
-        from matplotlib.figure import Figure
-
-        fig = Figure(figsize=(2, 2))
-        fig.add_subplot().plot([0, 1], [0, lam])
-        return fig
-
     rows = [{"model": m, "W": 1.0 / 3.0, "theta": lam} for m in study.models]
-    return TaskOutput({"comparison": rows}, {f"comparison_lam{lam:g}": make})
+    product = {f"fake/line_lam{lam:g}.json": {"x": [0.0, 1.0], "y": [0.0, lam]}}
+    figure = FigureSpec("test_study_runner:render_fake_line", {"product": f"fake/line_lam{lam:g}"})
+    return TaskOutput({"comparison": rows}, {f"comparison_lam{lam:g}": figure}, [], product)
+
+
+def render_fake_line(products, *, product):
+    """TEST DOUBLE renderer: draws the stored line."""
+    from matplotlib.figure import Figure
+
+    data = products.json(product)
+    fig = Figure(figsize=(2, 2))
+    fig.add_subplot().plot(data["x"], data["y"])
+    return fig
 
 
 FAKE_TASKS = {
@@ -131,13 +136,20 @@ def test_run_writes_tidy_csvs_figures_and_record(study, tmp_path):
     assert (out / "comparison.csv").read_text().splitlines()[0] == "model,lam,W,theta"
     assert (out / "equilibria_special_points.csv").exists()
     assert (out / "figures" / "comparison_lam0.6.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert json.loads((out / "products" / "fake" / "line_lam1.1.json").read_text()) == {
+        "x": [0.0, 1.0],
+        "y": [0.0, 1.1],
+    }
+    assert "[8/8] comparison (lam=1.1) done in" in (out / "run.log").read_text()
     record = json.loads((out / "run.json").read_text())
     assert record["study"]["name"] == "fake-run" and record["study"]["top"]["mu"] == 2.25
     assert set(record["versions"]) >= {"casadi", "numpy", "scipy", "tippe_bif"}
     assert len(record["timings"]) == 8 and all("seconds" in t for t in record["timings"])
     assert sorted(result.files) == sorted(record["files"])
-    # progress: a start and a done event per task, in order
-    assert [(e.index, e.phase) for e in events][:2] == [(1, "start"), (1, "done")] and len(events) == 16
+    # progress: a start and a done event per task, in order, then one per figure drawn
+    task_events = [e for e in events if e.phase in ("start", "done")]
+    assert [(e.index, e.phase) for e in task_events][:2] == [(1, "start"), (1, "done")] and len(task_events) == 16
+    assert [(e.index, e.total, e.phase) for e in events[16:]] == [(1, 2, "render"), (2, 2, "render")]
     # no temporary folders left next to the results
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fake-run"]
 
@@ -177,14 +189,20 @@ def test_a_failing_first_run_leaves_nothing(study, tmp_path):
 
 def test_failing_figure_and_bad_return_value_are_task_errors(study, tmp_path):
     def fake_bad_figure(study, model, lam):
-        """TEST DOUBLE: a figure callable that raises."""
-        return TaskOutput({"equilibria": [{"W": 1.0}]}, {"broken": lambda: 1 / 0})
+        """TEST DOUBLE: a figure whose stored product does not exist, and one that is not a FigureSpec."""
+        return TaskOutput(
+            {"equilibria": [{"W": 1.0}]}, {"broken": FigureSpec("portraits:render_portrait", {"portrait": "none"})}
+        )
+
+    def fake_callable_figure(study, model, lam):
+        """TEST DOUBLE: a figure drawn by a callable instead of from a stored product (not allowed)."""
+        return TaskOutput({"equilibria": [{"W": 1.0}]}, {"drawn": lambda: None})
 
     def fake_bad_return(study, model, lam):
         """TEST DOUBLE: returns the wrong type."""
         return 42
 
-    for fn in (fake_bad_figure, fake_bad_return):
+    for fn in (fake_bad_figure, fake_callable_figure, fake_bad_return):
         with pytest.raises(TaskError):
             run_study(study, out_dir=tmp_path, tasks={**FAKE_TASKS, "equilibria": fn})
         assert list(tmp_path.iterdir()) == []
@@ -210,6 +228,45 @@ def test_missing_physics_is_reported_before_computing(study):
     plan = plan_tasks(study, {**FAKE_TASKS, "equilibria": spec})
     with pytest.raises(PhysicsUnavailable, match="tippe_bif.no_such_physics_function"):
         check_physics(plan)
+
+
+def test_work_units_are_run_once_and_shared(study, tmp_path):
+    """Two tasks declaring the same unit get one computation; results reach the task through units.result."""
+    from tippe_bif.execution import Unit
+    from tippe_bif.study.units import result
+
+    calls = []
+
+    def units_of(study, model, lam):
+        return [Unit(_square, {"x": lam}, label=f"square {lam}")]
+
+    def task(study, model, lam):
+        value = result(units_of(study, model, lam)[0])
+        calls.append(value)
+        return TaskOutput({"equilibria": [{"sq": value}]})
+
+    registry = {
+        **FAKE_TASKS,
+        "equilibria": TaskSpec(task, "model_lambda", units=units_of),
+    }
+    events = []
+    run_study(study, out_dir=tmp_path, tasks=registry, progress=events.append)
+    unit_events = [e for e in events if e.phase == "units"]
+    assert [e.index for e in unit_events] == [1, 2] and unit_events[-1].total == 2  # 2 lambdas, shared by 2 models
+    assert calls == [0.36, 1.2100000000000002, 0.36, 1.2100000000000002]
+    lines = (tmp_path / "fake-run" / "equilibria.csv").read_text().splitlines()
+    assert lines[1:] == [
+        "viscous,0.6,0.36",
+        "viscous,1.1,1.2100000000000002",
+        "dry,0.6,0.36",
+        "dry,1.1,1.2100000000000002",
+    ]
+    assert not (tmp_path / ".fake-run.cache").exists()  # the cache is deleted after a successful run
+
+
+def _square(x):
+    """A work unit for the tests above (module level: picklable)."""
+    return x * x
 
 
 def test_default_registry_covers_every_compute_item():

@@ -1,9 +1,16 @@
-"""The command line: ``tippe-bif run STUDY.yaml`` and ``tippe-bif validate STUDY.yaml``.
+"""The command line: ``tippe-bif run|render|validate STUDY.yaml``.
 
-Exit status: 0 success; 2 bad input (study file, parameters, unusable output folder); 1 the
-computation failed or needs physics this version lacks; 130 interrupted.  Errors are one line on
-stderr, without a traceback unless ``--debug`` is given.  Progress (one line per model/lambda task)
-goes to stderr when stderr is a terminal; ``--quiet`` silences everything but errors.
+``run`` computes the study's data products and draws its figures (``--workers N``: N local processes, 1 =
+in-process, default all cores; ``--scheduler ADDRESS``: an existing Dask cluster); ``render`` redraws the
+figures from the stored products without computing (after a change of formats, dpi or figure code);
+``validate`` checks the file.
+
+Exit status: 0 success; 2 bad input (study file, parameters, unusable output folder, nothing stored to
+render); 1 the computation failed or needs physics this version lacks; 130 interrupted.  Errors are one line
+on stderr, without a traceback unless ``--debug`` is given.  Progress goes to stderr: one line per task with
+its time (also written to run.log in the results folder), a progress bar with ETA while the work units run
+on a terminal (plain lines every 10 % otherwise); the notes of the run (e.g. a law without equilibria) are
+printed at the end.  ``--quiet`` silences everything but errors (run.log is still written).
 """
 
 from __future__ import annotations
@@ -41,6 +48,26 @@ def _parser() -> argparse.ArgumentParser:
         "--out", metavar="DIR", help="output root folder (overrides output.folder; results in DIR/<name>/)"
     )
     run.add_argument("--quiet", "-q", action="store_true", help="print nothing but errors")
+    run.add_argument(
+        "--workers",
+        "-j",
+        type=_positive_int,
+        metavar="N",
+        help="local processes for the work units (1 = in-process; default: the study's execution.workers, else all cores)",
+    )
+    run.add_argument(
+        "--scheduler", metavar="ADDRESS", help="run the work units on an existing Dask cluster (e.g. tcp://host:8786)"
+    )
+    ren = sub.add_parser(
+        "render",
+        parents=[common],
+        help="redraw the figures of a run from its stored products",
+        description="Redraw <folder>/<name>/figures from the stored data products, with the study's output "
+        "formats and dpi; nothing is recomputed.",
+    )
+    ren.add_argument("study", metavar="STUDY.yaml", help="the study file of the stored run")
+    ren.add_argument("--out", metavar="DIR", help="output root folder of the run (as given to run --out)")
+    ren.add_argument("--quiet", "-q", action="store_true", help="print nothing but errors")
     val = sub.add_parser(
         "validate",
         parents=[common],
@@ -49,6 +76,16 @@ def _parser() -> argparse.ArgumentParser:
     )
     val.add_argument("study", metavar="STUDY.yaml", help="the study file")
     return parser
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1; got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1; got {text!r}")
+    return value
 
 
 def _one_line(text: str) -> str:
@@ -67,15 +104,58 @@ def _summary(study) -> str:
 
 
 class _Progress:
+    """Task lines and a work-unit progress bar on stderr (a bar on a terminal, plain lines every 10 % otherwise)."""
+
+    BAR = 28
+
     def __init__(self, stream):
         self.stream = stream
+        self.tty = bool(getattr(stream, "isatty", lambda: False)())
+        self.bar_shown = False
+        self.tenth = -1
+
+    def _end_bar(self) -> None:
+        if self.bar_shown:
+            self.stream.write("\n")
+            self.bar_shown = False
 
     def __call__(self, ev) -> None:
-        if ev.phase == "start":
-            self.stream.write(f"[{ev.index:>{len(str(ev.total))}}/{ev.total}] {ev.label} ...\n")
-        else:
-            self.stream.write(f"[{ev.index:>{len(str(ev.total))}}/{ev.total}] {ev.label} done in {ev.seconds:.2f} s\n")
+        if ev.phase == "units":
+            self._units(ev)
+        elif ev.phase == "done":
+            self._end_bar()
+            width = len(str(ev.total))
+            self.stream.write(f"[{ev.index:>{width}}/{ev.total}] {ev.label} done in {ev.seconds:.2f} s\n")
+        elif ev.phase == "render" and ev.index == ev.total:
+            self._end_bar()
+            self.stream.write(f"drew {ev.total} figure{'s' if ev.total != 1 else ''}\n")
         self.stream.flush()
+
+    def _units(self, ev) -> None:
+        eta = "" if ev.eta is None else f"  ETA {_duration(ev.eta)}"
+        if self.tty:
+            filled = int(self.BAR * ev.index / max(ev.total, 1))
+            bar = "#" * filled + "-" * (self.BAR - filled)
+            label = ev.task if len(ev.task) <= 40 else ev.task[:39] + "…"
+            self.stream.write(
+                f"\r\x1b[Kwork units [{bar}] {ev.index}/{ev.total}  {_duration(ev.seconds)}{eta}  {label}"
+            )
+            self.bar_shown = True
+            if ev.index == ev.total:
+                self._end_bar()
+            return
+        tenth = int(10 * ev.index / max(ev.total, 1))
+        if tenth != self.tenth:
+            self.tenth = tenth
+            self.stream.write(f"work units {ev.index}/{ev.total} ({_duration(ev.seconds)}{eta.replace('  ', ', ')})\n")
+
+
+def _duration(seconds: float) -> str:
+    seconds = max(0.0, float(seconds))
+    if seconds < 60:
+        return f"{seconds:.1f} s"
+    minutes, sec = divmod(int(round(seconds)), 60)
+    return f"{minutes} min {sec:02d} s" if minutes < 60 else f"{minutes // 60} h {minutes % 60:02d} min"
 
 
 def _cmd_validate(args) -> int:
@@ -86,24 +166,61 @@ def _cmd_validate(args) -> int:
     return EXIT_OK
 
 
+def _print_notes(notes) -> None:
+    unique = list(dict.fromkeys(notes))
+    if unique:
+        print(f"notes ({len(unique)}):")
+        for note in unique:
+            print(f"  - {note}")
+
+
 def _cmd_run(args) -> int:
+    from tippe_bif.execution import ExecutionSettings
     from tippe_bif.study import load_study, run_study
+    from tippe_bif.study.runner import study_execution
 
     study = load_study(args.study)
-    progress = None
-    if not args.quiet and sys.stderr.isatty():
-        progress = _Progress(sys.stderr)
-    result = run_study(study, out_dir=args.out, progress=progress, study_file=args.study)
+    settings = study_execution(study)
+    if args.workers is not None or args.scheduler is not None:
+        settings = ExecutionSettings(
+            workers=args.workers if args.workers is not None else settings.workers,
+            scheduler=args.scheduler if args.scheduler is not None else (None if args.workers else settings.scheduler),
+        )
+    progress = None if args.quiet else _Progress(sys.stderr)
+    result = run_study(study, out_dir=args.out, progress=progress, study_file=args.study, execution=settings)
     if not args.quiet:
+        stored = f", {result.units_stored} from an interrupted run's cache" if result.units_stored else ""
         print(
             f"tippe-bif: wrote {os.fspath(result.out_dir)} ({len(result.timings)} tasks, "
             f"{len(result.files)} files) in {result.seconds:.1f} s"
+            + (f"; work units on {result.executor}{stored}" if result.executor else "")
+        )
+        _print_notes(result.notes)
+    return EXIT_OK
+
+
+def _cmd_render(args) -> int:
+    from tippe_bif.study import load_study, render_study
+
+    study = load_study(args.study)
+    result = render_study(study, out_dir=args.out)
+    if not args.quiet:
+        print(
+            f"tippe-bif: redrew {len(result.files)} figure files in {os.fspath(result.out_dir)} in {result.seconds:.1f} s"
         )
     return EXIT_OK
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    try:
+        return _main(args)
+    except KeyboardInterrupt:  # during the imports, before _main's own handling
+        print("tippe-bif: interrupted; existing results were left unchanged", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _main(args) -> int:
     from tippe_bif.interrupt import install as install_interrupt_handler
 
     install_interrupt_handler()  # Ctrl-C stops even where a library swallows KeyboardInterrupt
@@ -111,7 +228,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from tippe_bif.study import PhysicsUnavailable, StudyError, TaskError
 
     debug = getattr(args, "debug", False)
-    handler = {"run": _cmd_run, "validate": _cmd_validate}[args.command]
+    handler = {"run": _cmd_run, "render": _cmd_render, "validate": _cmd_validate}[args.command]
     try:
         return handler(args)
     except KeyboardInterrupt:
@@ -124,7 +241,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             traceback.print_exc()
         original = exc.original if isinstance(exc, TaskError) else exc
         if isinstance(original, StudyError):
-            print(_one_line(original), file=sys.stderr)
+            print(_one_line(str(original)), file=sys.stderr)
             return EXIT_BAD_INPUT
         if isinstance(original, ParameterError):
             where = f"{args.study}: " + (f"{exc.label}: " if isinstance(exc, TaskError) else "")

@@ -1,32 +1,37 @@
-"""Study files (YAML -> validated `Study`), atomic output, and the study runner.
+"""Study files (YAML -> validated `Study`), the data products, the study runner and the render stage.
 
-    from tippe_bif.study import load_study, run_study
+    from tippe_bif.study import load_study, run_study, render_study
     study = load_study("studies/paper.yaml")      # StudyError (one-line message) on bad input
-    result = run_study(study)                      # writes results/<name>/ atomically
+    result = run_study(study)                      # computes, writes results/<name>/ atomically
+    render_study(study)                            # redraws results/<name>/figures from the stored products
 
-The file format is documented in `tippe_bif.study.schema` and docs/study-format.md.
+The file format is documented in `tippe_bif.study.schema` and docs/study-format.md; the products and how to
+add one in `tippe_bif.study.products`.
 """
 
+from tippe_bif.study.contract import FigureSpec, PhysicsUnavailable, TaskOutput, TaskSpec
 from tippe_bif.study.loader import OutputFolderError, StudyError, load_study, load_study_text, validate_study_data
+from tippe_bif.study.products import TASKS
+from tippe_bif.study.render import RenderResult, render_study
 from tippe_bif.study.runner import (
-    TASKS,
-    PhysicsUnavailable,
     ProgressEvent,
     RunResult,
     TaskError,
-    TaskOutput,
-    TaskSpec,
     check_output,
     plan_tasks,
     run_study,
 )
 from tippe_bif.study.schema import COMPUTE_ITEMS, Study
 
+assert set(TASKS) == set(COMPUTE_ITEMS)
+
 __all__ = [
     "COMPUTE_ITEMS",
+    "FigureSpec",
     "OutputFolderError",
     "PhysicsUnavailable",
     "ProgressEvent",
+    "RenderResult",
     "RunResult",
     "Study",
     "StudyError",
@@ -38,6 +43,7 @@ __all__ = [
     "load_study",
     "load_study_text",
     "plan_tasks",
+    "render_study",
     "run_study",
     "validate_study_data",
 ]

@@ -142,7 +142,7 @@ _TYPE_WORDS = {
 }
 
 
-def _error_message(err: dict) -> tuple[str, str]:
+def _error_message(err: Any) -> tuple[str, str]:
     """(key path, message) for one pydantic error."""
     loc = tuple(err.get("loc", ()))
     kind = err.get("type", "")
@@ -184,7 +184,7 @@ def _error_message(err: dict) -> tuple[str, str]:
 
 def _check_keys(data: Any) -> tuple[str, str] | None:
     """The first mapping key that is not a string, as (path, message); recursion-safe."""
-    stack = [((), data)]
+    stack: list[tuple[tuple[str | int, ...], Any]] = [((), data)]
     seen: set[int] = set()
     while stack:
         loc, node = stack.pop()
@@ -207,7 +207,8 @@ def validate_study_data(data: Any, source: str = "<study>") -> Study:
     if data is None:
         raise StudyError(f"{source}: the file is empty; expected a study mapping with at least 'name' and 'lambdas'")
     if not isinstance(data, dict):
-        kind = {list: "a list", str: "a string"}.get(type(data), f"a {type(data).__name__}")
+        kinds: dict[type, str] = {list: "a list", str: "a string"}
+        kind = kinds.get(type(data), f"a {type(data).__name__}")
         raise StudyError(f"{source}: the top level must be a mapping (name: ..., top: ..., ...); got {kind}")
     bad_key = _check_keys(data)
     if bad_key:

@@ -1,9 +1,9 @@
-"""Running a study: loop over models x lambda, dispatch one task per `compute` item, write results.
+"""Running a study: plan the calls, run their work units, assemble the products, render the figures, write.
 
 Task interface
 --------------
-A task is a function ``task(study, model, lam) -> TaskOutput`` registered under the name of a
-`compute` item, together with its *scope*, which decides what the runner passes:
+A task is registered under the name of a `compute` item as a `TaskSpec` (see `tippe_bif.study.contract` and,
+for the real ones and how to add one, `tippe_bif.study.products`).  Its *scope* decides what the runner passes:
 
 =================  ==============================  ===============================================
 scope              called                          model / lam received
@@ -14,23 +14,27 @@ scope              called                          model / lam received
 ``study``          once per run, after the others  None / None (the task loops over both itself)
 =================  ==============================  ===============================================
 
+A run goes: plan -> every call's work units (`TaskSpec.units`), de-duplicated and run by
+`tippe_bif.execution` (serial, local processes or a Dask cluster; each finished unit cached under
+``<root>/.<name>.cache/`` so that a killed run resumes) -> the task functions in plan order (cheap; they read
+the unit results) -> tables, products and the figure list written -> figures rendered from the written products
+(`tippe_bif.study.render`, the same code as ``tippe-bif render``) -> run.json -> swap-in -> cache deleted.
+
 `TaskOutput.tables` maps a table name to tidy rows (a list of flat dicts, one per point); the
 runner prepends the ``model`` and ``lam`` columns it passed (unless the rows already carry them)
-and concatenates the rows of all calls into ``<table>.csv``.  `TaskOutput.figures` maps a figure
-file stem (a slug, unique in the run) to a zero-argument callable returning a matplotlib Figure;
-the runner saves it as ``figures/<stem>.<fmt>`` for every format in ``study.output.formats``.
-`TaskOutput.notes` are one-line remarks (a model without equilibria, points dropped because they
-were not finite, ...) collected into ``run.json`` under ``notes``.
+and concatenates the rows of all calls into ``<table>.csv``.  `TaskOutput.products` are written under
+``products/`` (the same file from two tasks must have the same content).  `TaskOutput.figures` maps a figure
+file stem (a slug, unique in the run) to a `FigureSpec`; the figure is saved as ``figures/<stem>.<fmt>`` for
+every format in ``study.output.formats``.  `TaskOutput.notes` are one-line remarks (a model without
+equilibria, points dropped because they were not finite, ...) collected into ``run.json`` under ``notes``.
 A task may also return a ``(rows, figures)`` pair; the rows then form the table named after the task.
 
 No NaN or infinity reaches a CSV: a non-finite number left in a row by a task is written as an
 empty cell and counted in a note (the tasks themselves filter non-finite points and say so).
 
-The real tasks live in `tippe_bif.study.tasks` (registry `TASKS`); they import the physics lazily,
-so the runner, the CLI and the study files work, and are tested, without it (tests inject a
-registry of fake tasks).  ``TaskSpec.requires`` names what a task needs: ``"name"`` for
-``tippe_bif.name``, or ``"package.module:name"``; `check_physics` checks every planned task's
-needs before anything is computed.
+``TaskSpec.requires`` names what a task needs: ``"name"`` for ``tippe_bif.name``, or
+``"package.module:name"``; `check_physics` checks every planned task's needs before anything is computed.
+Tests inject a registry of fake tasks (``tasks=``) and renderers need not exist for them.
 
 Output layout and atomicity
 ---------------------------
@@ -39,12 +43,14 @@ The root is checked for writability before anything is computed.  The whole run 
 hidden temporary sibling ``<root>/.<name>.partial-XXXX/``; only when every task has succeeded and
 every file is written is it swapped in: the old ``<name>/`` is renamed to ``.<name>.old-XXXX``,
 the new folder renamed to ``<name>/``, and the old one deleted.  A failing (or interrupted) run
-deletes its temporary folder and leaves ``<name>/`` exactly as it was.  Only a hard kill during
-the two renames (microseconds) can leave the previous results under ``.<name>.old-XXXX``; a hard
-kill during computation leaves a stale ``.<name>.partial-XXXX`` that can be deleted.
+deletes its temporary folder and leaves ``<name>/`` exactly as it was (the unit cache stays, so the
+next run resumes).  Only a hard kill during the two renames (microseconds) can leave the previous results
+under ``.<name>.old-XXXX``; a hard kill during computation leaves a stale ``.<name>.partial-XXXX`` that can
+be deleted.
 
-Files: ``<table>.csv`` (deterministic: identical runs give byte-identical CSVs),
-``figures/*.png|pdf`` and ``run.json`` (the normalised study, versions, timings).
+Files: ``<table>.csv`` (deterministic: identical runs give byte-identical CSVs, whatever the executor),
+``products/`` (the data products and ``figures.json``, deterministic too), ``figures/*.png|pdf``,
+``run.log`` (one line per task with its time) and ``run.json`` (the normalised study, versions, timings).
 """
 
 from __future__ import annotations
@@ -54,7 +60,6 @@ import math
 import os
 import re
 import shutil
-import sys
 import time
 import uuid
 from collections.abc import Callable, Mapping, Sequence
@@ -63,25 +68,27 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Literal
 
+from tippe_bif.execution import ExecutionSettings, Unit, UnitError, UnitProgress, clear_cache, run_units
 from tippe_bif.interrupt import clear as clear_interrupt
 from tippe_bif.interrupt import interrupt_pending
+from tippe_bif.stored import product_bytes
+from tippe_bif.study import units as unit_results
+from tippe_bif.study.contract import FigureSpec, PhysicsUnavailable, TaskOutput, TaskSpec, resolve_requirement
 from tippe_bif.study.io import (
     _fsync_dir,
     ordered_columns,
     prepare_output_root,
-    save_figure_atomic,
+    write_bytes_atomic,
     write_csv_atomic,
     write_run_record,
 )
 from tippe_bif.study.loader import OutputFolderError
-from tippe_bif.study.schema import COMPUTE_ITEMS, Study
+from tippe_bif.study.products import TASKS
+from tippe_bif.study.render import FIGURE_LIST, render_figures
+from tippe_bif.study.schema import Study
 
-Scope = Literal["model_lambda", "model", "lambda", "study"]
 _STEM = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.=-]*$")
-
-
-class PhysicsUnavailable(RuntimeError):
-    """A task needs a physics function that the package does not provide (yet)."""
+_PRODUCT = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.=-]*(/[A-Za-z0-9][A-Za-z0-9_.=-]*)*\.(json|npz)$")
 
 
 class TaskError(RuntimeError):
@@ -93,29 +100,23 @@ class TaskError(RuntimeError):
         self.original = original
 
 
-@dataclass
-class TaskOutput:
-    tables: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
-    figures: dict[str, Callable[[], Any]] = field(default_factory=dict)
-    notes: list[str] = field(default_factory=list)
-
-
-@dataclass(frozen=True)
-class TaskSpec:
-    fn: Callable[[Study, str | None, float | None], Any]
-    scope: Scope = "model_lambda"
-    requires: tuple[str, ...] = ()  # what the task calls: "name" (tippe_bif.name) or "pkg.module:name"
-
-
 @dataclass(frozen=True)
 class ProgressEvent:
+    """What the runner reports: a task starting or done, work units finishing, figures rendered.
+
+    phase "start"/"done": task `index` of `total` (seconds: its compute time, units included);
+    "units": `index` of `total` work units finished (`task` is the last unit's label, seconds the elapsed
+    time, eta the estimated seconds left); "render": figure `index` of `total` drawn (`task` is its stem).
+    """
+
     index: int  # 1-based
     total: int
     task: str
     model: str | None
     lam: float | None
-    phase: Literal["start", "done"]
+    phase: Literal["start", "done", "units", "render"]
     seconds: float = 0.0
+    eta: float | None = None
 
     @property
     def label(self) -> str:
@@ -130,6 +131,9 @@ class RunResult:
     timings: list[dict[str, Any]]
     seconds: float
     notes: list[str] = field(default_factory=list)
+    executor: str = ""
+    units_computed: int = 0
+    units_stored: int = 0
 
 
 def task_label(task: str, model: str | None, lam: float | None) -> str:
@@ -151,7 +155,7 @@ def plan_tasks(
             raise KeyError(f"no task registered for compute item {name!r}")
         spec = tasks[name]
         specs[name] = spec if isinstance(spec, TaskSpec) else TaskSpec(spec)
-    plan = []
+    plan: list[tuple[str, TaskSpec, str | None, float | None]] = []
     lambdas = study.lambdas or []
     for model in study.models:
         for lam in lambdas:
@@ -239,50 +243,72 @@ def run_study(
     *,
     tasks: Mapping[str, TaskSpec | Callable] | None = None,
     study_file: str | os.PathLike | None = None,
+    execution: ExecutionSettings | None = None,
 ) -> RunResult:
     """Run every enabled compute item of the study and write <root>/<name>/ atomically.
 
     out_dir overrides study.output.folder (the *root*; results go to out_dir/<name>).  tasks
-    replaces the default registry `TASKS` (tests inject fakes).  Raises OutputFolderError before
+    replaces the default registry `TASKS` (tests inject fakes).  execution: where the work units run
+    (default: the study's ``execution`` section, else all local cores).  Raises OutputFolderError before
     computing if the root is unusable, TaskError if a task fails (previous results untouched).
     """
     registry = TASKS if tasks is None else tasks
     plan = plan_tasks(study, registry)
     final = check_output(study, out_dir)
     check_physics(plan)
-    _clear_task_caches()
+    settings = execution if execution is not None else study_execution(study)
+    unit_results.clear()
     started = datetime.now(timezone.utc)
     t_run = time.perf_counter()
     tmp = final.parent / f".{study.name}.partial-{uuid.uuid4().hex[:8]}"
+    cache_dir = final.parent / f".{study.name}.cache"
     tmp.mkdir()
+    log = _RunLog(tmp / "run.log", progress)
     try:
+        # 1. the work units of every call, de-duplicated by key (a curve shared by several tasks runs once)
+        units_of: list[list[Unit]] = []
+        all_units: list[Unit] = []
+        for name, spec, model, lam in plan:
+            with _task_errors(name, model, lam):
+                declared = list(spec.units(study, model, lam)) if spec.units is not None else []
+            units_of.append(declared)
+            all_units += declared
+        report = None
+        if all_units:
+            try:
+                report = run_units(all_units, settings, cache_dir=cache_dir, progress=log.units)
+            except UnitError as exc:
+                if isinstance(exc.original, (KeyboardInterrupt, PhysicsUnavailable, OutputFolderError)):
+                    raise exc.original from None
+                if interrupt_pending():
+                    clear_interrupt()
+                    raise KeyboardInterrupt from exc
+                raise TaskError(exc.label, exc.original) from exc.original
+            unit_results.provide(all_units, report.results)
+        unit_seconds = _first_seen_seconds(units_of, all_units, report)
+
+        # 2. the tasks, in plan order: tables, products, figure list
         tables: dict[str, list[dict]] = {}
-        figure_files: list[str] = []
+        products: dict[str, bytes] = {}
+        figure_list: list[dict[str, Any]] = []
         timings: list[dict[str, Any]] = []
         notes: list[str] = []
         total = len(plan)
         for i, (name, spec, model, lam) in enumerate(plan, start=1):
-            if progress:
-                progress(ProgressEvent(i, total, name, model, lam, "start"))
+            log.event(ProgressEvent(i, total, name, model, lam, "start"))
             t0 = time.perf_counter()
-            try:
+            with _task_errors(name, model, lam):
                 out = _coerce(name, spec.fn(study, model, lam))
                 for table, rows in out.tables.items():
                     tables.setdefault(table, []).extend(_prefixed(rows, model, lam))
-                for stem, make in out.figures.items():
-                    figure_files += _save_figure(tmp, stem, make, study, figure_files)
+                _collect_products(products, out.products)
+                _collect_figures(figure_list, out.figures)
                 notes += [f"{task_label(name, model, lam)}: {n}" for n in out.notes]
-            except (KeyboardInterrupt, PhysicsUnavailable, OutputFolderError):
-                raise
-            except Exception as exc:
-                if interrupt_pending():  # Ctrl-C that a library turned into another exception
-                    clear_interrupt()
-                    raise KeyboardInterrupt from exc
-                raise TaskError(task_label(name, model, lam), exc) from exc
-            dt = time.perf_counter() - t0
+            dt = time.perf_counter() - t0 + unit_seconds[i - 1]
             timings.append({"task": name, "model": model, "lam": lam, "seconds": round(dt, 6)})
-            if progress:
-                progress(ProgressEvent(i, total, name, model, lam, "done", dt))
+            log.event(ProgressEvent(i, total, name, model, lam, "done", dt))
+
+        # 3. files: tables, products, figure list; then the figures from the written products
         files = []
         for table in sorted(tables):
             if not _STEM.match(table):
@@ -293,12 +319,31 @@ def run_study(
                 notes.append(note)
             write_csv_atomic(tmp / f"{table}.csv", rows, _union_columns(rows))
             files.append(f"{table}.csv")
-        files += figure_files
+        for rel, data in products.items():
+            path = tmp / "products" / rel
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_bytes_atomic(path, data)
+            files.append(f"products/{rel}")
+        if figure_list:
+            (tmp / "products").mkdir(exist_ok=True)
+            write_bytes_atomic(tmp / FIGURE_LIST, product_bytes(FIGURE_LIST, figure_list))
+            files.append(FIGURE_LIST)
+            t_fig = time.perf_counter()
+            with _task_errors("figures", None, None):
+                files += render_figures(tmp, figure_list, study, on_figure=log.figure)
+            log.line(f"{len(figure_list)} figures drawn in {time.perf_counter() - t_fig:.2f} s")
         seconds = time.perf_counter() - t_run
         extra = {
             "started_at": started.isoformat(timespec="seconds"),
             "total_seconds": round(seconds, 6),
-            "files": files + ["run.json"],
+            "execution": {
+                "executor": report.executor if report else "none (no work units)",
+                "units": report.distinct if report else 0,
+                "units_computed": report.computed if report else 0,
+                "units_from_cache": (report.distinct - report.computed) if report else 0,
+                "units_seconds": round(report.elapsed, 6) if report else 0.0,
+            },
+            "files": files + ["run.log", "run.json"],
             "tables": {t: len(r) for t, r in sorted(tables.items())},
             "notes": notes,
         }
@@ -308,75 +353,144 @@ def run_study(
                 extra["study_sha256"] = hashlib.sha256(Path(study_file).read_bytes()).hexdigest()
             except OSError:
                 pass
+        log.line(f"finished in {seconds:.2f} s")
+        log.close()
+        files.append("run.log")
         write_run_record(tmp / "run.json", study=study.normalised(), timings=timings, extra=extra)
         files.append("run.json")
         _swap_in(tmp, final)
     except BaseException:
+        log.close()
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     finally:
-        _clear_task_caches()
-    return RunResult(final, files, {t: len(r) for t, r in tables.items()}, timings, seconds, notes)
+        unit_results.clear()
+    clear_cache(cache_dir)
+    result = RunResult(final, files, {t: len(r) for t, r in tables.items()}, timings, seconds, notes)
+    if report is not None:
+        result.executor, result.units_computed = report.executor, report.computed
+        result.units_stored = report.distinct - report.computed
+    return result
 
 
-def _save_figure(tmp: Path, stem: str, make: Callable[[], Any], study: Study, existing: list[str]) -> list[str]:
-    if not _STEM.match(stem):
-        raise ValueError(f"figure name {stem!r} is not a safe file name")
-    if any(f.startswith(f"figures/{stem}.") for f in existing):
-        raise ValueError(f"figure name {stem!r} is used twice")
-    folder = tmp / "figures"
-    folder.mkdir(exist_ok=True)
-    fig = make()
-    written = []
-    try:
-        for fmt in study.output.formats:
-            save_figure_atomic(fig, folder / f"{stem}.{fmt}", dpi=study.output.dpi, fmt=fmt)
-            written.append(f"figures/{stem}.{fmt}")
-    finally:
-        plt = sys.modules.get("matplotlib.pyplot")  # only figures made by pyplot need closing
-        if plt is not None:
-            plt.close(fig)
-    return written
+def study_execution(study: Study) -> ExecutionSettings:
+    """The study file's ``execution`` section as settings (workers None = all cores)."""
+    section = getattr(study, "execution", None)
+    if section is None:
+        return ExecutionSettings()
+    return ExecutionSettings(workers=section.workers, scheduler=section.scheduler)
+
+
+class _task_errors:
+    """Context: an exception of a task becomes TaskError(label); interrupts and missing physics pass through."""
+
+    def __init__(self, name: str, model: str | None, lam: float | None):
+        self.label = task_label(name, model, lam)
+
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, kind, exc, tb) -> Literal[False]:
+        if exc is None or isinstance(exc, (KeyboardInterrupt, PhysicsUnavailable, OutputFolderError, TaskError)):
+            return False
+        if not isinstance(exc, Exception):
+            return False
+        if interrupt_pending():  # Ctrl-C that a library turned into another exception
+            clear_interrupt()
+            raise KeyboardInterrupt from exc
+        raise TaskError(self.label, exc) from exc
+
+
+def _first_seen_seconds(units_of: list[list[Unit]], all_units: list[Unit], report) -> list[float]:
+    """Per planned call, the compute time of the units it was the first to declare."""
+    if report is None:
+        return [0.0] * len(units_of)
+    seconds = dict(zip((u.key for u in all_units), report.seconds))
+    seen: set[str] = set()
+    out = []
+    for declared in units_of:
+        total = 0.0
+        for u in declared:
+            if u.key not in seen:
+                seen.add(u.key)
+                total += seconds.get(u.key, 0.0)
+        out.append(total)
+    return out
+
+
+def _collect_products(products: dict[str, bytes], new: Mapping[str, Any]) -> None:
+    for rel, data in new.items():
+        if not _PRODUCT.match(rel) or ".." in rel.split("/"):
+            raise ValueError(f"product name {rel!r} is not a safe relative file name ending in .json or .npz")
+        content = product_bytes(rel, data)
+        if rel in products and products[rel] != content:
+            raise ValueError(f"product {rel!r} is written twice with different content")
+        products[rel] = content
+
+
+def _collect_figures(figure_list: list[dict[str, Any]], figures: Mapping[str, Any]) -> None:
+    for stem, spec in figures.items():
+        if not _STEM.match(stem):
+            raise ValueError(f"figure name {stem!r} is not a safe file name")
+        if any(entry["stem"] == stem for entry in figure_list):
+            raise ValueError(f"figure name {stem!r} is used twice")
+        if not isinstance(spec, FigureSpec):
+            raise TypeError(
+                f"figure {stem!r}: expected a FigureSpec (figures are drawn from stored products), "
+                f"got {type(spec).__name__}"
+            )
+        figure_list.append({"stem": stem, "renderer": spec.renderer, "args": dict(spec.args)})
+
+
+class _RunLog:
+    """run.log in the run folder (always) and the caller's progress callback."""
+
+    def __init__(self, path: Path, progress: Callable[[ProgressEvent], None] | None):
+        self.path = path
+        self.fh: Any = open(path, "w", encoding="utf-8")  # noqa: SIM115 - closed by close()
+        self.progress = progress
+        self.t0 = time.perf_counter()
+        self.unit_lines_at = -1
+
+    def line(self, text: str) -> None:
+        if self.fh is not None:
+            self.fh.write(f"[{time.perf_counter() - self.t0:8.2f} s] {text}\n")
+            self.fh.flush()
+
+    def event(self, ev: ProgressEvent) -> None:
+        if ev.phase == "done":
+            self.line(f"[{ev.index}/{ev.total}] {ev.label} done in {ev.seconds:.2f} s")
+        if self.progress is not None:
+            self.progress(ev)
+
+    def units(self, p: UnitProgress) -> None:
+        tenth = int(10 * p.done / max(p.total, 1))
+        if tenth != self.unit_lines_at or p.done == p.total:  # at most ~11 log lines for any number of units
+            self.unit_lines_at = tenth
+            eta = "" if p.eta is None else f", about {p.eta:.0f} s left"
+            stored = f" ({p.from_cache} from the cache of an interrupted run)" if p.from_cache else ""
+            self.line(f"work units {p.done}/{p.total}{stored}: {p.label}{eta}")
+        if self.progress is not None:
+            self.progress(ProgressEvent(p.done, p.total, p.label, None, None, "units", p.elapsed, p.eta))
+
+    def figure(self, index: int, total: int, stem: str) -> None:
+        if self.progress is not None:
+            self.progress(ProgressEvent(index, total, stem, None, None, "render"))
+
+    def close(self) -> None:
+        if self.fh is not None:
+            self.fh.close()
+            self.fh = None
 
 
 # ---------------------------------------------------------------------------------------------
 # physics availability
 
 
-def _clear_task_caches() -> None:
-    tasks = sys.modules.get("tippe_bif.study.tasks")
-    if tasks is not None:
-        tasks.clear_cache()
-
-
-def resolve_requirement(req: str) -> Callable:
-    """The callable named by a TaskSpec requirement; PhysicsUnavailable (one line) if it is missing.
-
-    "name" is ``tippe_bif.name``; "pkg.module:name" is imported from that module.
-    """
-    import importlib
-
-    module_name, _, attr = req.rpartition(":") if ":" in req else ("tippe_bif", ":", req)
-    dotted = f"{module_name}.{attr}"
-    try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as exc:
-        if exc.name and (module_name == exc.name or module_name.startswith(exc.name + ".")):
-            raise PhysicsUnavailable(
-                f"this version of the package does not provide {dotted} (no module {module_name})"
-            ) from None
-        raise PhysicsUnavailable(f"{module_name} could not be imported: {type(exc).__name__}: {exc}") from None
-    except Exception as exc:  # noqa: BLE001 - a broken module is reported, not raised as a traceback
-        raise PhysicsUnavailable(f"{module_name} could not be imported: {type(exc).__name__}: {exc}") from None
-    fn = getattr(module, attr, None)
-    if fn is None:
-        raise PhysicsUnavailable(f"this version of the package does not provide {dotted}")
-    return fn
-
-
 def check_physics(plan) -> None:
     """PhysicsUnavailable, before anything is computed, if a planned task needs a missing function."""
-    missing, broken = [], []
+    missing: list[tuple[str, str]] = []
+    broken: list[tuple[str, str]] = []
     for req in dict.fromkeys(r for _, spec, _, _ in plan for r in spec.requires):
         try:
             resolve_requirement(req)
@@ -390,6 +504,18 @@ def check_physics(plan) -> None:
         raise PhysicsUnavailable(f"this version of the package does not provide {names}, needed by the study")
 
 
-from tippe_bif.study.tasks import TASKS  # noqa: E402  (the registry of real tasks; imports runner's types)
-
-assert set(TASKS) == set(COMPUTE_ITEMS)
+__all__ = [
+    "FigureSpec",
+    "PhysicsUnavailable",
+    "ProgressEvent",
+    "RunResult",
+    "TaskError",
+    "TaskOutput",
+    "TaskSpec",
+    "check_output",
+    "check_physics",
+    "plan_tasks",
+    "resolve_requirement",
+    "run_study",
+    "study_execution",
+]

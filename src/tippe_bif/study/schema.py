@@ -24,6 +24,9 @@ unless marked)::
       max_points: 2000
       amplitude: paper          # paper | theta | energy | action
     output: {folder: results, formats: [png, pdf], dpi: 150}
+    execution: {workers: 2, scheduler: "tcp://host:8786"}   # optional: where the work units run (default:
+                                # all local cores; workers: 1 = in-process; scheduler: a Dask cluster);
+                                # the command line's --workers / --scheduler take precedence
 
 At least one of ``lambdas`` and ``lambda_range`` is required.  ``compute`` lists the outputs;
 items left unset get a default that depends on what the study provides:
@@ -281,7 +284,7 @@ class Numerics(_Section):
 
 class Output(_Section):
     folder: str = Field("results", min_length=1)
-    formats: list[Literal["png", "pdf"]] = Field(default_factory=lambda: list(FORMATS), min_length=1)
+    formats: list[Literal["png", "pdf"]] = Field(default_factory=lambda: list(FORMATS), min_length=1)  # type: ignore[arg-type]
     dpi: int = 150
 
     @field_validator("folder")
@@ -307,6 +310,27 @@ class Output(_Section):
         return v
 
 
+class Execution(_Section):
+    """Where the work units run; changes nothing in the results (CSVs are byte-identical whatever is chosen)."""
+
+    workers: int | None = None
+    scheduler: str | None = None
+
+    @field_validator("workers")
+    @classmethod
+    def _workers(cls, v):
+        if v is not None and v < 1:
+            raise ValueError(f"must be an integer >= 1 (1 = in-process); got {v!r}")
+        return v
+
+    @field_validator("scheduler")
+    @classmethod
+    def _scheduler(cls, v):
+        if v is not None and (not v.strip() or any(ch.isspace() for ch in v)):
+            raise ValueError(f"must be a Dask scheduler address such as tcp://host:8786; got {v!r}")
+        return v
+
+
 class Study(_Section):
     """One validated study.  See the module docstring for the file format."""
 
@@ -320,7 +344,8 @@ class Study(_Section):
     compute: Compute = Field(default_factory=Compute)
     lambda_continuation: LambdaContinuation | None = None
     numerics: Numerics = Field(default_factory=Numerics)
-    output: Output = Field(default_factory=Output)
+    output: Output = Field(default_factory=lambda: Output())  # type: ignore[call-arg]  # defaults in Output
+    execution: Execution = Field(default_factory=lambda: Execution())
 
     @field_validator("name")
     @classmethod
@@ -457,4 +482,5 @@ SECTIONS: dict[str, type[BaseModel]] = {
     "lambda_continuation": LambdaContinuation,
     "numerics": Numerics,
     "output": Output,
+    "execution": Execution,
 }

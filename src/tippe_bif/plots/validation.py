@@ -1,0 +1,160 @@
+"""Validation of the averaged dynamics against full simulations: the motions over the phase portrait, and
+Θ, c, E, L against time.
+
+Data product (`tippe_bif.study.products.validation`): ``products/validation/<model>_lam<λ>.json`` (model,
+model_title, lam, eps, number of starts, the portrait product drawn behind) and ``.npz`` with, per start k
+(1-based), ``s<k>_<name>`` for the names in `SERIES_KEYS` (the full motion sampled once per nutation period:
+``t_full, W_full, theta_full, c_full, E_full, L_full``; the raw nutation angle: ``t_raw, theta_raw``; the averaged
+solution: ``t_avg, W_avg, theta_avg, c_avg, E_avg, L_avg``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+from tippe_bif.plots._common import TIME_LABEL, _finite_runs, _model_title
+from tippe_bif.plots.portraits import phase_portrait, portrait_arguments
+from tippe_bif.stored import ProductFolder
+
+SERIES_KEYS = (
+    "t_full",
+    "W_full",
+    "theta_full",
+    "c_full",
+    "E_full",
+    "L_full",
+    "t_raw",
+    "theta_raw",
+    "t_avg",
+    "W_avg",
+    "theta_avg",
+    "c_avg",
+    "E_avg",
+    "L_avg",
+)
+
+
+_SERIES_LABELS = {
+    "theta": "Θ (rad)",
+    "Theta": "Θ (rad)",
+    "c": "nutation amplitude c",
+    "E": "energy E",
+    "L": "Jellett's L",
+    "W": "W",
+}
+
+
+def time_series(
+    t,
+    series: Mapping[str, np.ndarray],
+    *,
+    averaged: Mapping[str, np.ndarray] | None = None,
+    t_averaged=None,
+    labels: Mapping[str, str] | None = None,
+    title: str | None = None,
+    full_label="full equations",
+    averaged_label="averaged",
+    figsize=None,
+) -> Figure:
+    """Small multiples, one panel per series (Θ(t), c(t), E(t), L(t), ...), sharing the time axis.
+
+    series      name -> values of the full simulation at times t (thin line)
+    averaged    name -> values of the averaged solution at times t_averaged (default t), drawn over it (thick
+                dashed); names absent from `series` get their own panel
+    """
+    averaged = dict(averaged or {})
+    names = list(series) + [n for n in averaged if n not in series]
+    labels = {**_SERIES_LABELS, **(labels or {})}
+    n = max(len(names), 1)
+    fig = Figure(figsize=figsize or (6.4, 1.5 * n + 0.9), layout="constrained")
+    axes = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
+    t = np.asarray(t, dtype=float)
+    ta = t if t_averaged is None else np.asarray(t_averaged, dtype=float)
+    for ax, name in zip(axes, names):
+        if name in series:
+            for _f, idx in _finite_runs(t, series[name]):
+                ax.plot(t[idx], np.asarray(series[name], float)[idx], color="#0072B2", lw=0.7)
+        if name in averaged:
+            for _f, idx in _finite_runs(ta, averaged[name]):
+                ax.plot(ta[idx], np.asarray(averaged[name], float)[idx], color="black", lw=1.8, ls=(0, (5, 2)))
+        ax.set_ylabel(labels.get(name, name), fontsize=8)
+        ax.tick_params(labelsize=8)
+        ax.set_xlabel(TIME_LABEL)
+        ax.label_outer()
+    handles = []
+    if series:
+        handles.append(Line2D([], [], color="#0072B2", lw=0.7, label=full_label))
+    if averaged:
+        handles.append(Line2D([], [], color="black", lw=1.8, ls=(0, (5, 2)), label=averaged_label))
+    if handles:
+        fig.legend(handles=handles, loc="outside upper right", ncol=len(handles), fontsize=8, frameon=False)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def _series(products: ProductFolder, name: str) -> tuple[dict[str, Any], list[dict[str, np.ndarray]]]:
+    meta = products.json(name)
+    arrays = products.arrays(name)
+    series = [{key: arrays[f"s{k}_{key}"] for key in SERIES_KEYS} for k in range(1, int(meta["starts"]) + 1)]
+    return meta, series
+
+
+def render_overlay(products: ProductFolder, *, product: str) -> Figure:
+    """The full motions projected on (W, Θ) over the phase portrait, with the averaged solutions."""
+    meta, series = _series(products, product)
+    fig = phase_portrait(None, meta["model"], **portrait_arguments(products, meta["portrait"]))
+    ax = fig.axes[0]
+    for k, s in enumerate(series):
+        ok = np.isfinite(s["W_full"]) & np.isfinite(s["theta_full"])
+        ax.plot(
+            s["W_full"][ok],
+            s["theta_full"][ok],
+            color="#D55E00",
+            lw=1.2,
+            label=f"full equations (ε = {meta['eps']:g})" if k == 0 else None,
+        )
+        ok = np.isfinite(s["W_avg"]) & np.isfinite(s["theta_avg"])
+        ax.plot(
+            s["W_avg"][ok],
+            s["theta_avg"][ok],
+            color="black",
+            lw=1.5,
+            ls=(0, (4, 2)),
+            label="averaged equations" if k == 0 else None,
+        )
+        ax.plot([s["W_full"][0]], [s["theta_full"][0]], "o", color="#D55E00", ms=4)
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
+    return fig
+
+
+def render_time_series(products: ProductFolder, *, product: str, start: int) -> Figure:
+    """ϑ itself (the nutation seen in full) against the slow quantities, for start `start` (1-based)."""
+    meta, series = _series(products, product)
+    s = series[start - 1]
+    t_raw, slow_t = s["t_raw"], s["t_full"]
+
+    def on_raw(name):
+        y = np.asarray(s[name], dtype=float)
+        ok = np.isfinite(y)
+        if ok.sum() < 2:
+            return np.full(len(t_raw), np.nan)
+        inside = (t_raw >= slow_t[ok][0]) & (t_raw <= slow_t[ok][-1])
+        return np.where(inside, np.interp(t_raw, slow_t[ok], y[ok]), np.nan)
+
+    L0 = float(s["L_avg"][0])
+    full = {"theta": s["theta_raw"], "c": on_raw("c_full"), "E": on_raw("E_full"), "L": on_raw("L_full") - L0}
+    avg = {"theta": s["theta_avg"], "c": s["c_avg"], "E": s["E_avg"], "L": s["L_avg"] - L0}
+    return time_series(
+        t_raw,
+        full,
+        averaged=avg,
+        t_averaged=s["t_avg"],
+        labels={"theta": "ϑ, Θ (rad)", "L": "L − L(0)"},
+        title=f"{_model_title(meta['model'], meta['model_title'])}, λ = {meta['lam']:g}, start {start}",
+    )

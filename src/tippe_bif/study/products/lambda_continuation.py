@@ -1,0 +1,92 @@
+"""The rolling family at each Jellett constant L continued in λ (compute item ``lambda_continuation``, scope model).
+
+Tables ``lambda_continuation``, ``..._special_points``, ``..._branches``; a figure ``bifurcation_<model>_L<L>`` per
+L, drawn from the product ``products/lambda_continuation/<model>_L<L>.json`` (format:
+`tippe_bif.plots.lambda_continuation`).  One work unit per (model, L).
+"""
+
+from __future__ import annotations
+
+from tippe_bif.execution import Unit
+from tippe_bif.stored import curves_from_data
+from tippe_bif.study.contract import FigureSpec, TaskOutput
+from tippe_bif.study.products._common import (
+    base_columns,
+    curve_rows,
+    has_pivot_torque,
+    model_title,
+    slug_number,
+    top_keywords,
+    traced_curves,
+)
+from tippe_bif.study.schema import Study
+from tippe_bif.study.units import result
+
+UNUSED_NUMERICS = (
+    "numerics.ds, ds_min, ds_max and max_points are not used: the physics API's continuation "
+    "settings are fixed (tippe_bif.analysis.curves.LAMBDA_CONTINUATION_SETTINGS)"
+)
+TABLES = ("lambda_continuation", "lambda_continuation_special_points", "lambda_continuation_branches")
+
+
+def _unit(study: Study, model: str, L: float) -> Unit:
+    lr = study.lambda_range
+    assert lr is not None  # the schema requires lambda_range for this item
+    kwargs = {
+        "function": "lambda_continuation",
+        "model": model,
+        "L": L,
+        "lam_range": [lr.min, lr.max],
+        **top_keywords(study),
+        "amplitude": study.numerics.amplitude,
+    }
+    return Unit(traced_curves, kwargs, label=f"lambda_continuation ({model}, L={L:g})")
+
+
+def _jellett_values(study: Study) -> list[float]:
+    return list(study.lambda_continuation.jellett_L) if study.lambda_continuation is not None else []
+
+
+def units_lambda_continuation(study: Study, model: str, lam: None = None) -> list[Unit]:
+    if has_pivot_torque(model):
+        return []
+    return [_unit(study, model, L) for L in _jellett_values(study)]
+
+
+def task_lambda_continuation(study: Study, model: str, lam: None = None) -> TaskOutput:
+    """The rolling family at each Jellett constant L, continued in λ over lambda_range; a diagram per L."""
+    lr = study.lambda_range
+    assert lr is not None
+    tables: dict[str, list] = {name: [] for name in TABLES}
+    if has_pivot_torque(model):
+        return TaskOutput(
+            tables,
+            {},
+            [f"{model} friction has no rolling equilibria and no Jellett integral: no lambda-continuation at fixed L"],
+        )
+    figures, notes, products = {}, [UNUSED_NUMERICS], {}
+    for L in _jellett_values(study):
+        docs = result(_unit(study, model, L))
+        branches = curves_from_data(docs)
+        rows = curve_rows(branches, base_columns(study, model, None, L=L), coords=("lam", "W", "theta"))
+        for name, part in zip(TABLES, rows[:3]):
+            tables[name] += part
+        notes += [f"L={L:g}: {n}" for n in rows[3]]
+        if not branches:
+            notes.append(
+                f"L={L:g}: no rolling precession with this Jellett constant for lam in [{lr.min:g}, {lr.max:g}]"
+            )
+        name = f"lambda_continuation/{model}_L{slug_number(L)}"
+        products[f"{name}.json"] = {
+            "model": model,
+            "model_title": model_title(model),
+            "L": L,
+            "lam_range": [lr.min, lr.max],
+            "top": top_keywords(study),
+            "amplitude": study.numerics.amplitude,
+            "branches": docs,
+        }
+        figures[f"bifurcation_{model}_L{slug_number(L)}"] = FigureSpec(
+            "lambda_continuation:render_bifurcation", {"product": name}
+        )
+    return TaskOutput(tables, figures, notes, products)

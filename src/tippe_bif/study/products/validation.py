@@ -1,0 +1,111 @@
+"""Full simulations against the averaged prediction (compute item ``validation``, scope model, λ).
+
+Table ``validation`` (rows of `tippe_bif.analysis.validation.validate_averaging`); figures
+``validation_<model>_lam<λ>`` (the motions over the phase portrait) and ``..._start<k>`` (Θ, c, E, L against
+time), drawn from ``products/validation/<model>_lam<λ>.json|.npz`` and the portrait product of (model, λ)
+(formats: `tippe_bif.plots.validation`, `tippe_bif.plots.portraits`).  Work units: the validation of (model, λ)
+and the portrait's units.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from tippe_bif.execution import Unit
+from tippe_bif.study.contract import FigureSpec, TaskOutput, physics
+from tippe_bif.study.products._common import model_title, slug_number, top_keywords
+from tippe_bif.study.products.portraits import portrait_product, portrait_units
+from tippe_bif.study.schema import Study
+from tippe_bif.study.units import result
+
+VALIDATION = "tippe_bif.analysis.validation:validate_averaging"
+SERIES_KEYS = (
+    "t_full",
+    "W_full",
+    "theta_full",
+    "c_full",
+    "E_full",
+    "L_full",
+    "t_raw",
+    "theta_raw",
+    "t_avg",
+    "W_avg",
+    "theta_avg",
+    "c_avg",
+    "E_avg",
+    "L_avg",
+)
+
+
+def validation_run(model: str, **wanted: Any) -> dict[str, Any]:
+    """WORK UNIT: validate_averaging(model, ...) with the keywords its signature names; tables and series.
+
+    The function may return a list of flat rows, a mapping table -> rows, or an object with `rows` (and
+    optionally `series`, one dict of arrays per start).
+    """
+    fn = physics(VALIDATION)
+    if "window" in wanted:
+        wanted["window"] = tuple(wanted["window"])
+    try:
+        params = inspect.signature(fn).parameters
+        if not any(p.kind is p.VAR_KEYWORD for p in params.values()):
+            wanted = {k: v for k, v in wanted.items() if k in params}
+    except (TypeError, ValueError):
+        pass
+    out = fn(model, **wanted)
+    series = [{k: np.asarray(s[k], dtype=float) for k in SERIES_KEYS} for s in (getattr(out, "series", None) or [])]
+    rows = out.rows if hasattr(out, "rows") else out
+    if isinstance(rows, Mapping) and all(isinstance(v, (list, tuple)) for v in rows.values()):
+        tables = {str(k): [dict(r) for r in v] for k, v in rows.items()}
+    elif isinstance(rows, (list, tuple)):
+        tables = {"validation": [dict(r) for r in rows]}
+    else:
+        raise TypeError(f"validate_averaging returned {type(rows).__name__}; expected rows (a list of dicts)")
+    return {"tables": tables, "series": series}
+
+
+def _unit(study: Study, model: str, lam: float) -> Unit:
+    study.top_parameters(lam)
+    wanted = {
+        "lam": lam,
+        **top_keywords(study),
+        "eps": study.top.eps,
+        "window": list(study.window.as_tuple()),
+        "amplitude": study.numerics.amplitude,
+    }
+    return Unit(validation_run, {"model": model, **wanted}, label=f"validation ({model}, lam={lam:g})")
+
+
+def units_validation(study: Study, model: str, lam: float) -> list[Unit]:
+    return [_unit(study, model, lam), *portrait_units(study, model, lam)]
+
+
+def task_validation(study: Study, model: str, lam: float) -> TaskOutput:
+    """Full simulations against the averaged prediction, by tippe_bif.analysis.validation.validate_averaging."""
+    out = result(_unit(study, model, lam))
+    series = out["series"]
+    figures: dict[str, FigureSpec] = {}
+    products: dict[str, Any] = {}
+    if series:
+        portrait = portrait_product(study, model, lam)
+        name = f"validation/{model}_lam{slug_number(lam)}"
+        products.update(portrait.files)
+        products[f"{name}.json"] = {
+            "model": model,
+            "model_title": model_title(model),
+            "lam": lam,
+            "eps": study.top.eps,
+            "starts": len(series),
+            "portrait": portrait.name,
+        }
+        products[f"{name}.npz"] = {f"s{k}_{key}": s[key] for k, s in enumerate(series, start=1) for key in SERIES_KEYS}
+        figures[f"validation_{model}_lam{lam:g}"] = FigureSpec("validation:render_overlay", {"product": name})
+        for k in range(1, len(series) + 1):
+            figures[f"validation_{model}_lam{lam:g}_start{k}"] = FigureSpec(
+                "validation:render_time_series", {"product": name, "start": k}
+            )
+    return TaskOutput(out["tables"], figures, [], products)

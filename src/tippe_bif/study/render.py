@@ -1,0 +1,143 @@
+"""Figures from stored products: the render stage of `run_study` and the whole of ``tippe-bif render``.
+
+The figure list of a run is ``products/figures.json``: ``[{"stem", "renderer", "args"}, ...]`` in the order the
+tasks declared them.  `render_figures` draws each with its renderer (`tippe_bif.plots.renderer`) from the files
+under ``products/`` and saves ``figures/<stem>.<fmt>`` for every format of ``study.output`` (formats, dpi).
+Nothing here calls the physics.
+
+`render_study` redraws the figures of an existing results folder <root>/<name>/ (after a change of formats,
+dpi or figure code): it checks that the stored run was computed from the same study (every section but
+``output``, ``execution`` and ``description``), renders into a temporary folder and swaps it in for
+``figures/``, then updates run.json's file list and output section.  A failure leaves the folder unchanged.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import time
+import uuid
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from tippe_bif.study.io import _fsync_dir, save_figure_atomic, write_json_atomic
+from tippe_bif.study.loader import OutputFolderError, StudyError
+from tippe_bif.study.schema import Study
+
+FIGURE_LIST = "products/figures.json"
+PRESENTATION_SECTIONS = ("output", "execution", "description")
+
+
+@dataclass(frozen=True)
+class RenderResult:
+    out_dir: Path
+    files: list[str]
+    seconds: float
+
+
+def render_figures(
+    run_folder: Path,
+    entries: Sequence[Mapping[str, Any]],
+    study: Study,
+    figures_dir: Path | None = None,
+    on_figure: Callable[[int, int, str], None] | None = None,
+) -> list[str]:
+    """Draw every figure of the list from the products of run_folder into figures_dir (default run_folder/figures).
+
+    Returns the written files relative to run_folder, as "figures/<stem>.<fmt>".
+    """
+    from tippe_bif.plots import ProductFolder, renderer
+
+    products = ProductFolder(run_folder)
+    folder = figures_dir if figures_dir is not None else run_folder / "figures"
+    written: list[str] = []
+    if entries:
+        folder.mkdir(exist_ok=True)
+    for i, entry in enumerate(entries, start=1):
+        stem = entry["stem"]
+        fig = renderer(entry["renderer"])(products, **dict(entry.get("args", {})))
+        try:
+            for fmt in study.output.formats:
+                save_figure_atomic(fig, folder / f"{stem}.{fmt}", dpi=study.output.dpi, fmt=fmt)
+                written.append(f"figures/{stem}.{fmt}")
+        finally:
+            _close(fig)
+        if on_figure is not None:
+            on_figure(i, len(entries), stem)
+    return written
+
+
+def _close(fig: Any) -> None:
+    import sys
+
+    plt = sys.modules.get("matplotlib.pyplot")  # only figures made by pyplot need closing
+    if plt is not None:
+        plt.close(fig)
+
+
+def _computational(study: Mapping[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in study.items() if k not in PRESENTATION_SECTIONS}
+
+
+def render_study(
+    study: Study,
+    out_dir: str | os.PathLike | None = None,
+    on_figure: Callable[[int, int, str], None] | None = None,
+) -> RenderResult:
+    """Redraw the figures of <root>/<study.name>/ from its stored products (see the module docstring)."""
+    root = Path(out_dir if out_dir is not None else study.output.folder)
+    folder = root / study.name
+    record_path = folder / "run.json"
+    try:
+        record = json.loads(record_path.read_text(encoding="utf-8"))
+        entries = json.loads((folder / FIGURE_LIST).read_text(encoding="utf-8"))
+    except FileNotFoundError as exc:
+        raise StudyError(
+            f"{folder}: no stored results to render ({Path(exc.filename).name} missing); run the study first"
+        ) from None
+    except (OSError, ValueError) as exc:
+        raise StudyError(f"{folder}: unreadable run record or figure list: {exc}") from None
+    stored, wanted = _computational(record.get("study", {})), _computational(study.normalised())
+    if stored != wanted:
+        differ = sorted(k for k in set(stored) | set(wanted) if stored.get(k) != wanted.get(k))
+        raise StudyError(
+            f"{folder}: stored results were computed from a different study (sections differ: {', '.join(differ)}); "
+            "run it to recompute"
+        )
+    if not os.access(folder, os.W_OK):
+        raise OutputFolderError(f"{folder}: results folder is not writable")
+    t0 = time.perf_counter()
+    tmp = folder / f".figures.partial-{uuid.uuid4().hex[:8]}"
+    tmp.mkdir()
+    try:
+        written = render_figures(folder, entries, study, figures_dir=tmp, on_figure=on_figure)
+        old = folder / f".figures.old-{uuid.uuid4().hex[:8]}"
+        current = folder / "figures"
+        if current.exists():
+            os.rename(current, old)
+        try:
+            os.rename(tmp, current)
+        except BaseException:
+            if old.exists():
+                os.rename(old, current)
+            raise
+        _fsync_dir(folder)
+        shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    seconds = time.perf_counter() - t0
+    others = [f for f in record.get("files", []) if not f.startswith("figures/") and f != "run.json"]
+    record["files"] = others + written + ["run.json"]
+    record.setdefault("study", {})["output"] = study.normalised()["output"]
+    record["rendered"] = {
+        "at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "seconds": round(seconds, 6),
+        "figures": len(entries),
+    }
+    write_json_atomic(record_path, record)
+    return RenderResult(folder, written, seconds)
