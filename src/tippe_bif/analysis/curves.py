@@ -315,8 +315,11 @@ def lambda_continuation(
     nutation_known = "slip" not in law.discontinuous_at
     tests = {}
     if nutation_known:
-        growth = sf["growth"]
-        tests["HB"] = lambda yy: float(growth([yy[0], np.arccos(np.clip(yy[1], -1, 1)), yy[2]]))
+        # the nutation growth rate as a function of y = (W, cos Theta, lam); a CasADi Function, evaluated in place
+        # by the core (a Python callable would cost a DM conversion per point)
+        yh = ca.SX.sym("y", 3)
+        theta_of_y = ca.acos(ca.fmin(ca.fmax(yh[1], -1.0), 1.0))
+        tests["HB"] = ca.Function("HB_y", [yh], [sf["growth"](ca.vertcat(yh[0], theta_of_y, yh[2]))])
     problem = ContinuationProblem(
         F,
         tests,
@@ -379,13 +382,15 @@ def lambda_continuation(
     return branches
 
 
-def _trace_new_branches(problem, seeds, traced, scale=(1.0, 0.2, 0.2), cover=0.05):
-    """Trace each seed not already within `cover` (scaled) of a branch in `traced`; `traced` grows in place."""
+def _trace_new_branches(problem, seeds, traced, scale=(1.0, 0.2, 0.2), cover=0.05, hold=None):
+    """Trace each seed not already within `cover` (scaled) of a branch in `traced`; `traced` grows in place.
+
+    hold: a coordinate kept fixed while the seed is corrected onto the curve (see `continue_branch`)."""
     for seed in seeds:
         if any(np.min(np.linalg.norm((Y - seed) / np.asarray(scale), axis=1)) < cover for Y in traced):
             continue
         try:
-            br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
+            br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True, hold=hold)
         except ValueError:
             continue  # the seed could not be corrected onto the curve: nothing to trace from it
         if len(br) < 2:
@@ -403,26 +408,32 @@ def _lam_range(lam_range, alpha, mu, rho):
 
 
 def _family_seeds(sf, L, lo, hi, n_theta, n_lam, W_max):
-    """Points of the rolling family with Jellett constant L, found on a (lam, Theta) grid, both signs of W."""
+    """Points of the rolling family with Jellett constant L, found on a (lam, Theta) grid, both signs of W.
+
+    On the no-slip curve W^2 = 1/den (only used to seed Newton); L is evaluated on the whole grid in one mapped
+    call and the seeds are the sign changes of L - L0 between neighbouring Theta, ordered by lam, sign, Theta."""
+    lams = np.linspace(lo, hi, n_lam)
+    th = np.linspace(1e-3, np.pi - 1e-3, n_theta)
+    alpha = sf.params["alpha"]
+    den = (1 - lams[:, None]) * np.cos(th)[None, :] + lams[:, None] * alpha
+    signs = np.array([1.0, -1.0])
+    with np.errstate(all="ignore"):
+        W = signs[None, :, None] / np.sqrt(den)[:, None, :]  # (lam, sign, Theta)
+    ok = np.isfinite(W) & (np.abs(W) < W_max)
+    vals = np.full(W.shape, np.nan)
+    if ok.any():
+        TH = np.broadcast_to(th, W.shape)
+        LAM = np.broadcast_to(lams[:, None, None], W.shape)
+        Z = np.column_stack([W[ok], TH[ok], LAM[ok]])
+        vals[ok] = np.asarray(sf["L"].map(len(Z))(Z.T)).ravel() - L
+    a, b = vals[..., :-1], vals[..., 1:]
+    with np.errstate(invalid="ignore"):
+        change = np.isfinite(a) & np.isfinite(b) & (a * b <= 0) & (a != b)
     seeds = []
-    Lfn = sf["L"]
-    for lam in np.linspace(lo, hi, n_lam):
-        th = np.linspace(1e-3, np.pi - 1e-3, n_theta)
-        alpha = sf.params["alpha"]
-        den = (1 - lam) * np.cos(th) + lam * alpha  # no slip: W^2 = 1/den (only used to seed Newton)
-        for sign in (1.0, -1.0):
-            with np.errstate(all="ignore"):
-                W = sign / np.sqrt(den)
-            ok = np.isfinite(W) & (np.abs(W) < W_max)
-            vals = np.full(len(th), np.nan)
-            if ok.any():
-                Z = np.column_stack([W, th, np.full(len(th), lam)])[ok]
-                vals[ok] = np.array(Lfn.map(len(Z))(Z.T)).ravel() - L
-            for k in range(len(th) - 1):
-                a, b = vals[k], vals[k + 1]
-                if np.isfinite(a) and np.isfinite(b) and a * b <= 0 and a != b:
-                    t = th[k] + (th[k + 1] - th[k]) * a / (a - b)
-                    seeds.append((sign / np.sqrt((1 - lam) * np.cos(t) + lam * alpha), t, lam))
+    for i, j, k in zip(*np.nonzero(change)):
+        lam, sign, ak, bk = lams[i], signs[j], a[i, j, k], b[i, j, k]
+        t = th[k] + (th[k + 1] - th[k]) * ak / (ak - bk)
+        seeds.append((sign / np.sqrt((1 - lam) * np.cos(t) + lam * alpha), t, lam))
     return seeds
 
 
@@ -495,52 +506,75 @@ def stability_chart(
         problem = ContinuationProblem(
             F, None, parameter_index=2, detect_bp=False, bounds=(lower, upper), scale=[1.0, 0.2, 0.2]
         )
-        traced = []
-        for lam in np.linspace(lo, hi, lambda_seeds):
-            for eq in equilibrium_branches(
-                law.name,
-                lam=float(lam),
-                alpha=alpha,
-                mu=mu,
-                rho=rho,
-                window=(-W_max, W_max, 1e-3, np.pi - 1e-3),
-                grid=(121, 121),
-                amplitude=amplitude,
-            ):
-                seeds = [
-                    np.array([sp.W, np.cos(sp.theta) if in_cos else sp.theta, lam])
-                    for sp in eq.special_points
-                    if sp.label == label
-                ]
-                for br in _trace_new_branches(problem, seeds, traced):
-                    Y = br.x
-                    theta = np.arccos(np.clip(Y[:, 1], -1, 1)) if in_cos else Y[:, 1]
-                    X = np.column_stack([Y[:, 0], theta, Y[:, 2]])
-                    locus = Locus(
-                        label,
-                        X[:, 2].copy(),
-                        _evaluate(sf, "L", X),
-                        X[:, 0].copy(),
-                        theta.copy(),
-                        list(br.stop_reasons),
+        traced: list = []
+        seeds = _locus_seeds(vc["fold"] if in_cos else sf["growth"], in_cos, lo, hi, lambda_seeds, alpha, W_max)
+        for br in _trace_new_branches(problem, seeds, traced, hold=2):
+            Y = br.x
+            theta = np.arccos(np.clip(Y[:, 1], -1, 1)) if in_cos else Y[:, 1]
+            X = np.column_stack([Y[:, 0], theta, Y[:, 2]])
+            locus = Locus(
+                label,
+                X[:, 2].copy(),
+                _evaluate(sf, "L", X),
+                X[:, 0].copy(),
+                theta.copy(),
+                list(br.stop_reasons),
+            )
+            loci.append(locus)
+            for end in (0, -1):
+                vertical = in_cos and abs(abs(Y[end, 1]) - 1) < 1e-12
+                if vertical:
+                    where = "upright" if Y[end, 1] > 0 else "inverted"
+                    points.append(
+                        CurvePoint(
+                            f"{label}-BP",
+                            float(X[end, 0]),
+                            float(theta[end]),
+                            0.0,
+                            f"codimension 2: the {label} locus ends on the {where} BP locus",
+                            lam=float(X[end, 2]),
+                            L=float(locus.L[end]),
+                        )
                     )
-                    loci.append(locus)
-                    for end in (0, -1):
-                        vertical = in_cos and abs(abs(Y[end, 1]) - 1) < 1e-12
-                        if vertical:
-                            where = "upright" if Y[end, 1] > 0 else "inverted"
-                            points.append(
-                                CurvePoint(
-                                    f"{label}-BP",
-                                    float(X[end, 0]),
-                                    float(theta[end]),
-                                    0.0,
-                                    f"codimension 2: the {label} locus ends on the {where} BP locus",
-                                    lam=float(X[end, 2]),
-                                    L=float(locus.L[end]),
-                                )
-                            )
     return loci, points
+
+
+LOCUS_SEED_THETAS = 241  # Theta samples of the no-slip curve per lam when the LP / HB loci are seeded
+
+
+def _locus_seeds(test, in_cos, lo, hi, n_lam, alpha, W_max, n_theta=LOCUS_SEED_THETAS):
+    """Approximate zeros of a test function (fold or nutation growth) on the rolling family, at n_lam values of lam.
+
+    At fixed lam the family is the no-slip curve in closed form, W = +-1/sqrt(den), den = (1 - lam) cos Theta +
+    lam alpha (exact zeros of `rolling`), so one mapped call evaluates the test function on the whole
+    (lam, Theta) sample and its sign changes between neighbouring Theta are the seeds, linearly interpolated:
+    rows (W, cos Theta or Theta, lam), ordered by lam, then Theta, then W (the corrector refines them at fixed lam).
+    """
+    lams = np.linspace(lo, hi, n_lam)
+    th = np.linspace(1e-3, np.pi - 1e-3, n_theta)
+    LAM, TH = np.meshgrid(lams, th, indexing="ij")
+    X = np.cos(TH)
+    den = (1 - LAM) * X + LAM * alpha
+    found = []
+    for sign in (1.0, -1.0):
+        with np.errstate(all="ignore"):
+            W = sign / np.sqrt(den)
+        ok = np.isfinite(W) & (np.abs(W) < W_max)
+        vals = np.full(W.shape, np.nan)
+        if ok.any():
+            Z = np.column_stack([W[ok], X[ok] if in_cos else TH[ok], LAM[ok]])
+            with np.errstate(all="ignore"):
+                vals[ok] = np.asarray(test.map(len(Z))(Z.T)).ravel()
+        a, b = vals[:, :-1], vals[:, 1:]
+        with np.errstate(invalid="ignore"):
+            change = np.isfinite(a) & np.isfinite(b) & (a * b <= 0) & (a != b)
+        for i, k in zip(*np.nonzero(change)):
+            t = th[k] + (th[k + 1] - th[k]) * a[i, k] / (a[i, k] - b[i, k])
+            lam = lams[i]
+            W_t = sign / np.sqrt((1 - lam) * np.cos(t) + lam * alpha)
+            found.append((lam, t, W_t, np.array([W_t, np.cos(t) if in_cos else t, lam])))
+    found.sort(key=lambda f: f[:3])
+    return [f[3] for f in found]
 
 
 def _vertical_seed(sf, theta_v, sign, lo, hi, alpha, W_max, margin=0.05):

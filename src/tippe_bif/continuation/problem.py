@@ -8,12 +8,14 @@ coordinate; callers only ever see original coordinates x (tangents are mapped ba
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from . import small_linalg
 from .branch import RESERVED_LABELS
 
 TestFunctionSpec = Mapping[str, Any] | Sequence[tuple[str, Any]] | None
@@ -27,13 +29,71 @@ def _numel_out(f: ca.Function) -> int:
     return int(f.size1_out(0) * f.size2_out(0))
 
 
+def lean_function(fn: ca.Function) -> ca.Function:
+    """The same Function as SX with common subexpressions merged, where it expands (not every MX graph does).
+
+    SX evaluation is much cheaper per call than MX, and the expressions of the slow functions repeat whole
+    subtrees (the Jacobian re-uses the value's): CasADi's cse merges identical nodes, so every output is
+    computed by the very same operations, bit for bit, in ~40 % fewer instructions.
+    """
+    try:
+        sx = fn.expand()
+    except Exception:  # noqa: BLE001 - any expansion failure just means "keep MX"
+        return fn
+    args = sx.sx_in()
+    outs = sx.call(args)
+    return ca.Function(fn.name(), args, list(ca.cse(list(outs))))
+
+
+class InPlaceFunction:
+    """A CasADi Function of one dense input evaluated in place on preallocated numpy arrays.
+
+    Calling a Function with numpy arguments converts them to DM and back, ~30 us per call for the small
+    functions of a continuation; CasADi's buffer interface runs the same virtual machine (or compiled code) on
+    the arrays directly in ~0.2 us, with bit-identical results.  The outputs must be dense (``ca.densify``).
+    Not picklable (the buffer holds raw pointers): it is rebuilt after unpickling.
+    """
+
+    def __init__(self, fn: ca.Function) -> None:
+        self.fn = fn
+        self._setup()
+
+    def _setup(self) -> None:
+        fn = self.fn
+        self.arg = np.zeros(_numel_in(fn))
+        # CasADi stores matrices column-major: a Fortran-ordered array, passed through its C-ordered transpose
+        shapes = [(fn.size1_out(i), fn.size2_out(i)) for i in range(fn.n_out())]
+        self.flat = np.zeros(sum(r * c for r, c in shapes))  # all outputs, back to back (one finiteness check)
+        offsets = np.cumsum([0] + [r * c for r, c in shapes])
+        self.res = [
+            self.flat[a:b].reshape(shape, order="F") for (a, b), shape in zip(zip(offsets, offsets[1:]), shapes)
+        ]
+        self._buf, self._run = fn.buffer()
+        self._buf.set_arg(0, memoryview(self.arg))  # type: ignore[arg-type, call-arg]  # numpy arrays are buffers
+        for i, r in enumerate(self.res):
+            self._buf.set_res(i, memoryview(r.T))  # type: ignore[arg-type, call-arg]
+
+    def __call__(self, u: np.ndarray) -> list[np.ndarray]:
+        """The outputs at u, as views of the internal arrays (overwritten by the next call: copy to keep)."""
+        self.arg[:] = u
+        self._run()
+        return self.res
+
+    def __getstate__(self) -> dict:
+        return {"fn": self.fn}
+
+    def __setstate__(self, state: dict) -> None:
+        self.fn = state["fn"]
+        self._setup()
+
+
 def bordered_det(J: np.ndarray, t: np.ndarray) -> float:
     """det([J; t^T]): zero exactly where J loses rank along the curve (a branch
     point) and continuous in t, so with a consistently oriented tangent it changes
     sign at simple branch points but not at folds. It is deliberately not
     normalised by the size of J: at a branch point of a one-equation problem J
     itself vanishes, and any such normalisation would turn the zero into a jump."""
-    return float(np.linalg.det(np.vstack([J, t[None, :]])))
+    return small_linalg.det(np.vstack([J, t[None, :]]))
 
 
 class ContinuationProblem:
@@ -69,7 +129,7 @@ class ContinuationProblem:
         detect_bp: bool = True,
         bounds: tuple[Sequence[float], Sequence[float]] | None = None,
         domain: Callable[[np.ndarray], bool] | None = None,
-        scale: Sequence[float] | None = None,
+        scale: Sequence[float] | np.ndarray | None = None,
     ) -> None:
         if not isinstance(F, ca.Function):
             raise TypeError("F must be a casadi.Function")
@@ -114,13 +174,10 @@ class ContinuationProblem:
         x = u * ca.DM(self.scale)
         y = F(ca.reshape(x, F.size1_in(0), F.size2_in(0)))
         y = ca.reshape(y, n, 1)
-        fj = ca.Function("FJ_scaled", [u], [y, ca.jacobian(y, u)])
-        try:
-            # SX evaluation is much cheaper per call; not every MX graph expands.
-            fj = fj.expand()
-        except Exception:  # noqa: BLE001 - any expansion failure just means "keep MX"
-            pass
-        self._fj = fj
+        fj = lean_function(ca.Function("FJ_scaled", [u], [ca.densify(y), ca.densify(ca.jacobian(y, u))]))
+        self._fj = InPlaceFunction(fj)
+        self._zeros_u = np.zeros(dim)
+        self._zeros_fj = np.zeros(self._fj.flat.size)
 
         self._user_labels, self._user_funcs = self._parse_test_functions(test_functions)
         ca_funcs = [(k, g) for k, g in enumerate(self._user_funcs) if isinstance(g, ca.Function)]
@@ -132,7 +189,8 @@ class ContinuationProblem:
                 if g.n_in() != 1 or _numel_in(g) != dim or _numel_out(g) != 1:
                     raise ValueError("each CasADi test function must map R^(n+1) -> R")
                 outs.append(ca.reshape(g(ca.reshape(x, g.size1_in(0), g.size2_in(0))), 1, 1))
-            self._G = ca.Function("G_scaled", [u], [ca.vertcat(*outs)])
+            G = ca.Function("G_scaled", [u], [ca.densify(ca.vertcat(*outs))])
+            self._G: InPlaceFunction | None = InPlaceFunction(G)
         else:
             self._G = None
 
@@ -192,42 +250,45 @@ class ContinuationProblem:
         return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
     def inside(self, u: np.ndarray) -> bool:
-        return bool(np.all(u >= self.lower_u) and np.all(u <= self.upper_u))
+        return bool((u >= self.lower_u).all() and (u <= self.upper_u).all())
 
     # -- evaluation --------------------------------------------------------
     def eval_FJ(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """(F, J) at u in scaled coordinates, or None outside the domain
         (non-finite values or the domain predicate says no)."""
-        if not np.all(np.isfinite(u)):
+        # x @ 0 is NaN exactly when x holds a NaN or an infinity (0 * inf = NaN): one BLAS call per check
+        if math.isnan(u @ self._zeros_u):
             return None
         if self.domain is not None and not self.domain(self.to_external(u)):
             return None
-        Fv, Jv = self._fj(u)
-        Fv = np.asarray(Fv.full()).reshape(-1)
-        Jv = np.asarray(Jv.full())
-        if not (np.all(np.isfinite(Fv)) and np.all(np.isfinite(Jv))):
+        Fo, Jo = self._fj(u)
+        if math.isnan(self._fj.flat @ self._zeros_fj):
             return None
-        return Fv, Jv
+        return Fo.reshape(-1).copy(), np.ascontiguousarray(Jo)
 
     def residual(self, x: Sequence[float]) -> float:
         """max |F(x)| in original coordinates (NaN/inf propagate)."""
         xv = np.asarray(x, dtype=float).reshape(-1)
         return float(np.max(np.abs(np.asarray(self.F(xv)).reshape(-1))))
 
-    def test_values(self, u: np.ndarray, J: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """All test-function values at a point, in the order of ``self.labels``."""
-        vals = []
+    def test_values(self, u: np.ndarray, J: np.ndarray, t: np.ndarray, det: float | None = None) -> np.ndarray:
+        """All test-function values at a point, in the order of ``self.labels``.
+
+        det: det [J; t^T] if the caller has it already (the BP test value)."""
+        vals = np.empty(len(self.labels))
+        k = 0
         if self.parameter_index is not None:
-            vals.append(float(t[self.parameter_index]))
+            vals[0] = t[self.parameter_index]
+            k = 1
         if self.detect_bp:
-            vals.append(bordered_det(J, t))
+            vals[k] = bordered_det(J, t) if det is None else det
+            k += 1
         if self._user_funcs:
-            user = np.empty(len(self._user_funcs))
+            user = vals[k:]
             if self._G is not None:
-                user[self._ca_index] = np.asarray(self._G(u).full()).reshape(-1)
+                user[self._ca_index] = self._G(u)[0].reshape(-1)
             if self._py_funcs:
                 x = self.to_external(u)
-                for k, g in self._py_funcs:
-                    user[k] = float(np.asarray(g(x)).reshape(-1)[0])
-            vals.extend(user.tolist())
-        return np.asarray(vals, dtype=float)
+                for i, g in self._py_funcs:
+                    user[i] = float(np.asarray(g(x)).reshape(-1)[0])
+        return vals
