@@ -13,7 +13,7 @@ unless marked)::
     models: [viscous, dry, contensou]     # subset of MODEL_NAMES, no repeats
     lambdas: [0.6, 0.9, 1.1, 1.5]         # per-lambda analyses; each in (0, 2]   (no default)
     lambda_range: {min: 0.6, max: 1.5, points: 91}   # or step: 0.01 instead of points (no default)
-    window: {W_min: -3, W_max: 3, theta_min: 0.05, theta_max: 3.0916}   # theta_max default pi - 0.05
+    window: {W_min: -5, W_max: 5, theta_min: 0.05, theta_max: 3.0916}   # theta_max default pi - 0.05
     compute: [phase_portraits, comparison]   # or a mapping {phase_portraits: true, ...}
     lambda_continuation: {jellett_L: [0.5, 1.0]}   # needed by compute.lambda_continuation
     numerics:
@@ -24,6 +24,9 @@ unless marked)::
       max_points: 2000
       amplitude: paper          # paper | theta | energy | action
     output: {folder: results, formats: [png, pdf], dpi: 150}
+    execution: {workers: 2, scheduler: "tcp://host:8786"}   # optional: where the work units run (default:
+                                # all local cores; workers: 1 = in-process; scheduler: a Dask cluster);
+                                # the command line's --workers / --scheduler take precedence
 
 At least one of ``lambdas`` and ``lambda_range`` is required.  ``compute`` lists the outputs;
 items left unset get a default that depends on what the study provides:
@@ -229,8 +232,8 @@ class LambdaRange(_Section):
 class Window(_Section):
     """The rectangle of the (W, theta) plane that the analyses look at."""
 
-    W_min: float = -3.0
-    W_max: float = 3.0
+    W_min: float = -5.0
+    W_max: float = 5.0
     theta_min: float = 0.05
     theta_max: float = math.pi - 0.05
 
@@ -353,7 +356,7 @@ class Numerics(_Section):
 
 class Output(_Section):
     folder: str = Field("results", min_length=1)
-    formats: list[Literal["png", "pdf"]] = Field(default_factory=lambda: list(FORMATS), min_length=1)
+    formats: list[Literal["png", "pdf"]] = Field(default_factory=lambda: list(FORMATS), min_length=1)  # type: ignore[arg-type]
     dpi: int = 150
 
     @field_validator("folder")
@@ -379,6 +382,27 @@ class Output(_Section):
         return v
 
 
+class Execution(_Section):
+    """Where the work units run; changes nothing in the results (CSVs are byte-identical whatever is chosen)."""
+
+    workers: int | None = None
+    scheduler: str | None = None
+
+    @field_validator("workers")
+    @classmethod
+    def _workers(cls, v):
+        if v is not None and v < 1:
+            raise ValueError(f"must be an integer >= 1 (1 = in-process); got {v!r}")
+        return v
+
+    @field_validator("scheduler")
+    @classmethod
+    def _scheduler(cls, v):
+        if v is not None and (not v.strip() or any(ch.isspace() for ch in v)):
+            raise ValueError(f"must be a Dask scheduler address such as tcp://host:8786; got {v!r}")
+        return v
+
+
 class Study(_Section):
     """One validated study.  See the module docstring for the file format."""
 
@@ -392,7 +416,8 @@ class Study(_Section):
     compute: Compute = Field(default_factory=Compute)
     lambda_continuation: LambdaContinuation | None = None
     numerics: Numerics = Field(default_factory=Numerics)
-    output: Output = Field(default_factory=Output)
+    output: Output = Field(default_factory=lambda: Output())  # type: ignore[call-arg]  # defaults in Output
+    execution: Execution = Field(default_factory=lambda: Execution())
 
     @field_validator("name")
     @classmethod
@@ -547,4 +572,5 @@ SECTIONS: dict[str, type[BaseModel]] = {
     "lambda_continuation": LambdaContinuation,
     "numerics": Numerics,
     "output": Output,
+    "execution": Execution,
 }
