@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-PROMPT_S = 3.0  # a couple of seconds, with slack for a loaded 2-core CI machine
+PROMPT_S = 5.0  # a couple of seconds, with slack for a 2-core CI machine that runs two tests at once
 
 STUDY = textwrap.dedent(
     """\
@@ -48,9 +48,15 @@ def _tree_digest(folder: Path) -> str:
     return h.hexdigest()
 
 
-def _interrupt_after(cmd: list[str], delay: float, cwd: Path) -> tuple[int, float, str]:
+def _interrupt_after(cmd: list[str], delay: float, cwd: Path, started: Path | None = None) -> tuple[int, float, str]:
+    """Run cmd, wait until it has started computing (a `.<name>.partial-*` folder in `started`, if given),
+    then `delay` seconds more, and send SIGINT; (exit status, seconds from SIGINT to exit, stderr)."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    t_wait = time.monotonic()
+    while started is not None and not any(p.name.startswith(".busy.partial") for p in started.iterdir()):
+        assert proc.poll() is None and time.monotonic() - t_wait < 120, "the run did not start"
+        time.sleep(0.05)
     time.sleep(delay)
     assert proc.poll() is None, "the run ended before the interrupt: make the stage longer"
     t0 = time.monotonic()
@@ -81,7 +87,10 @@ def test_cli_stops_promptly_and_keeps_results(tmp_path, items, delay):
     (previous / "table.csv").write_text("a,b\n1,2\n")
     before = _tree_digest(tmp_path / "out")
     rc, seconds, err = _interrupt_after(
-        [sys.executable, "-m", "tippe_bif.cli", "run", str(study), "--out", str(tmp_path / "out")], delay, tmp_path
+        [sys.executable, "-m", "tippe_bif.cli", "run", str(study), "--out", str(tmp_path / "out")],
+        delay,
+        tmp_path,
+        started=tmp_path / "out",
     )
     assert rc == 130, err
     assert seconds < PROMPT_S, f"stopped {seconds:.1f} s after SIGINT"

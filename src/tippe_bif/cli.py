@@ -212,8 +212,8 @@ def _cmd_render(args) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
     try:
+        args = _parser().parse_args(argv)
         return _main(args)
     except KeyboardInterrupt:  # during the imports, before _main's own handling
         print("tippe-bif: interrupted; existing results were left unchanged", file=sys.stderr)
