@@ -21,7 +21,7 @@ top:
     contact_radius: 0.0003
 models: [viscous, dry, contensou]
 lambda_range: {min: 0.6, max: 1.5, step: 0.02}
-compute: [phase_portraits, equilibria, comparison, stability_chart]
+compute: [phase_portraits, equilibria, comparison, stability_chart, validation]
 output:
   formats: [png]
   dpi: 150

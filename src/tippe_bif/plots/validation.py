@@ -60,12 +60,14 @@ def time_series(
     full_label="full equations",
     averaged_label="averaged",
     figsize=None,
+    time_unit_s: float | None = None,
 ) -> Figure:
     """Small multiples, one panel per series (Θ(t), c(t), E(t), L(t), ...), sharing the time axis.
 
     series      name -> values of the full simulation at times t (thin line)
     averaged    name -> values of the averaged solution at times t_averaged (default t), drawn over it (thick
                 dashed); names absent from `series` get their own panel
+    time_unit_s the time unit T in seconds of a physical top: a second time axis in seconds on the top panel
     """
     averaged = dict(averaged or {})
     names = list(series) + [n for n in averaged if n not in series]
@@ -86,13 +88,18 @@ def time_series(
         ax.tick_params(labelsize=8)
         ax.set_xlabel(TIME_LABEL)
         ax.label_outer()
+    if time_unit_s:
+        T = float(time_unit_s)
+        top = axes[0].secondary_xaxis("top", functions=(lambda tau: tau * T, lambda sec: sec / T))
+        top.set_xlabel("time t (s)", fontsize=8)
+        top.tick_params(labelsize=8)
     handles = []
     if series:
         handles.append(Line2D([], [], color="#0072B2", lw=0.7, label=full_label))
     if averaged:
         handles.append(Line2D([], [], color="black", lw=1.8, ls=(0, (5, 2)), label=averaged_label))
     if handles:
-        fig.legend(handles=handles, loc="outside upper right", ncol=len(handles), fontsize=8, frameon=False)
+        fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8, frameon=False)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
@@ -157,4 +164,5 @@ def render_time_series(products: ProductFolder, *, product: str, start: int) -> 
         t_averaged=s["t_avg"],
         labels={"theta": "ϑ, Θ (rad)", "L": "L − L(0)"},
         title=f"{_model_title(meta['model'], meta['model_title'])}, λ = {meta['lam']:g}, start {start}",
+        time_unit_s=meta.get("time_unit_s"),
     )

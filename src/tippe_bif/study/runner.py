@@ -347,6 +347,11 @@ def run_study(
             "tables": {t: len(r) for t, r in sorted(tables.items())},
             "notes": notes,
         }
+        physical = study.top.physical_top()
+        if physical is not None:  # both forms of a top given in SI units, with its eps per law
+            extra["physical_top"] = physical.as_dict() | {
+                "eps_by_model": {m: physical.eps_for(m) for m in study.models}
+            }
         if study_file is not None:
             extra["study_file"] = os.fspath(study_file)
             try:

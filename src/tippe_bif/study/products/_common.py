@@ -21,6 +21,12 @@ def top_keywords(study: Study) -> dict[str, float]:
     return {"alpha": study.top.alpha, "mu": study.top.mu, "rho": study.top.rho}
 
 
+def time_unit_s(study: Study) -> float | None:
+    """The time unit T = sqrt(A/(m g a)) in seconds of a physical top (None for a dimensionless one)."""
+    physical = study.top.physical_top()
+    return None if physical is None else physical.time_unit
+
+
 def has_pivot_torque(model: str) -> bool:
     from tippe_bif.model.friction import get_friction_law
 
@@ -176,7 +182,7 @@ def base_columns(study: Study, model: str, lam: float | None, **extra) -> dict[s
         out["lam"] = lam
     out.update(extra)
     out.update(top_keywords(study))
-    out["eps"] = study.top.eps
+    out["eps"] = study.top.eps_for(model)
     out["amplitude"] = study.numerics.amplitude
     return out
 

@@ -44,7 +44,7 @@ def task_comparison(study: Study, model: None = None, lam: None = None) -> TaskO
                     "model": m,
                     "lam": lam_k,
                     **top_keywords(study),
-                    "eps": study.top.eps,
+                    "eps": study.top.eps_for(m),
                     "amplitude": study.numerics.amplitude,
                     "grid_points": int(c.size),
                     "undefined_fraction": float(1 - defined.mean()),

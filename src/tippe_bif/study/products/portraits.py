@@ -131,7 +131,7 @@ def portrait_product(study: Study, model: str, lam: float) -> PortraitProduct:
         "model_title": model_title(model),
         "lam": lam,
         "top": top_keywords(study),
-        "eps": study.top.eps,
+        "eps": study.top.eps_for(model),
         "window": list(study.window.as_tuple()),
         "grid": list(study.numerics.grid),
         "amplitude": study.numerics.amplitude,

@@ -66,8 +66,8 @@ def chart_loci(model: str, *, lam_range: list, alpha: float, mu: float, rho: flo
 
 
 def _threshold_unit(study: Study, model: str, lam: float) -> Unit:
-    study.top_parameters(lam)
-    kwargs = {"model": model, "lam": lam, **top_keywords(study), "eps": study.top.eps}
+    study.top_parameters(lam, model)
+    kwargs = {"model": model, "lam": lam, **top_keywords(study), "eps": study.top.eps_for(model)}
     return Unit(vertical_threshold_scan, kwargs, label=f"vertical thresholds ({model}, lam={lam:g})")
 
 
@@ -109,11 +109,12 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
     lr = study.lambda_range
     assert lr is not None
     alpha = study.top.alpha
+    physical = study.top.physical_top()
     thr_rows: list[dict[str, Any]] = []
     notes: list[str] = []
     failed: list[str] = []
     for lam_k in study.range_lambdas():
-        row: dict[str, Any] = {"model": model, "lam": lam_k, **top_keywords(study), "eps": study.top.eps}
+        row: dict[str, Any] = {"model": model, "lam": lam_k, **top_keywords(study), "eps": study.top.eps_for(model)}
         remark = []
         th = result(_threshold_unit(study, model, lam_k))
         if "failed" in th:
@@ -127,6 +128,9 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
                 v = None
             row[state] = finite_or_none(v)
             row[f"L_{state}"] = _jellett_of_vertical(state, lam_k, alpha, v)
+            if physical is not None:  # the same threshold as a spin of the real top
+                row[f"{state}_rad_s"] = None if row[state] is None else physical.spin_rad_s(row[state])
+                row[f"{state}_rpm"] = None if row[state] is None else physical.spin_rpm(row[state])
         row["note"] = "; ".join(remark)
         thr_rows.append(row)
     n_bad = sum(1 for r in thr_rows if "scanned spin range" in r["note"])

@@ -17,7 +17,7 @@ import numpy as np
 
 from tippe_bif.execution import Unit
 from tippe_bif.study.contract import FigureSpec, TaskOutput, physics
-from tippe_bif.study.products._common import model_title, slug_number, top_keywords
+from tippe_bif.study.products._common import model_title, slug_number, time_unit_s, top_keywords
 from tippe_bif.study.products.portraits import portrait_product, portrait_units
 from tippe_bif.study.schema import Study
 from tippe_bif.study.units import result
@@ -69,11 +69,11 @@ def validation_run(model: str, **wanted: Any) -> dict[str, Any]:
 
 
 def _unit(study: Study, model: str, lam: float) -> Unit:
-    study.top_parameters(lam)
+    study.top_parameters(lam, model)
     wanted = {
         "lam": lam,
         **top_keywords(study),
-        "eps": study.top.eps,
+        "eps": study.top.eps_for(model),
         "window": list(study.window.as_tuple()),
         "amplitude": study.numerics.amplitude,
     }
@@ -98,7 +98,8 @@ def task_validation(study: Study, model: str, lam: float) -> TaskOutput:
             "model": model,
             "model_title": model_title(model),
             "lam": lam,
-            "eps": study.top.eps,
+            "eps": study.top.eps_for(model),
+            "time_unit_s": time_unit_s(study),
             "starts": len(series),
             "portrait": portrait.name,
         }
@@ -108,4 +109,10 @@ def task_validation(study: Study, model: str, lam: float) -> TaskOutput:
             figures[f"validation_{model}_lam{lam:g}_start{k}"] = FigureSpec(
                 "validation:render_time_series", {"product": name, "start": k}
             )
+    T = time_unit_s(study)
+    if T is not None:  # a physical top: the run's length in seconds too
+        for rows in out["tables"].values():
+            for row in rows:
+                if row.get("t_end") is not None:
+                    row["t_end_s"] = float(row["t_end"]) * T
     return TaskOutput(out["tables"], figures, [], products)
