@@ -46,7 +46,6 @@ def test_render_redraws_the_same_figures_without_the_physics(stored_run, monkeyp
     import tippe_bif
     import tippe_bif.analysis.curves as curves
     import tippe_bif.model.averaged as averaged
-    from tippe_bif import execution
     from tippe_bif.study.products import _common, portraits
 
     root, folder = stored_run
@@ -64,17 +63,18 @@ def test_render_redraws_the_same_figures_without_the_physics(stored_run, monkeyp
         (tippe_bif, ("averaged_rates", "equilibrium_branches", "nutation_boundaries", "organising_curves")),
         (portraits, ("averaged_field",)),
         (_common, ("traced_curves",)),
-        (execution, ("run_units",)),
     ):
         for name in names:
             monkeypatch.setattr(module, name, _boom)
     same = load_study_text(SMALL.format(lams="0.9", formats="png", dpi=40), "tiny.yaml")
-    result = render_study(same, out_dir=root)
+    result = render_study(same, out_dir=root, workers=1)  # in this process, where the physics is disabled
     assert _figures(folder) == drawn_by_run  # the same bytes: run draws from the stored products too
     assert sorted(result.files) == sorted(f"figures/{n}" for n in drawn_by_run)
+    render_study(same, out_dir=root, workers=2)  # drawn on two processes: the same files
+    assert _figures(folder) == drawn_by_run
     # other formats and dpi: redrawn in seconds, nothing else touched
     restyled = load_study_text(SMALL.format(lams="0.9", formats="png, pdf", dpi=60), "tiny.yaml")
-    render_study(restyled, out_dir=root)
+    render_study(restyled, out_dir=root, workers=1)
     figures = _figures(folder)
     assert {n.rsplit(".", 1)[0] for n in figures} == {n.rsplit(".", 1)[0] for n in drawn_by_run}
     assert (

@@ -11,22 +11,66 @@ Public API (numpy in, numpy out):
   stability_chart, vertical_thresholds, simulate, invert
 """
 
-from tippe_bif.analysis.curves import (
-    DEFAULT_WINDOW,
-    equilibrium_branches,
-    lambda_continuation,
-    nutation_boundaries,
-    organising_curves,
-    stability_chart,
-)
-from tippe_bif.analysis.inversion import invert
-from tippe_bif.analysis.simulation import simulate
-from tippe_bif.analysis.vertical import vertical_thresholds
+from typing import TYPE_CHECKING, Any
+
 from tippe_bif.interrupt import install_if_default
-from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
-from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, get_friction_law
-from tippe_bif.model.parameters import ParameterError, TopParameters
-from tippe_bif.model.physical import PhysicalTop, from_physical, moments_about_centre_of_mass
+
+# The public names are imported on first use (PEP 562): `import tippe_bif` and the command line start without
+# loading CasADi, which only the computations need.
+_EXPORTS = {
+    "DEFAULT_WINDOW": "tippe_bif.analysis.curves",
+    "equilibrium_branches": "tippe_bif.analysis.curves",
+    "lambda_continuation": "tippe_bif.analysis.curves",
+    "nutation_boundaries": "tippe_bif.analysis.curves",
+    "organising_curves": "tippe_bif.analysis.curves",
+    "stability_chart": "tippe_bif.analysis.curves",
+    "invert": "tippe_bif.analysis.inversion",
+    "simulate": "tippe_bif.analysis.simulation",
+    "vertical_thresholds": "tippe_bif.analysis.vertical",
+    "AMPLITUDE_MEASURES": "tippe_bif.model.averaged",
+    "averaged_rates": "tippe_bif.model.averaged",
+    "FRICTION_LAWS": "tippe_bif.model.friction",
+    "MODEL_NAMES": "tippe_bif.model.friction",
+    "get_friction_law": "tippe_bif.model.friction",
+    "ParameterError": "tippe_bif.model.parameters",
+    "TopParameters": "tippe_bif.model.parameters",
+    "PhysicalTop": "tippe_bif.model.physical",
+    "from_physical": "tippe_bif.model.physical",
+    "moments_about_centre_of_mass": "tippe_bif.model.physical",
+}
+
+if TYPE_CHECKING:
+    from tippe_bif.analysis.curves import (
+        DEFAULT_WINDOW,
+        equilibrium_branches,
+        lambda_continuation,
+        nutation_boundaries,
+        organising_curves,
+        stability_chart,
+    )
+    from tippe_bif.analysis.inversion import invert
+    from tippe_bif.analysis.simulation import simulate
+    from tippe_bif.analysis.vertical import vertical_thresholds
+    from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
+    from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, get_friction_law
+    from tippe_bif.model.parameters import ParameterError, TopParameters
+    from tippe_bif.model.physical import PhysicalTop, from_physical, moments_about_centre_of_mass
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'tippe_bif' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))
+
 
 __version__ = "0.1.0"
 

@@ -167,11 +167,19 @@ def _cmd_validate(args) -> int:
 
 
 def _print_notes(notes) -> None:
-    unique = list(dict.fromkeys(notes))
-    if unique:
-        print(f"notes ({len(unique)}):")
-        for note in unique:
-            print(f"  - {note}")
+    """The run's notes, each text once with the tasks it came from (they repeat over models and lambdas)."""
+    where: dict[str, list[str]] = {}
+    for note in notes:
+        label, sep, text = note.partition("): ")
+        if sep:
+            where.setdefault(text, []).append(label + ")")
+        else:
+            where.setdefault(note, [])
+    if where:
+        print(f"notes ({len(where)}):")
+        for text, labels in where.items():
+            origin = f" [{'; '.join(labels)}]" if labels else ""
+            print(f"  - {text}{origin}")
 
 
 def _cmd_run(args) -> int:

@@ -324,6 +324,24 @@ def _noop() -> None:
     return None
 
 
+def _wait_until_started(ready: Any, expected: int, warmups: list, timeout: float = 300.0) -> None:
+    """Wait for every worker's "ready"; a worker that dies while starting breaks the pool: raise, never hang."""
+    received, t_end = 0, time.monotonic() + timeout
+    while received < expected:
+        if not ready.empty():
+            ready.get()
+            received += 1
+            continue
+        for fut in warmups:
+            if fut.done() and fut.exception() is not None:
+                raise RuntimeError(f"a worker process could not start: {fut.exception()}")
+        if time.monotonic() > t_end:
+            raise RuntimeError(f"worker processes did not start within {timeout:.0f} s")
+        time.sleep(0.01)
+    for fut in warmups:
+        fut.result()
+
+
 def _run_processes(pending: Sequence[tuple[str, Unit]], workers: int, finished: Finished) -> None:
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -336,9 +354,7 @@ def _run_processes(pending: Sequence[tuple[str, Unit]], workers: int, finished: 
         # back until every worker has started (a second or two), then handled at once.
         with _DeferredSigint():
             warmups = [pool.submit(_noop) for _ in range(workers)]  # starts every worker now
-            for _ in range(len(getattr(pool, "_processes", None) or {})):
-                ready.get()
-            wait(warmups)
+            _wait_until_started(ready, len(getattr(pool, "_processes", None) or {}), warmups)
             futures = {pool.submit(_execute, unit.fn, unit.kwargs): (key, unit) for key, unit in pending}
         order = {key: i for i, (key, _) in enumerate(pending)}
         not_done = set(futures)

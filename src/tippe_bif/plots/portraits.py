@@ -146,6 +146,9 @@ def phase_portrait(
             levels = np.asarray(jellett_levels if jellett_levels is not None else [], dtype=float)
         segs = [s for lv in levels for s in _contour_lines(W, T, L, lv)]
         if segs:
+            # (rasterising these lines and the hatched fill in a PDF was measured: at the grids used here it
+            # makes the PDF larger and slower -- one full-figure raster pass per rasterised artist -- so both
+            # stay vector; see benchmarks/bench_figures.py)
             ax.add_collection(LineCollection(segs, colors="0.45", linewidths=0.6, zorder=2), autolim=False)
             pts, tans = _arrow_points_along(segs, window, spacing=0.16)
             if len(pts):

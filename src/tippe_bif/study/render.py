@@ -24,7 +24,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from tippe_bif.study.io import _fsync_dir, save_figure_atomic, write_json_atomic
+from tippe_bif.study.io import _fsync_dir, write_bytes_atomic, write_json_atomic
 from tippe_bif.study.loader import OutputFolderError, StudyError
 from tippe_bif.study.schema import Study
 
@@ -39,36 +39,92 @@ class RenderResult:
     seconds: float
 
 
+def draw_figure(run_folder: str, renderer: str, args: Mapping[str, Any], formats: Sequence[str], dpi: int) -> dict:
+    """WORK UNIT: one figure drawn from the stored products, as {format: file bytes} (written by the caller)."""
+    from tippe_bif.plots import ProductFolder
+    from tippe_bif.plots import renderer as resolve
+
+    fig = resolve(renderer)(ProductFolder(run_folder), **dict(args))
+    out = {}
+    try:
+        for k, fmt in enumerate(formats):
+            out[fmt] = figure_bytes(fig, fmt, dpi)
+            if k == 0:
+                # the layout found for the first format is kept for the others (a constrained layout costs
+                # about as much as drawing): every format of a figure has the same layout
+                fig.set_layout_engine("none")
+    finally:
+        _close(fig)
+    return out
+
+
 def render_figures(
     run_folder: Path,
     entries: Sequence[Mapping[str, Any]],
     study: Study,
     figures_dir: Path | None = None,
     on_figure: Callable[[int, int, str], None] | None = None,
+    workers: int = 1,
 ) -> list[str]:
     """Draw every figure of the list from the products of run_folder into figures_dir (default run_folder/figures).
 
-    Returns the written files relative to run_folder, as "figures/<stem>.<fmt>".
+    workers > 1 draws them on local processes (`tippe_bif.execution`); the files are the same.  Returns the
+    written files relative to run_folder, as "figures/<stem>.<fmt>", in the order of the list.
     """
-    from tippe_bif.plots import ProductFolder, renderer
+    from tippe_bif.execution import ExecutionSettings, Unit, run_units
 
-    products = ProductFolder(run_folder)
     folder = figures_dir if figures_dir is not None else run_folder / "figures"
+    if not entries:
+        return []
+    folder.mkdir(exist_ok=True)
+    formats, dpi = list(study.output.formats), int(study.output.dpi)
+    units = [
+        Unit(
+            draw_figure,
+            {
+                "run_folder": os.fspath(run_folder),
+                "renderer": e["renderer"],
+                "args": dict(e.get("args", {})),
+                "formats": formats,
+                "dpi": dpi,
+            },
+            label=str(e["stem"]),
+        )
+        for e in entries
+    ]
     written: list[str] = []
-    if entries:
-        folder.mkdir(exist_ok=True)
-    for i, entry in enumerate(entries, start=1):
-        stem = entry["stem"]
-        fig = renderer(entry["renderer"])(products, **dict(entry.get("args", {})))
-        try:
-            for fmt in study.output.formats:
-                save_figure_atomic(fig, folder / f"{stem}.{fmt}", dpi=study.output.dpi, fmt=fmt)
-                written.append(f"figures/{stem}.{fmt}")
-        finally:
-            _close(fig)
+
+    def save(index: int, files: Mapping[str, bytes]) -> None:
+        stem = entries[index]["stem"]
+        for fmt in formats:
+            write_bytes_atomic(folder / f"{stem}.{fmt}", files[fmt])
+            written.append(f"figures/{stem}.{fmt}")
+
+    if workers <= 1 or len(entries) < 4:  # a pool costs about a second: not worth it for a few figures
+        for i, unit in enumerate(units):
+            save(i, unit.run())
+            if on_figure is not None:
+                on_figure(i + 1, len(units), unit.label)
+        return written
+
+    def progress(p: Any) -> None:
         if on_figure is not None:
-            on_figure(i, len(entries), stem)
+            on_figure(p.done, p.total, p.label)
+
+    report = run_units(units, ExecutionSettings(workers=min(workers, len(units))), progress=progress)
+    for i, files in enumerate(report.results):
+        save(i, files)
     return written
+
+
+def figure_bytes(fig: Any, fmt: str, dpi: int) -> bytes:
+    """A Figure as file bytes, deterministic (no timestamps or software tags)."""
+    import io
+
+    metadata = {"pdf": {"CreationDate": None, "ModDate": None}, "png": {"Software": None}}.get(fmt)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
+    return buf.getvalue()
 
 
 def _close(fig: Any) -> None:
@@ -87,6 +143,7 @@ def render_study(
     study: Study,
     out_dir: str | os.PathLike | None = None,
     on_figure: Callable[[int, int, str], None] | None = None,
+    workers: int | None = None,
 ) -> RenderResult:
     """Redraw the figures of <root>/<study.name>/ from its stored products (see the module docstring)."""
     root = Path(out_dir if out_dir is not None else study.output.folder)
@@ -114,7 +171,11 @@ def render_study(
     tmp = folder / f".figures.partial-{uuid.uuid4().hex[:8]}"
     tmp.mkdir()
     try:
-        written = render_figures(folder, entries, study, figures_dir=tmp, on_figure=on_figure)
+        if workers is None:
+            from tippe_bif.execution import default_workers
+
+            workers = study.execution.workers or default_workers()
+        written = render_figures(folder, entries, study, figures_dir=tmp, on_figure=on_figure, workers=workers)
         old = folder / f".figures.old-{uuid.uuid4().hex[:8]}"
         current = folder / "figures"
         if current.exists():

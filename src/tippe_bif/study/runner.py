@@ -330,7 +330,9 @@ def run_study(
             files.append(FIGURE_LIST)
             t_fig = time.perf_counter()
             with _task_errors("figures", None, None):
-                files += render_figures(tmp, figure_list, study, on_figure=log.figure)
+                files += render_figures(
+                    tmp, figure_list, study, on_figure=log.figure, workers=settings.resolved_workers()
+                )
             log.line(f"{len(figure_list)} figures drawn in {time.perf_counter() - t_fig:.2f} s")
         seconds = time.perf_counter() - t_run
         extra = {
@@ -405,7 +407,9 @@ def _first_seen_seconds(units_of: list[list[Unit]], all_units: list[Unit], repor
     """Per planned call, the compute time of the units it was the first to declare."""
     if report is None:
         return [0.0] * len(units_of)
-    seconds = dict(zip((u.key for u in all_units), report.seconds))
+    seconds: dict[str, float] = {}
+    for u, dt in zip(all_units, report.seconds):  # a repeated unit carries 0.0: keep its first (real) time
+        seconds[u.key] = max(dt, seconds.get(u.key, 0.0))
     seen: set[str] = set()
     out = []
     for declared in units_of:
