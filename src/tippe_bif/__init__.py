@@ -16,7 +16,8 @@ from typing import TYPE_CHECKING, Any
 from tippe_bif.interrupt import install_if_default
 
 # The public names are imported on first use (PEP 562): `import tippe_bif` and the command line start without
-# loading CasADi, which only the computations need.
+# loading CasADi, which only the computations need.  A new public name goes into _EXPORTS (and the TYPE_CHECKING
+# imports below, for type checkers and editors).
 _EXPORTS = {
     "DEFAULT_WINDOW": "tippe_bif.analysis.curves",
     "equilibrium_branches": "tippe_bif.analysis.curves",
@@ -26,6 +27,10 @@ _EXPORTS = {
     "stability_chart": "tippe_bif.analysis.curves",
     "invert": "tippe_bif.analysis.inversion",
     "simulate": "tippe_bif.analysis.simulation",
+    "simulate_newton_euler": "tippe_bif.analysis.simulation",
+    "STATE_NAMES": "tippe_bif.model.equations",
+    "launch_state": "tippe_bif.model.equations",
+    "regular_precession_state": "tippe_bif.model.equations",
     "vertical_thresholds": "tippe_bif.analysis.vertical",
     "AMPLITUDE_MEASURES": "tippe_bif.model.averaged",
     "averaged_rates": "tippe_bif.model.averaged",
@@ -49,9 +54,10 @@ if TYPE_CHECKING:
         stability_chart,
     )
     from tippe_bif.analysis.inversion import invert
-    from tippe_bif.analysis.simulation import simulate
+    from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
     from tippe_bif.analysis.vertical import vertical_thresholds
     from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
+    from tippe_bif.model.equations import STATE_NAMES, launch_state, regular_precession_state
     from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, get_friction_law
     from tippe_bif.model.parameters import ParameterError, TopParameters
     from tippe_bif.model.physical import PhysicalTop, from_physical, moments_about_centre_of_mass
@@ -94,6 +100,10 @@ __all__ = [
     "stability_chart",
     "vertical_thresholds",
     "simulate",
+    "simulate_newton_euler",
+    "STATE_NAMES",
+    "launch_state",
+    "regular_precession_state",
     "invert",
     "DEFAULT_WINDOW",
     "__version__",

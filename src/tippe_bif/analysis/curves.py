@@ -37,7 +37,7 @@ from tippe_bif.model.averaged import VERTICAL_GUARD  # |sin Theta| below which r
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import TopParameters
 
-DEFAULT_WINDOW = (-3.0, 3.0, 0.05, np.pi - 0.05)
+DEFAULT_WINDOW = (-5.0, 5.0, 0.05, np.pi - 0.05)
 DEFAULT_GRID = (81, 81)
 
 
@@ -150,7 +150,9 @@ def equilibrium_branches(
 ) -> list[CurveBranch]:
     """Regular-precession equilibria of the averaged (W, Theta) flow in the window, with stability.
 
-    window = (W_min, W_max, theta_min, theta_max), default (-3, 3, 0.05, pi - 0.05).  For viscous and dry
+    window = (W_min, W_max, theta_min, theta_max), default (-5, 5, 0.05, pi - 0.05).  No window shows a whole
+    rolling curve: W^2 = 1/((1 - lam) cos Theta + lam alpha) runs to infinity where the denominator vanishes (for
+    lam = 1.5 at Theta = 0.93); a branch cut by the window ends with the stop reason "left the window".  For viscous and dry
     friction these are the rolling precessions; for Contensou friction there are none (an empty list: see
     `organising_curves`).  Each branch has arrays W, theta, stable, special points (LP, HB, EP) and stop
     reasons for both ends.
@@ -313,8 +315,11 @@ def lambda_continuation(
     nutation_known = "slip" not in law.discontinuous_at
     tests = {}
     if nutation_known:
-        growth = sf["growth"]
-        tests["HB"] = lambda yy: float(growth([yy[0], np.arccos(np.clip(yy[1], -1, 1)), yy[2]]))
+        # the nutation growth rate as a function of y = (W, cos Theta, lam); a CasADi Function, evaluated in place
+        # by the core (a Python callable would cost a DM conversion per point)
+        yh = ca.SX.sym("y", 3)
+        theta_of_y = ca.acos(ca.fmin(ca.fmax(yh[1], -1.0), 1.0))
+        tests["HB"] = ca.Function("HB_y", [yh], [sf["growth"](ca.vertcat(yh[0], theta_of_y, yh[2]))])
     problem = ContinuationProblem(
         F,
         tests,
@@ -377,13 +382,15 @@ def lambda_continuation(
     return branches
 
 
-def _trace_new_branches(problem, seeds, traced, scale=(1.0, 0.2, 0.2), cover=0.05):
-    """Trace each seed not already within `cover` (scaled) of a branch in `traced`; `traced` grows in place."""
+def _trace_new_branches(problem, seeds, traced, scale=(1.0, 0.2, 0.2), cover=0.05, hold=None):
+    """Trace each seed not already within `cover` (scaled) of a branch in `traced`; `traced` grows in place.
+
+    hold: a coordinate kept fixed while the seed is corrected onto the curve (see `continue_branch`)."""
     for seed in seeds:
         if any(np.min(np.linalg.norm((Y - seed) / np.asarray(scale), axis=1)) < cover for Y in traced):
             continue
         try:
-            br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
+            br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True, hold=hold)
         except ValueError:
             continue  # the seed could not be corrected onto the curve: nothing to trace from it
         if len(br) < 2:
@@ -401,26 +408,32 @@ def _lam_range(lam_range, alpha, mu, rho):
 
 
 def _family_seeds(sf, L, lo, hi, n_theta, n_lam, W_max):
-    """Points of the rolling family with Jellett constant L, found on a (lam, Theta) grid, both signs of W."""
+    """Points of the rolling family with Jellett constant L, found on a (lam, Theta) grid, both signs of W.
+
+    On the no-slip curve W^2 = 1/den (only used to seed Newton); L is evaluated on the whole grid in one mapped
+    call and the seeds are the sign changes of L - L0 between neighbouring Theta, ordered by lam, sign, Theta."""
+    lams = np.linspace(lo, hi, n_lam)
+    th = np.linspace(1e-3, np.pi - 1e-3, n_theta)
+    alpha = sf.params["alpha"]
+    den = (1 - lams[:, None]) * np.cos(th)[None, :] + lams[:, None] * alpha
+    signs = np.array([1.0, -1.0])
+    with np.errstate(all="ignore"):
+        W = signs[None, :, None] / np.sqrt(den)[:, None, :]  # (lam, sign, Theta)
+    ok = np.isfinite(W) & (np.abs(W) < W_max)
+    vals = np.full(W.shape, np.nan)
+    if ok.any():
+        TH = np.broadcast_to(th, W.shape)
+        LAM = np.broadcast_to(lams[:, None, None], W.shape)
+        Z = np.column_stack([W[ok], TH[ok], LAM[ok]])
+        vals[ok] = np.asarray(sf["L"].map(len(Z))(Z.T)).ravel() - L
+    a, b = vals[..., :-1], vals[..., 1:]
+    with np.errstate(invalid="ignore"):
+        change = np.isfinite(a) & np.isfinite(b) & (a * b <= 0) & (a != b)
     seeds = []
-    Lfn = sf["L"]
-    for lam in np.linspace(lo, hi, n_lam):
-        th = np.linspace(1e-3, np.pi - 1e-3, n_theta)
-        alpha = sf.params["alpha"]
-        den = (1 - lam) * np.cos(th) + lam * alpha  # no slip: W^2 = 1/den (only used to seed Newton)
-        for sign in (1.0, -1.0):
-            with np.errstate(all="ignore"):
-                W = sign / np.sqrt(den)
-            ok = np.isfinite(W) & (np.abs(W) < W_max)
-            vals = np.full(len(th), np.nan)
-            if ok.any():
-                Z = np.column_stack([W, th, np.full(len(th), lam)])[ok]
-                vals[ok] = np.array(Lfn.map(len(Z))(Z.T)).ravel() - L
-            for k in range(len(th) - 1):
-                a, b = vals[k], vals[k + 1]
-                if np.isfinite(a) and np.isfinite(b) and a * b <= 0 and a != b:
-                    t = th[k] + (th[k + 1] - th[k]) * a / (a - b)
-                    seeds.append((sign / np.sqrt((1 - lam) * np.cos(t) + lam * alpha), t, lam))
+    for i, j, k in zip(*np.nonzero(change)):
+        lam, sign, ak, bk = lams[i], signs[j], a[i, j, k], b[i, j, k]
+        t = th[k] + (th[k + 1] - th[k]) * ak / (ak - bk)
+        seeds.append((sign / np.sqrt((1 - lam) * np.cos(t) + lam * alpha), t, lam))
     return seeds
 
 
@@ -445,12 +458,14 @@ def stability_chart(
     Loci: "BP0" where the family meets upright spinning (Theta = 0), "BPpi" where it meets inverted spinning
     (Theta = pi), "LP" folds of the family (sigma = 0), "HB" changes of nutation stability (viscous only).
     Returns (loci, points): points are the codimension-2 ends of LP/HB loci on a BP locus, labelled "LP-BP" /
-    "HB-BP", as CurvePoint objects with lam and L set.
+    "HB-BP", as CurvePoint objects with lam and L set.  A law with a pivot torque (Contensou) has no rolling
+    family and no Jellett integral: both lists are empty (its vertical states still have spin thresholds:
+    `vertical_thresholds`), as in the study's chart, which then shows the thresholds only.
     """
     law = get_friction_law(model)
-    if law.has_pivot_torque:
-        raise ValueError(f"model {law.name!r} has no rolling equilibria (no Jellett integral): no stability chart")
     lo, hi = _lam_range(lam_range, alpha, mu, rho)
+    if law.has_pivot_torque:
+        return [], []  # no rolling family, so no loci (the study's chart then shows the vertical thresholds only)
     sf = slow_functions(law.name, lam=None, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
     loci = []
     # BP loci: rolling(W, Theta_v, lam) = 0 in (W, lam) at Theta_v = 0 and pi
@@ -462,7 +477,7 @@ def stability_chart(
             F, None, parameter_index=1, detect_bp=False, bounds=([-W_max, lo], [W_max, hi]), scale=[1.0, 0.2]
         )
         for sign in (1.0, -1.0):
-            seed = _vertical_seed(sf, theta_v, sign, lo, hi, alpha)
+            seed = _vertical_seed(sf, theta_v, sign, lo, hi, alpha, W_max)
             if seed is None:
                 continue
             br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
@@ -491,62 +506,103 @@ def stability_chart(
         problem = ContinuationProblem(
             F, None, parameter_index=2, detect_bp=False, bounds=(lower, upper), scale=[1.0, 0.2, 0.2]
         )
-        traced = []
-        for lam in np.linspace(lo, hi, lambda_seeds):
-            for eq in equilibrium_branches(
-                law.name,
-                lam=float(lam),
-                alpha=alpha,
-                mu=mu,
-                rho=rho,
-                window=(-W_max, W_max, 1e-3, np.pi - 1e-3),
-                grid=(121, 121),
-                amplitude=amplitude,
-            ):
-                seeds = [
-                    np.array([sp.W, np.cos(sp.theta) if in_cos else sp.theta, lam])
-                    for sp in eq.special_points
-                    if sp.label == label
-                ]
-                for br in _trace_new_branches(problem, seeds, traced):
-                    Y = br.x
-                    theta = np.arccos(np.clip(Y[:, 1], -1, 1)) if in_cos else Y[:, 1]
-                    X = np.column_stack([Y[:, 0], theta, Y[:, 2]])
-                    locus = Locus(
-                        label,
-                        X[:, 2].copy(),
-                        _evaluate(sf, "L", X),
-                        X[:, 0].copy(),
-                        theta.copy(),
-                        list(br.stop_reasons),
+        traced: list = []
+        seeds = _locus_seeds(vc["fold"] if in_cos else sf["growth"], in_cos, lo, hi, lambda_seeds, alpha, W_max)
+        for br in _trace_new_branches(problem, seeds, traced, hold=2):
+            Y = br.x
+            theta = np.arccos(np.clip(Y[:, 1], -1, 1)) if in_cos else Y[:, 1]
+            X = np.column_stack([Y[:, 0], theta, Y[:, 2]])
+            locus = Locus(
+                label,
+                X[:, 2].copy(),
+                _evaluate(sf, "L", X),
+                X[:, 0].copy(),
+                theta.copy(),
+                list(br.stop_reasons),
+            )
+            loci.append(locus)
+            for end in (0, -1):
+                vertical = in_cos and abs(abs(Y[end, 1]) - 1) < 1e-12
+                if vertical:
+                    where = "upright" if Y[end, 1] > 0 else "inverted"
+                    points.append(
+                        CurvePoint(
+                            f"{label}-BP",
+                            float(X[end, 0]),
+                            float(theta[end]),
+                            0.0,
+                            f"codimension 2: the {label} locus ends on the {where} BP locus",
+                            lam=float(X[end, 2]),
+                            L=float(locus.L[end]),
+                        )
                     )
-                    loci.append(locus)
-                    for end in (0, -1):
-                        vertical = in_cos and abs(abs(Y[end, 1]) - 1) < 1e-12
-                        if vertical:
-                            where = "upright" if Y[end, 1] > 0 else "inverted"
-                            points.append(
-                                CurvePoint(
-                                    f"{label}-BP",
-                                    float(X[end, 0]),
-                                    float(theta[end]),
-                                    0.0,
-                                    f"codimension 2: the {label} locus ends on the {where} BP locus",
-                                    lam=float(X[end, 2]),
-                                    L=float(locus.L[end]),
-                                )
-                            )
     return loci, points
 
 
-def _vertical_seed(sf, theta_v, sign, lo, hi, alpha):
-    """A point (W, lam) of the rolling family at the vertical state theta_v, for the sign of W, if any."""
+LOCUS_SEED_THETAS = 241  # Theta samples of the no-slip curve per lam when the LP / HB loci are seeded
+
+
+def _locus_seeds(test, in_cos, lo, hi, n_lam, alpha, W_max, n_theta=LOCUS_SEED_THETAS):
+    """Approximate zeros of a test function (fold or nutation growth) on the rolling family, at n_lam values of lam.
+
+    At fixed lam the family is the no-slip curve in closed form, W = +-1/sqrt(den), den = (1 - lam) cos Theta +
+    lam alpha (exact zeros of `rolling`), so one mapped call evaluates the test function on the whole
+    (lam, Theta) sample and its sign changes between neighbouring Theta are the seeds, linearly interpolated:
+    rows (W, cos Theta or Theta, lam), ordered by lam, then Theta, then W (the corrector refines them at fixed lam).
+    """
+    lams = np.linspace(lo, hi, n_lam)
+    th = np.linspace(1e-3, np.pi - 1e-3, n_theta)
+    LAM, TH = np.meshgrid(lams, th, indexing="ij")
+    X = np.cos(TH)
+    den = (1 - LAM) * X + LAM * alpha
+    found = []
+    for sign in (1.0, -1.0):
+        with np.errstate(all="ignore"):
+            W = sign / np.sqrt(den)
+        ok = np.isfinite(W) & (np.abs(W) < W_max)
+        vals = np.full(W.shape, np.nan)
+        if ok.any():
+            Z = np.column_stack([W[ok], X[ok] if in_cos else TH[ok], LAM[ok]])
+            with np.errstate(all="ignore"):
+                vals[ok] = np.asarray(test.map(len(Z))(Z.T)).ravel()
+        a, b = vals[:, :-1], vals[:, 1:]
+        with np.errstate(invalid="ignore"):
+            change = np.isfinite(a) & np.isfinite(b) & (a * b <= 0) & (a != b)
+        for i, k in zip(*np.nonzero(change)):
+            t = th[k] + (th[k + 1] - th[k]) * a[i, k] / (a[i, k] - b[i, k])
+            lam = lams[i]
+            W_t = sign / np.sqrt((1 - lam) * np.cos(t) + lam * alpha)
+            found.append((lam, t, W_t, np.array([W_t, np.cos(t) if in_cos else t, lam])))
+    found.sort(key=lambda f: f[:3])
+    return [f[3] for f in found]
+
+
+def _vertical_seed(sf, theta_v, sign, lo, hi, alpha, W_max, margin=0.05):
+    """A point (W, lam) of the rolling family at the vertical state theta_v, for the sign of W, well inside the
+    bounds |W| <= W_max, lo <= lam <= hi; None when the family has no such point.
+
+    On the vertical the family is the closed form W^2 = 1/den, den = (1 - lam) cos(theta_v) + lam alpha (exact
+    zeros of `rolling`, so the corrector does not move the seed).  den is linear in lam, so the lam where
+    |W| <= W_max / (1 + margin) form one interval; the seed is its first point on a 41-point lam grid (or its
+    midpoint when it falls between grid points).  The whole locus is then traced from there: it is the graph
+    W(lam), connected in the window.
+    """
     c = np.cos(theta_v)
-    for lam in np.linspace(lo, hi, 41):
-        den = (1 - lam) * c + lam * alpha
-        if den > 0:
-            return np.array([sign / np.sqrt(den), lam])
-    return None
+    den_min = ((1 + margin) / W_max) ** 2  # |W| <= W_max / (1 + margin)
+    slope, at_lo = alpha - c, c  # den(lam) = c + lam (alpha - c)
+    lams = np.linspace(lo, hi, 41)
+    ok = c + lams * slope >= den_min
+    if ok.any():
+        lam = float(lams[np.argmax(ok)])
+    else:  # the interval {den >= den_min} may lie between two grid points
+        if slope == 0:
+            return None
+        edge = (den_min - at_lo) / slope
+        a, b = (max(lo, edge), hi) if slope > 0 else (lo, min(hi, edge))
+        if not a < b:
+            return None
+        lam = 0.5 * (a + b)
+    return np.array([sign / np.sqrt(c + lam * slope), lam])
 
 
 def nutation_boundary_family(model, lams, **kwargs):
