@@ -118,3 +118,48 @@ def test_crashing_task_exits_1_without_traceback(study_file, tmp_path, monkeypat
     assert snapshot(tmp_path / "results") == before
     assert cli.main(["run", study_file, "--debug"]) == 1
     assert "Traceback" in capsys.readouterr().err
+
+
+class _Stream:
+    """TEST DOUBLE of stderr: records what is written; isatty as given."""
+
+    def __init__(self, tty):
+        self.tty, self.text = tty, ""
+
+    def isatty(self):
+        return self.tty
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+def _unit_events(total=40):
+    from tippe_bif.study import ProgressEvent
+
+    return [
+        ProgressEvent(k, total, f"unit {k}", None, None, "units", 0.5 * k, 0.5 * (total - k))
+        for k in range(1, total + 1)
+    ]
+
+
+def test_progress_bar_with_eta_on_a_terminal_plain_lines_otherwise():
+    from tippe_bif.study import ProgressEvent
+
+    tty = _Stream(True)
+    progress = cli._Progress(tty)
+    for ev in _unit_events():
+        progress(ev)
+    progress(ProgressEvent(1, 1, "equilibria", "dry", 0.9, "done", 2.5))
+    frames = tty.text.split("\r")
+    assert len(frames) == 41 and "ETA 19.5 s" in frames[1] and "[#" in frames[-1]
+    assert tty.text.endswith("\n[1/1] equilibria (dry, lam=0.9) done in 2.50 s\n")  # the bar ends its line first
+    plain = _Stream(False)
+    progress = cli._Progress(plain)
+    for ev in _unit_events():
+        progress(ev)
+    lines = plain.text.splitlines()
+    assert "\r" not in plain.text and "\x1b" not in plain.text
+    assert len(lines) == 11 and lines[0].startswith("work units 1/40 (0.5 s, ETA 19.5 s)")  # every 10 %
