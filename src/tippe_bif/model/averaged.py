@@ -55,6 +55,10 @@ OUTPUT_NAMES = (
     "ups_rate",
     "omega0",
     "D",
+    "W_c2",
+    "theta_c2",
+    "V2",
+    "mass",
 )
 
 
@@ -86,12 +90,25 @@ def averaged_expressions(law: FrictionLaw, W, theta, p) -> dict[str, ca.SX]:
     Q_oo = at_precession(ca.hessian(Q, om_x)[0])
 
     omega0_sq = pq.omega0_sq
-    mean_shift = (pq.mass_slope * omega0_sq - pq.V3) / (4 * pq.V2)
+    mean_shift = (pq.mass_slope * omega0_sq - pq.V3) / (4 * pq.V2)  # <delta> per c^2
     mean_Q = Q_d * mean_shift + 0.25 * Q_dd + 0.25 * omega0_sq * Q_oo  # per c^2
     h_rate = mean_Q / (0.5 * pq.V2)  # (1/h) dh/dt / eps
 
     J = ca.jacobian(ca.vertcat(pq.u, pq.ups), ca.vertcat(W, theta))
     slow = ca.solve(J, ca.vertcat(u_rate, ups_rate))
+
+    # Second order in the amplitude: (u, upsilon) drift by the average of their rates over the nutation orbit,
+    # expanded like <Q> (the mean shift carries the first derivative; <Omega_x> = 0 exactly on a periodic
+    # orbit and <delta Omega_x> = 0 at this order).  Per c^2, c the amplitude of theta (the `theta` measure).
+    def orbit_average_per_c2(rate):
+        first = at_precession(ca.gradient(rate, delta))
+        return (
+            first * mean_shift
+            + 0.25 * at_precession(ca.hessian(rate, delta)[0])
+            + 0.25 * omega0_sq * at_precession(ca.hessian(rate, om_x)[0])
+        )
+
+    slow_c2 = ca.solve(J, ca.vertcat(orbit_average_per_c2(du), orbit_average_per_c2(dups)))
     W_rate, theta_rate = slow[0], slow[1]
     wt = ca.vertcat(W, theta)
     along = lambda f: ca.dot(ca.gradient(f, wt), slow)  # noqa: E731  (d/dt of a function of (W, Theta))
@@ -111,6 +128,10 @@ def averaged_expressions(law: FrictionLaw, W, theta, p) -> dict[str, ca.SX]:
         "ups_rate": ups_rate,
         "omega0": ca.sqrt(omega0_sq),
         "D": pq.D,
+        "W_c2": slow_c2[0],
+        "theta_c2": slow_c2[1],
+        "V2": pq.V2,
+        "mass": pq.mass,
     }
     return rates
 
@@ -215,39 +236,73 @@ def evaluate_field(model: str, W, theta, params) -> dict:
         no_growth |= at[kink]
     no_growth |= no_rates
     for name in OUTPUT_NAMES:
-        if name.startswith("c_"):
+        if name.startswith("c_") or name.endswith("_c2"):
             result[name] = np.where(no_growth, np.nan, result[name])
         elif name in ("W", "theta", "L_rate", "u_rate", "ups_rate"):
             result[name] = np.where(no_rates, np.nan, result[name])
     return result
 
 
-def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplitude="paper") -> dict:
-    """First-order averaged rates of the tippe top's slow variables, divided by eps.
+def theta_amplitude_squared(amplitude: str, a, V2, mass, omega0):
+    """c^2 of the `theta` measure (theta = Theta + c cos nu) for the value a of the measure `amplitude`.
+
+    All measures are fixed by the nutation energy h = V'' c^2 / 2: paper c~^2 = h / (omega0^2 / 2) = m c^2,
+    energy a = h, action a = h / omega0.
+    """
+    a = np.asarray(a, dtype=float)
+    if amplitude == "theta":
+        return a**2
+    if amplitude == "paper":
+        return a**2 / mass
+    if amplitude == "energy":
+        return 2 * a / V2
+    if amplitude == "action":
+        return 2 * a * omega0 / V2
+    raise ValueError(f"amplitude must be one of {', '.join(map(repr, AMPLITUDE_MEASURES))}; got {amplitude!r}")
+
+
+def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplitude="paper", c=None) -> dict:
+    """Averaged rates of the tippe top's slow variables, divided by eps (first order in eps).
 
     model      "viscous", "dry" or "contensou"
     W, theta   precession rate and nutation angle of the reference regular precession (floats or arrays;
-               broadcast against each other)
+               broadcast against each other): the precession with the same u and upsilon as the top
     lam, alpha, mu, rho   the top (C/A, a/R, mR^2/A, sigma/R), validated as in TopParameters
     amplitude  the nutation amplitude measure a whose growth rate is returned under "c": "paper" (c~ with
                nutation energy h = omega0^2 c~^2/2, the seed's), "theta" (amplitude of theta's oscillation),
                "energy" (h) or "action" (h/omega0)
+    c          None (default): "W" and "theta" are the zero-amplitude drift, O(c^0).  A nutation amplitude in
+               the measure `amplitude` (scalar, or broadcast with W): "W" and "theta" are the drift averaged
+               over the nutation orbit of that amplitude, to O(c^2) inclusive (error O(c^4)); the c^2 term
+               is even in c ("energy" and "action" are quadratic in c: c >= 0 is required for them).  For
+               laws with a kink it needs the nutation to keep away from it: c omega0 << |U| (dry and
+               Contensou), and for Contensou also c << |vertical spin| / |its Theta-derivative| (see
+               docs/theory.md).
 
-    Returns a dict of numpy arrays: "W" = dW/dtau / eps, "theta" = dTheta/dtau / eps,
-    "c" = (1/a) da/dtau / eps, "U" = the slip of the contact point at the precession (the Jellett constant
-    "L", its rate "L_rate" and "omega0" are included too).
+    Returns a dict of numpy arrays: "W" = dW/dtau / eps, "theta" = dTheta/dtau / eps (orders as above),
+    "c" = (1/a) da/dtau / eps, always the leading order, O(c^0), of the growth rate (whatever `c`),
+    "U" = the slip of the contact point at the precession (the Jellett constant "L", its zero-amplitude
+    rate "L_rate" and "omega0" are included too).  With `c` given, "W0" and "theta0" hold the zero-amplitude
+    drift as well.
 
-    Points where the first-order theory does not hold are NaN, never a wrong finite number: everything at
-    |sin(Theta)| < 1e-6 (the vertical states, where rounding would dominate) or W = 0 (the variables are singular); for dry friction everything at U = 0 (the force
-    jumps there: the curve is a sliding set of the slow flow, see docs/theory.md); for Contensou friction the
-    nutation rate "c" at U = 0 and at zero vertical spin, where the law has a kink (its drift of W, Theta and L
-    is continuous there and is returned).
+    Points where the theory does not hold are NaN, never a wrong finite number: everything at
+    |sin(Theta)| < 1e-6 (the vertical states, where rounding would dominate) or W = 0 (the variables are
+    singular); for dry friction everything at U = 0 (the force jumps there: the curve is a sliding set of the
+    slow flow, see docs/theory.md); for Contensou friction the nutation rate "c" and the finite-amplitude
+    drift at U = 0 and at zero vertical spin, where the law has a kink (its zero-amplitude drift of W, Theta
+    and L is continuous there and is returned).
     """
     from tippe_bif.model.parameters import TopParameters
 
     if amplitude not in AMPLITUDE_MEASURES:
         raise ValueError(f"amplitude must be one of {', '.join(map(repr, AMPLITUDE_MEASURES))}; got {amplitude!r}")
     top = TopParameters(lam, alpha, mu, rho)
+    if c is not None:
+        c_arr = np.asarray(c, dtype=float)
+        if not np.all(np.isfinite(c_arr)) or (amplitude in ("energy", "action") and np.any(c_arr < 0)):
+            allowed = "[0, inf)" if amplitude in ("energy", "action") else "(-inf, inf)"
+            raise ValueError(f"c must be finite and in {allowed} for amplitude {amplitude!r}; got {c!r}")
+        W, theta, c_arr = np.broadcast_arrays(np.asarray(W, dtype=float), np.asarray(theta, dtype=float), c_arr)
     res = evaluate_field(model, W, theta, [top.lam, top.alpha, top.mu, top.rho])
     out = {
         "W": res["W"],
@@ -258,4 +313,9 @@ def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplit
         "L_rate": res["L_rate"],
         "omega0": res["omega0"],
     }
+    if c is not None:
+        c_theta_sq = theta_amplitude_squared(amplitude, c_arr, res["V2"], res["mass"], res["omega0"])
+        out["W0"], out["theta0"] = res["W"], res["theta"]
+        out["W"] = res["W"] + c_theta_sq * res["W_c2"]
+        out["theta"] = res["theta"] + c_theta_sq * res["theta_c2"]
     return out
