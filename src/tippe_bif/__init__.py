@@ -9,6 +9,7 @@ Layers, importing downward only:
 Public API (numpy in, numpy out):
   averaged_rates, equilibrium_branches, nutation_boundaries, organising_curves, lambda_continuation,
   stability_chart, vertical_thresholds, simulate, invert
+  boundary_transitions, boundary_topology (topology changes of the nutation boundaries in lam, lobe tip curves)
 """
 
 from tippe_bif.analysis.curves import (
@@ -21,6 +22,7 @@ from tippe_bif.analysis.curves import (
 )
 from tippe_bif.analysis.inversion import invert
 from tippe_bif.analysis.simulation import simulate
+from tippe_bif.analysis.transitions import boundary_topology, boundary_transitions
 from tippe_bif.analysis.vertical import vertical_thresholds
 from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
 from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, get_friction_law
@@ -44,6 +46,8 @@ __all__ = [
     "vertical_thresholds",
     "simulate",
     "invert",
+    "boundary_transitions",
+    "boundary_topology",
     "DEFAULT_WINDOW",
     "__version__",
 ]
