@@ -18,6 +18,7 @@ from scipy.optimize import brentq
 from tippe_bif import averaged_rates
 from tippe_bif.analysis.projection import measured_slow_rates
 from tippe_bif.analysis.simulation import simulate
+from tippe_bif.analysis.validation import integrate_averaged, validate_averaging
 from tippe_bif.model.equations import full_model, regular_precession_state
 from tippe_bif.model.parameters import TopParameters
 
@@ -182,3 +183,20 @@ def test_bad_amplitude_values_are_refused():
         averaged_rates("viscous", 1.0, 1.0, lam=0.9, amplitude="energy", c=-1.0)
     with pytest.raises(ValueError, match="c must be"):
         averaged_rates("viscous", 1.0, 1.0, lam=0.9, c=np.nan)
+
+
+@pytest.mark.parametrize("model, W, th, lam", [POINTS[0], POINTS[2], POINTS[4]])
+def test_second_order_slow_system_tracks_the_full_motion_better(model, W, th, lam):
+    """eps = 1e-3, c0 = 0.1: the O(c^2) drift dominates the error of the first-order run; the order-2 run removes it."""
+    row = validate_averaging(model, lam=lam, eps=1e-3, starts=[(W, th, 0.1)], t_max=150.0).rows[0]
+    assert row["stop_avg"] == row["stop_avg_o2"] == "reached end" and row["t_end"] == row["t_end_o2"]
+    assert row["W_excursion"] > 0.05
+    assert row["max_dW_o2"] * 3 <= row["max_dW"] and row["max_dTheta_o2"] * 3 <= row["max_dTheta"], row
+
+
+@pytest.mark.parametrize("model", ["viscous", "dry"])
+def test_second_order_slow_system_keeps_jellett_L(model):
+    sol = integrate_averaged(model, 1.4, 1.6, 0.1, lam=0.6, eps=1e-3, t_grid=np.linspace(0, 300, 101), order=2)
+    ok = np.isfinite(sol.jellett)
+    assert ok.sum() > 50
+    assert np.max(np.abs(sol.jellett[ok] - sol.jellett[0])) <= 1e-9

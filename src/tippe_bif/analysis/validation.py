@@ -27,7 +27,7 @@ import numpy as np
 
 from tippe_bif.analysis.projection import project, stroboscopic_samples
 from tippe_bif.analysis.simulation import simulate
-from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_field, evaluate_field
+from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_field, evaluate_field, theta_amplitude_squared
 from tippe_bif.model.equations import regular_precession_state
 from tippe_bif.model.evolutionary import effective_potential, precession_quantities, top_symbols
 from tippe_bif.model.friction import get_friction_law
@@ -41,6 +41,7 @@ W_MIN = 1e-3
 # located: the field there is U/|U| times a smooth function, so any small offset gives the one-sided limit.
 SIDE_OFFSET = 1e-8
 SLIDING_REASON = "reached the sliding set U = 0"
+SECOND_ORDER_REASON = "left the domain of the second-order drift: c_theta omega0 > |U| / 2"
 
 
 @dataclass
@@ -71,22 +72,31 @@ _STEPPERS: dict = {}
 _DIAG: dict = {}
 
 
-def _rates_sx(model, amplitude, y, p4):
+ORDERS = (1, 2)  # order in the amplitude of the drift of (W, Theta): 1 = zero amplitude, 2 = through O(c^2)
+
+
+def _rates_sx(model, amplitude, y, p4, order=1):
+    """(dW, dTheta, d ln a)/dtau / eps at y = (W, Theta, ln a).  order 2 adds the O(c^2) drift of (W, Theta)
+    (`model.averaged`), with c^2 the theta-amplitude squared implied by a; the growth rate is O(c^0) in both."""
     ex = averaged_field(model).expressions(y[0], y[1], p4)
-    return ca.vertcat(ex["W"], ex["theta"], ex[f"c_{amplitude}"]), ex
+    W_rate, theta_rate = ex["W"], ex["theta"]
+    if order == 2:
+        c_sq = theta_amplitude_squared(amplitude, ca.exp(y[2]), ex["V2"], ex["mass"], ex["omega0"])
+        W_rate, theta_rate = W_rate + c_sq * ex["W_c2"], theta_rate + c_sq * ex["theta_c2"]
+    return ca.vertcat(W_rate, theta_rate, ex[f"c_{amplitude}"]), ex
 
 
-def _stepper(model: str, amplitude: str, rtol: float, atol: float):
+def _stepper(model: str, amplitude: str, rtol: float, atol: float, order: int = 1):
     """One CVODES integrator over unit time with the interval length T as a parameter (time rescaled).
 
     A single integrator then serves every output interval and every bisection step of an event search,
     instead of building a new one per interval.
     """
-    key = (model, amplitude, rtol, atol)
+    key = (model, amplitude, rtol, atol, order)
     if key not in _STEPPERS:
         y = ca.SX.sym("y", 3)
         pp = ca.SX.sym("p", 6)  # lam, alpha, mu, rho, eps, T
-        rates, _ = _rates_sx(model, amplitude, y, pp[:4])
+        rates, _ = _rates_sx(model, amplitude, y, pp[:4], order)
         dae = {"x": y, "p": pp, "ode": pp[5] * pp[4] * rates}
         opts = {
             "abstol": atol,
@@ -99,29 +109,30 @@ def _stepper(model: str, amplitude: str, rtol: float, atol: float):
     return _STEPPERS[key]
 
 
-def _grid_dae(model: str, amplitude: str):
+def _grid_dae(model: str, amplitude: str, order: int = 1):
     """The ODE dict in the full system's time, p = (lam, alpha, mu, rho, eps), for integrators with output grids."""
-    key = ("grid", model, amplitude)
+    key = ("grid", model, amplitude, order)
     if key not in _STEPPERS:
         y = ca.SX.sym("y", 3)
         pp = ca.SX.sym("p", 5)
-        rates, _ = _rates_sx(model, amplitude, y, pp[:4])
+        rates, _ = _rates_sx(model, amplitude, y, pp[:4], order)
         _STEPPERS[key] = {"x": y, "p": pp, "ode": pp[4] * rates}
     return _STEPPERS[key]
 
 
-def _diagnostics(model: str, amplitude: str):
-    """Function (W, Theta, p4) -> rates (3), U, dU/d(W, Theta), L, E0, V2, omega0^2, vertical spin."""
-    key = (model, amplitude)
+def _diagnostics(model: str, amplitude: str, order: int = 1):
+    """Function (W, Theta, ln a, p4) -> rates (3), U, dU/d(W, Theta), L, E0, V2, omega0^2, vertical spin."""
+    key = (model, amplitude, order)
     if key not in _DIAG:
         W, T, p = top_symbols()
-        rates, ex = _rates_sx(model, amplitude, ca.vertcat(W, T), p)
+        log_a = ca.SX.sym("log_a")
+        rates, ex = _rates_sx(model, amplitude, ca.vertcat(W, T, log_a), p, order)
         pq = precession_quantities(W, T, p)
         E0 = effective_potential(T, pq.u, pq.ups, p[0])
         U = pq.slip_U
         _DIAG[key] = ca.Function(
             "avg_diag",
-            [W, T, p],
+            [W, T, log_a, p],
             [rates, U, ca.gradient(U, ca.vertcat(W, T)), pq.jellett, E0, pq.V2, pq.omega0_sq, pq.spin_r],
         )
     return _DIAG[key]
@@ -152,8 +163,14 @@ def integrate_averaged(
     guard=None,
     rtol=1e-12,
     atol=1e-13,
+    order=1,
 ) -> AveragedSolution:
-    """Integrate the first-order averaged slow system from (W0, Theta0, a = c0) over t_grid (increasing).
+    """Integrate the averaged slow system (first order in eps) from (W0, Theta0, a = c0) over t_grid (increasing).
+
+    order 1: (W, Theta) drift at their zero-amplitude rates; order 2: with the O(c^2) drift at the current
+    amplitude (`averaged_rates(..., c=)`).  The amplitude grows at its leading-order rate in both.  For laws
+    with a kink at zero slip the O(c^2) term needs c omega0 << |U|: an order-2 run stops where
+    c_theta omega0 > |U| / 2 (reason "left the domain of the second-order drift ...").
 
     c0 is the initial value of the amplitude measure `amplitude` ("theta", "paper", "energy" or "action", see
     `model.averaged`).  Time is the full system's (dW/dt = eps F_W, ...), so the result compares directly with
@@ -181,8 +198,10 @@ def integrate_averaged(
         raise ValueError("t_grid must be a non-empty increasing 1-D array")
     if not c0 > 0:
         raise ValueError(f"c0 must be a positive amplitude; got {c0!r}")
-    step = _stepper(law.name, amplitude, rtol, atol)
-    grid_dae = _grid_dae(law.name, amplitude)
+    if order not in ORDERS:
+        raise ValueError(f"order must be one of {ORDERS}; got {order!r}")
+    step = _stepper(law.name, amplitude, rtol, atol, order)
+    grid_dae = _grid_dae(law.name, amplitude, order)
     # A few hundred Adams steps cover a thousand smooth output intervals; chattering on a discontinuity of the
     # dry field exhausts any budget, so keep it small and let the event location below take over.
     grid_opts = {
@@ -192,7 +211,8 @@ def integrate_averaged(
         "linear_multistep_method": "adams",
         "disable_internal_warnings": True,
     }
-    diag = _diagnostics(law.name, amplitude)
+    diag = _diagnostics(law.name, amplitude, order)
+    kink_at_slip = order == 2 and "slip" in law.not_differentiable_at
     jump_at_slip = "slip" in law.discontinuous_at  # dry friction: the slow field has the factor U/|U|
     pvec = p4 + [top.eps]
 
@@ -200,7 +220,7 @@ def integrate_averaged(
         return np.array(step(x0=y, p=pvec + [dt])["xf"]).ravel()
 
     def info(y):
-        rates, U, gU, L, E0, V2, w2, _spin = diag(y[0], y[1], p4)
+        rates, U, gU, L, E0, V2, w2, _spin = diag(y[0], y[1], y[2], p4)
         return np.array(rates).ravel(), float(U), np.array(gU).ravel(), float(L), float(E0), float(V2), float(w2)
 
     guard = dict(guard or {})
@@ -218,6 +238,11 @@ def integrate_averaged(
             ok &= np.sqrt(2 * _h_from_amplitude(amplitude, np.exp(la), V2, w2) / V2) <= guard["c_theta"]
         return ok
 
+    def second_order_applies(la, U, V2, w2):
+        """c_theta omega0 <= |U| / 2: the slip keeps its sign over the nutation, the O(c^2) term exists."""
+        c_theta = np.sqrt(2 * _h_from_amplitude(amplitude, np.exp(la), V2, w2) / V2)
+        return c_theta * np.sqrt(w2) <= 0.5 * np.abs(U)
+
     def bad(y):
         if not np.all(np.isfinite(y)):
             return "left the domain: state not finite"
@@ -225,9 +250,11 @@ def integrate_averaged(
             return "left the domain: sin(Theta) = 0"
         if abs(y[0]) < W_MIN:
             return "left the domain: W = 0"
-        r, U, _g, _L, _E0, V2, w2, spin = (np.array(v).ravel() for v in diag(y[0], y[1], p4))
+        r, U, _g, _L, _E0, V2, w2, spin = (np.array(v).ravel() for v in diag(y[0], y[1], y[2], p4))
         if not np.all(np.isfinite(r)):
             return "left the domain: averaged rates not finite"
+        if kink_at_slip and not second_order_applies(y[2], U, V2, w2).all():
+            return SECOND_ORDER_REASON
         with np.errstate(all="ignore"):
             if guard and not guarded(y[0], y[1], y[2], U, V2, w2, spin).all():
                 return f"left the guarded region {guard}"
@@ -237,7 +264,9 @@ def integrate_averaged(
         """Index of the first output row that leaves the domain or lies across U = 0 from the start."""
         sign = np.sign(info(y_start)[1])
         with np.errstate(all="ignore"):
-            outs = diag.map(len(rows))(rows[:, 0].reshape(1, -1), rows[:, 1].reshape(1, -1), np.reshape(p4, (-1, 1)))
+            outs = diag.map(len(rows))(
+                rows[:, 0].reshape(1, -1), rows[:, 1].reshape(1, -1), rows[:, 2].reshape(1, -1), np.reshape(p4, (-1, 1))
+            )
             rates, U = np.array(outs[0]), np.array(outs[1]).ravel()
             ok = (
                 np.all(np.isfinite(rows), axis=1)
@@ -246,9 +275,11 @@ def integrate_averaged(
                 & np.all(np.isfinite(rates), axis=0)
                 & (np.sign(U) == sign)
             )
+            V2, w2, spin = (np.array(outs[i]).ravel() for i in (5, 6, 7))
             if guard:
-                V2, w2, spin = (np.array(outs[i]).ravel() for i in (5, 6, 7))
                 ok &= guarded(rows[:, 0], rows[:, 1], rows[:, 2], U, V2, w2, spin)
+            if kink_at_slip:
+                ok &= second_order_applies(rows[:, 2], U, V2, w2)
         return int(np.argmin(ok)) if not ok.all() else len(rows)
 
     def careful(y, t_now, t_next):
@@ -369,7 +400,10 @@ def integrate_averaged(
 
     # derived quantities along the solution
     n = len(t)
-    outs = diag.map(n)(Y[:, 0].reshape(1, -1), Y[:, 1].reshape(1, -1), np.reshape(p4, (-1, 1)))
+    log_a_known = np.nan_to_num(Y[:, 2], nan=0.0)  # the diagnostics used below do not depend on it
+    outs = diag.map(n)(
+        Y[:, 0].reshape(1, -1), Y[:, 1].reshape(1, -1), log_a_known.reshape(1, -1), np.reshape(p4, (-1, 1))
+    )
     U, L, E0, V2, w2 = (np.array(outs[i]).ravel() for i in (1, 3, 4, 5, 6))
     with np.errstate(all="ignore"):
         a = np.exp(Y[:, 2])
@@ -487,6 +521,55 @@ def default_starts(
     return [(float(W0), float(th0), float(c0)) for W0, th0, _ in chosen]
 
 
+_DIFFERENCE_KEYS = (
+    "n_samples",
+    "t_end",
+    "max_dW",
+    "max_dTheta",
+    "max_dlnc",
+    "final_dW",
+    "final_dTheta",
+    "final_dlnc",
+    "t_resolved",
+    "max_dlnc_resolved",
+)
+
+
+def _differences(ts, Ws, Ts, las, sol: AveragedSolution, eps: float, amplitude: str) -> dict:
+    """Full minus averaged at the full run's once-per-period samples, over the span both runs cover."""
+    # the averaged solution is smooth on a grid 1e-3 t_max fine, so linear interpolation adds ~(eps dt)^2,
+    # far below what is measured
+    ok_avg = np.isfinite(sol.W) & np.isfinite(sol.log_a)
+    t_end_avg = sol.t[ok_avg][-1] if ok_avg.any() else 0.0
+    # (W, Theta) are compared wherever both exist; ln c where the projected nutation energy is positive too
+    # (it is clipped at 0 once the free nutation has decayed into the O(eps) forced motion)
+    mask = (ts <= t_end_avg) & np.isfinite(Ws) & np.isfinite(Ts)
+    if not mask.any():
+        return {k: (0 if k == "n_samples" else np.nan) for k in _DIFFERENCE_KEYS}
+    dW = Ws[mask] - np.interp(ts[mask], sol.t[ok_avg], sol.W[ok_avg])
+    dT = Ts[mask] - np.interp(ts[mask], sol.t[ok_avg], sol.theta[ok_avg])
+    dl = las[mask] - np.interp(ts[mask], sol.t[ok_avg], sol.log_a[ok_avg])
+    dl = np.where(np.isfinite(dl), dl, np.nan)
+    # The nutation seen in the full motion carries an O(eps) forced part (friction moves the centre Theta
+    # of the oscillation), so first-order averaging predicts ln c only to O(eps/c): where c has decayed
+    # to a few eps the comparison says nothing about the theory.  Resolved: both amplitudes >= 10 eps.
+    c_f = np.nan_to_num(np.exp(las[mask]), nan=0.0)
+    c_a = np.exp(np.interp(ts[mask], sol.t[ok_avg], sol.log_a[ok_avg]))
+    res = (np.minimum(c_f, c_a) >= C_RESOLVED * eps) if amplitude in ("theta", "paper") else np.ones_like(c_f, bool)
+    return {
+        "n_samples": int(mask.sum()),
+        "t_end": float(ts[mask][-1]),
+        "max_dW": float(np.max(np.abs(dW))),
+        "max_dTheta": float(np.max(np.abs(dT))),
+        "max_dlnc": float(np.nanmax(np.abs(dl))),
+        "final_dW": float(dW[-1]),
+        "final_dTheta": float(dT[-1]),
+        "final_dlnc": float(dl[-1]),
+        "t_resolved": float(ts[mask][res][-1]) if res.any() else float(ts[mask][0]),
+        "max_dlnc_resolved": float(np.nanmax(np.abs(dl[res]))) if res.any() else np.nan,
+    }
+
+
 def _compare_one(model, top, W0, th0, c0, t_max, amplitude, samples_per_period):
     ev = evaluate_field(model, W0, th0, top.vector()[:4])
     omega0 = float(ev["omega0"])
@@ -501,74 +584,31 @@ def _compare_one(model, top, W0, th0, c0, t_max, amplitude, samples_per_period):
     ts, Ws, Ts, las, Es, Ls = stroboscopic_samples(
         traj.t, traj.column("Omega_x"), slow.W, slow.theta, log_a_full, traj.energy, traj.jellett
     )
-    # the averaged run starts from the projected slow state of the full one at t = 0 (W0, Theta0 exactly; the
+    # the averaged runs start from the projected slow state of the full one at t = 0 (W0, Theta0 exactly; the
     # amplitude in the requested measure, equal to c0 for "theta")
     a0 = float(slow.amplitude[amplitude][0])
     t_avg = np.linspace(0.0, t_max, 2001)
-    sol = integrate_averaged(
-        model,
-        W0,
-        th0,
-        a0,
-        lam=top.lam,
-        alpha=top.alpha,
-        mu=top.mu,
-        rho=top.rho,
-        eps=top.eps,
-        t_grid=t_avg,
-        amplitude=amplitude,
-    )
-    # compare at the full run's once-per-period samples; the averaged solution is smooth on a grid 1e-3 t_max
-    # fine, so linear interpolation adds ~(eps dt)^2, far below what is measured
-    ok_avg = np.isfinite(sol.W) & np.isfinite(sol.log_a)
-    t_end_avg = sol.t[ok_avg][-1] if ok_avg.any() else 0.0
-    # (W, Theta) are compared wherever both exist; ln c where the projected nutation energy is positive too
-    # (it is clipped at 0 once the free nutation has decayed into the O(eps) forced motion)
-    mask = (ts <= t_end_avg) & np.isfinite(Ws) & np.isfinite(Ts)
-    row = {"W0": W0, "theta0": th0, "c0": c0, "eps": top.eps, "omega0": omega0, "n_samples": int(mask.sum())}
-    if mask.any():
-        dW = Ws[mask] - np.interp(ts[mask], sol.t[ok_avg], sol.W[ok_avg])
-        dT = Ts[mask] - np.interp(ts[mask], sol.t[ok_avg], sol.theta[ok_avg])
-        dl = las[mask] - np.interp(ts[mask], sol.t[ok_avg], sol.log_a[ok_avg])
-        dl = np.where(np.isfinite(dl), dl, np.nan)
-        row |= {
-            "t_end": float(ts[mask][-1]),
-            "max_dW": float(np.max(np.abs(dW))),
-            "max_dTheta": float(np.max(np.abs(dT))),
-            "max_dlnc": float(np.nanmax(np.abs(dl))),
-            "final_dW": float(dW[-1]),
-            "final_dTheta": float(dT[-1]),
-            "final_dlnc": float(dl[-1]),
-        }
-        # The nutation seen in the full motion carries an O(eps) forced part (friction moves the centre Theta
-        # of the oscillation), so first-order averaging predicts ln c only to O(eps/c): where c has decayed
-        # to a few eps the comparison says nothing about the theory.  Resolved: both amplitudes >= 10 eps.
-        c_f = np.nan_to_num(np.exp(las[mask]), nan=0.0)
-        c_a = np.exp(np.interp(ts[mask], sol.t[ok_avg], sol.log_a[ok_avg]))
-        res = (
-            (np.minimum(c_f, c_a) >= C_RESOLVED * top.eps)
-            if amplitude in ("theta", "paper")
-            else np.ones_like(c_f, bool)
+    row = {"W0": W0, "theta0": th0, "c0": c0, "eps": top.eps, "omega0": omega0}
+    sols = {}
+    for order, suffix in ((1, ""), (2, "_o2")):
+        sol = integrate_averaged(
+            model,
+            W0,
+            th0,
+            a0,
+            lam=top.lam,
+            alpha=top.alpha,
+            mu=top.mu,
+            rho=top.rho,
+            eps=top.eps,
+            t_grid=t_avg,
+            amplitude=amplitude,
+            order=order,
         )
-        row |= {
-            "t_resolved": float(ts[mask][res][-1]) if res.any() else float(ts[mask][0]),
-            "max_dlnc_resolved": float(np.nanmax(np.abs(dl[res]))) if res.any() else np.nan,
-        }
-    else:
-        row |= {
-            k: np.nan
-            for k in (
-                "t_end",
-                "max_dW",
-                "max_dTheta",
-                "max_dlnc",
-                "final_dW",
-                "final_dTheta",
-                "final_dlnc",
-                "t_resolved",
-                "max_dlnc_resolved",
-            )
-        }
+        sols[order] = sol
+        diffs = _differences(ts, Ws, Ts, las, sol, top.eps, amplitude)
+        row |= {k + suffix: v for k, v in diffs.items()} | {"stop_avg" + suffix: sol.stop_reason}
+    sol = sols[1]
     # how much the slow state actually moved: the errors only mean something against this
     row |= {
         "W_excursion": float(np.nanmax(np.abs(Ws - W0))) if len(Ws) else np.nan,
@@ -578,7 +618,6 @@ def _compare_one(model, top, W0, th0, c0, t_max, amplitude, samples_per_period):
         if np.isfinite(sol.jellett).any()
         else np.nan,
         "stop_full": traj.stop_reason,
-        "stop_avg": sol.stop_reason,
     }
     decim = max(1, len(traj.t) // 4000)
     series = {
@@ -594,6 +633,10 @@ def _compare_one(model, top, W0, th0, c0, t_max, amplitude, samples_per_period):
         "c_avg": sol.a,
         "E_avg": sol.energy,
         "L_avg": sol.jellett,
+        "W_avg2": sols[2].W,
+        "theta_avg2": sols[2].theta,
+        "c_avg2": sols[2].a,
+        "stop_avg2": sols[2].stop_reason,
         "t_raw": traj.t[::decim],
         "theta_raw": traj.column("theta")[::decim],
         "stop_full": traj.stop_reason,

@@ -247,9 +247,8 @@ def theta_amplitude_squared(amplitude: str, a, V2, mass, omega0):
     """c^2 of the `theta` measure (theta = Theta + c cos nu) for the value a of the measure `amplitude`.
 
     All measures are fixed by the nutation energy h = V'' c^2 / 2: paper c~^2 = h / (omega0^2 / 2) = m c^2,
-    energy a = h, action a = h / omega0.
+    energy a = h, action a = h / omega0.  Works on numpy arrays and on CasADi expressions alike.
     """
-    a = np.asarray(a, dtype=float)
     if amplitude == "theta":
         return a**2
     if amplitude == "paper":
@@ -314,7 +313,9 @@ def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplit
         "omega0": res["omega0"],
     }
     if c is not None:
-        c_theta_sq = theta_amplitude_squared(amplitude, c_arr, res["V2"], res["mass"], res["omega0"])
+        c_theta_sq = theta_amplitude_squared(
+            amplitude, np.asarray(c_arr, dtype=float), res["V2"], res["mass"], res["omega0"]
+        )
         out["W0"], out["theta0"] = res["W"], res["theta"]
         out["W"] = res["W"] + c_theta_sq * res["W_c2"]
         out["theta"] = res["theta"] + c_theta_sq * res["theta_c2"]
