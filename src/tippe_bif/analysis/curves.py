@@ -37,7 +37,7 @@ from tippe_bif.model.averaged import VERTICAL_GUARD  # |sin Theta| below which r
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import TopParameters
 
-DEFAULT_WINDOW = (-3.0, 3.0, 0.05, np.pi - 0.05)
+DEFAULT_WINDOW = (-5.0, 5.0, 0.05, np.pi - 0.05)
 DEFAULT_GRID = (81, 81)
 
 
@@ -150,7 +150,9 @@ def equilibrium_branches(
 ) -> list[CurveBranch]:
     """Regular-precession equilibria of the averaged (W, Theta) flow in the window, with stability.
 
-    window = (W_min, W_max, theta_min, theta_max), default (-3, 3, 0.05, pi - 0.05).  For viscous and dry
+    window = (W_min, W_max, theta_min, theta_max), default (-5, 5, 0.05, pi - 0.05).  No window shows a whole
+    rolling curve: W^2 = 1/((1 - lam) cos Theta + lam alpha) runs to infinity where the denominator vanishes (for
+    lam = 1.5 at Theta = 0.93); a branch cut by the window ends with the stop reason "left the window".  For viscous and dry
     friction these are the rolling precessions; for Contensou friction there are none (an empty list: see
     `organising_curves`).  Each branch has arrays W, theta, stable, special points (LP, HB, EP) and stop
     reasons for both ends.
@@ -445,12 +447,14 @@ def stability_chart(
     Loci: "BP0" where the family meets upright spinning (Theta = 0), "BPpi" where it meets inverted spinning
     (Theta = pi), "LP" folds of the family (sigma = 0), "HB" changes of nutation stability (viscous only).
     Returns (loci, points): points are the codimension-2 ends of LP/HB loci on a BP locus, labelled "LP-BP" /
-    "HB-BP", as CurvePoint objects with lam and L set.
+    "HB-BP", as CurvePoint objects with lam and L set.  A law with a pivot torque (Contensou) has no rolling
+    family and no Jellett integral: both lists are empty (its vertical states still have spin thresholds:
+    `vertical_thresholds`), as in the study's chart, which then shows the thresholds only.
     """
     law = get_friction_law(model)
-    if law.has_pivot_torque:
-        raise ValueError(f"model {law.name!r} has no rolling equilibria (no Jellett integral): no stability chart")
     lo, hi = _lam_range(lam_range, alpha, mu, rho)
+    if law.has_pivot_torque:
+        return [], []  # no rolling family, so no loci (the study's chart then shows the vertical thresholds only)
     sf = slow_functions(law.name, lam=None, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
     loci = []
     # BP loci: rolling(W, Theta_v, lam) = 0 in (W, lam) at Theta_v = 0 and pi
@@ -462,7 +466,7 @@ def stability_chart(
             F, None, parameter_index=1, detect_bp=False, bounds=([-W_max, lo], [W_max, hi]), scale=[1.0, 0.2]
         )
         for sign in (1.0, -1.0):
-            seed = _vertical_seed(sf, theta_v, sign, lo, hi, alpha)
+            seed = _vertical_seed(sf, theta_v, sign, lo, hi, alpha, W_max)
             if seed is None:
                 continue
             br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
@@ -539,14 +543,32 @@ def stability_chart(
     return loci, points
 
 
-def _vertical_seed(sf, theta_v, sign, lo, hi, alpha):
-    """A point (W, lam) of the rolling family at the vertical state theta_v, for the sign of W, if any."""
+def _vertical_seed(sf, theta_v, sign, lo, hi, alpha, W_max, margin=0.05):
+    """A point (W, lam) of the rolling family at the vertical state theta_v, for the sign of W, well inside the
+    bounds |W| <= W_max, lo <= lam <= hi; None when the family has no such point.
+
+    On the vertical the family is the closed form W^2 = 1/den, den = (1 - lam) cos(theta_v) + lam alpha (exact
+    zeros of `rolling`, so the corrector does not move the seed).  den is linear in lam, so the lam where
+    |W| <= W_max / (1 + margin) form one interval; the seed is its first point on a 41-point lam grid (or its
+    midpoint when it falls between grid points).  The whole locus is then traced from there: it is the graph
+    W(lam), connected in the window.
+    """
     c = np.cos(theta_v)
-    for lam in np.linspace(lo, hi, 41):
-        den = (1 - lam) * c + lam * alpha
-        if den > 0:
-            return np.array([sign / np.sqrt(den), lam])
-    return None
+    den_min = ((1 + margin) / W_max) ** 2  # |W| <= W_max / (1 + margin)
+    slope, at_lo = alpha - c, c  # den(lam) = c + lam (alpha - c)
+    lams = np.linspace(lo, hi, 41)
+    ok = c + lams * slope >= den_min
+    if ok.any():
+        lam = float(lams[np.argmax(ok)])
+    else:  # the interval {den >= den_min} may lie between two grid points
+        if slope == 0:
+            return None
+        edge = (den_min - at_lo) / slope
+        a, b = (max(lo, edge), hi) if slope > 0 else (lo, min(hi, edge))
+        if not a < b:
+            return None
+        lam = 0.5 * (a + b)
+    return np.array([sign / np.sqrt(c + lam * slope), lam])
 
 
 def nutation_boundary_family(model, lams, **kwargs):
