@@ -295,3 +295,38 @@ def test_boundary_family(tmp_path):
     for line in lines:
         assert np.all(np.isfinite(line.get_xydata()))
     assert_png(fig, tmp_path / "family.png")
+
+
+def test_boundary_topology(tmp_path):
+    @dataclass
+    class Tr:
+        lam: float
+        W: float
+        theta: float
+        kind: str = "saddle"
+
+    @dataclass
+    class Tip:
+        lam: np.ndarray
+        W: np.ndarray
+        theta: np.ndarray
+
+    s = np.linspace(-1, 1, 41)
+    tips = [Tip(1.0 - 0.2 * s**2, 0.4 + 0 * s, 1.5 + s), Tip(1.0 - 0.2 * s**2, -0.4 + 0 * s, 1.5 + s)]
+    tips[0].lam[5] = np.nan  # a gap is skipped, not drawn
+    topology = {
+        "model": "viscous",
+        "lam_range": (0.6, 1.5),
+        "tip_curves": tips,
+        "transitions": [Tr(1.0, 0.4, 1.5), Tr(1.0, -0.4, 1.5)],
+    }
+    boundary = fake_boundary()
+    fig = plots.boundary_topology(topology, {0.97: boundary, 1.0: boundary, 1.03: boundary}, alpha=0.2)
+    assert len(fig.axes) == 2  # the (lam, Theta) plane and one zoom for the one distinct lam*
+    top, zoom = fig.axes
+    assert top.get_xlabel() == plots.LAMBDA_LABEL and zoom.get_xlabel() == plots.W_LABEL
+    assert "λ* = 1.000000" in " ".join(t.get_text() for t in top.texts)
+    assert_finite_lines(fig)
+    assert_png(fig, tmp_path / "topology.png")
+    empty = plots.boundary_topology({"model": "dry", "lam_range": (0.6, 1.5), "tip_curves": [], "transitions": []}, {})
+    assert len(empty.axes) == 1 and "no transition" in " ".join(t.get_text() for t in empty.axes[0].texts)

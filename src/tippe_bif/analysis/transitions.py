@@ -89,6 +89,7 @@ class BoundaryTopology:
     amplitude: str
     transitions: list[BoundaryTransition]
     tip_curves: list[TipCurve]
+    failed_seeds: list[tuple[np.ndarray, str]] = field(default_factory=list)  # seeds the core could not start from
 
 
 def _check_range(lam_range):
@@ -209,15 +210,18 @@ def boundary_topology(
     curves: list[TipCurve] = []
     traced_u: list[np.ndarray] = []
     found: list[tuple[np.ndarray, float, int]] = []
+    failed: list[tuple[np.ndarray, str]] = []
     for seed in seeds:
         u = seed / scale
         if any(np.min(np.linalg.norm(t - u, axis=1)) < 0.5 for t in traced_u):
             continue  # on a tip curve already traced
         try:
             br = continue_branch(problem, list(seed), TIP_SETTINGS, both_directions=True)
-        except ValueError:
+        except ValueError as exc:
+            failed.append((seed, str(exc)))
             continue
         if len(br) < 2:
+            failed.append((seed, br.stop_reasons[0] if br.stop_reasons else "one-point branch"))
             continue
         traced_u.append(br.x / scale)
         curve = TipCurve(br.x[:, 2].copy(), br.x[:, 0].copy(), br.x[:, 1].copy(), list(br.stop_reasons), br.closed)
@@ -247,7 +251,7 @@ def boundary_topology(
             )
         )
     params = {"alpha": top.alpha, "mu": top.mu, "rho": top.rho}
-    return BoundaryTopology(law.name, params, w, (lo, hi), amplitude, transitions, curves)
+    return BoundaryTopology(law.name, params, w, (lo, hi), amplitude, transitions, curves, failed)
 
 
 def boundary_transitions(
