@@ -974,9 +974,9 @@ def boundary_topology(
         th_mid = float(np.mean([t.theta for t in here]))
         hw_W = max(zoom_half_width[0], max(abs(t.W - W_c) for t in here) + 0.3)
         others = sorted(lam for lam in boundaries_at if abs(lam - lam_star) > 1e-12 and abs(lam - lam_star) < 0.2)
-        for lam in others:
-            colour, dash = ("0.55", (0, (4, 2))) if lam < lam_star else ("#CC79A7", "-")
-            _draw_plain(sub, boundaries_at[lam], color=colour, lw=0.9, ls=dash, label=f"λ = {lam:.4g}")
+        for lam_side in others:
+            colour, dash = ("0.55", (0, (4, 2))) if lam_side < lam_star else ("#CC79A7", "-")
+            _draw_plain(sub, boundaries_at[lam_side], color=colour, lw=0.9, ls=dash, label=f"λ = {lam_side:.4g}")
         key = min(boundaries_at, key=lambda lam: abs(lam - lam_star)) if boundaries_at else None
         if key is not None and abs(key - lam_star) < 1e-8:
             _draw_plain(sub, boundaries_at[key], color="black", lw=1.2, ls="-", label="λ = λ*")
