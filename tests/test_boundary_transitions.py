@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import MODELS
+from tippe_bif import boundary_topology as tb_topology
 from tippe_bif import boundary_transitions, nutation_boundaries
 from tippe_bif.analysis.slow_functions import slow_functions
 
@@ -93,3 +94,13 @@ def test_bad_lam_range_is_refused():
         boundary_transitions("viscous", lam_range=(1.2, 0.9))
     with pytest.raises(ValueError, match="lam"):
         boundary_transitions("viscous", lam_range=(0.5, 2.5))
+
+
+@pytest.mark.slow
+def test_transitions_do_not_depend_on_the_search_settings():
+    """Other seeds (fewer planes, coarser plane grids, a smaller window) reach the same points to 1e-9."""
+    default = boundary_transitions("viscous")
+    other = tb_topology("viscous", window=(-3.0, 3.0, 0.05, np.pi - 0.05), planes=3, grid=31).transitions
+    assert len(other) == len(default) >= 2
+    for a, b in zip(default, other):
+        assert max(abs(a.lam - b.lam), abs(a.W - b.W), abs(a.theta - b.theta)) <= 1e-9

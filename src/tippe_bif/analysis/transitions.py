@@ -234,7 +234,8 @@ def boundary_topology(
         curves.append(curve)
 
     transitions: list[BoundaryTransition] = []
-    for z, residual, _k in sorted(found, key=lambda f: (f[0][2], f[0][0], f[0][1])):
+    # sorted by lam (to 1e-9, so that a mirror pair at the same lam comes out W < 0 first), then W, Theta
+    for z, residual, _k in sorted(found, key=lambda f: (round(float(f[0][2]), 9), f[0][0], f[0][1])):
         if any(np.linalg.norm(z - np.array([t.W, t.theta, t.lam])) < SAME_POINT for t in transitions):
             continue
         H = np.array(growth.hessian(z))
