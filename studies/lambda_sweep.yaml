@@ -24,7 +24,7 @@ description: lambda-continuation of the rolling family at a few Jellett constant
 top: {alpha: 0.2, mu: 2.25, rho: 0.07, eps: 0.05}
 models: [viscous, dry, contensou]
 lambda_range: {min: 0.6, max: 1.5, step: 0.01}
-compute: [lambda_continuation, stability_chart]
+compute: [lambda_continuation, stability_chart, boundary_topology]
 lambda_continuation:
   jellett_L: [1.0, 2.1, 2.6, 3.0]
 output:

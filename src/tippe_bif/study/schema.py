@@ -24,6 +24,9 @@ unless marked)::
       max_points: 2000
       amplitude: paper          # paper | theta | energy | action
     output: {folder: results, formats: [png, pdf], dpi: 150}
+    execution: {workers: 2, scheduler: "tcp://host:8786"}   # optional: where the work units run (default:
+                                # all local cores; workers: 1 = in-process; scheduler: a Dask cluster);
+                                # the command line's --workers / --scheduler take precedence
 
 At least one of ``lambdas`` and ``lambda_range`` is required.  ``compute`` lists the outputs;
 items left unset get a default that depends on what the study provides:
@@ -32,7 +35,8 @@ items left unset get a default that depends on what the study provides:
   ``lambdas`` is given; ``comparison``: on when ``lambdas`` is given and there are >= 2 models;
 * ``stability_chart``: on when ``lambda_range`` is given;
 * ``lambda_continuation``: on when ``lambda_range`` and ``lambda_continuation.jellett_L`` are given;
-* ``validation`` (full simulations, expensive): off.
+* ``validation`` (full simulations, expensive): off;
+* ``boundary_topology`` (transitions of the nutation boundaries over ``lambda_range``): off; needs ``lambda_range``.
 
 With the list form, exactly the listed items are on.  Asking for an item whose input is missing is
 an error (e.g. ``compute.lambda_continuation`` without ``lambda_range``).
@@ -56,7 +60,7 @@ SLUG_PATTERN = r"^[A-Za-z0-9](?:[A-Za-z0-9_.-]{0,62}[A-Za-z0-9])?$"
 AMPLITUDES = ("paper", "theta", "energy", "action")
 FORMATS = ("png", "pdf")
 PER_LAMBDA_ITEMS = ("phase_portraits", "equilibria", "nutation_boundaries", "comparison", "validation")
-RANGE_ITEMS = ("lambda_continuation", "stability_chart")
+RANGE_ITEMS = ("lambda_continuation", "stability_chart", "boundary_topology")
 COMPUTE_ITEMS = (
     "phase_portraits",
     "equilibria",
@@ -65,6 +69,7 @@ COMPUTE_ITEMS = (
     "stability_chart",
     "comparison",
     "validation",
+    "boundary_topology",
 )
 GRID_LIMITS = (3, 2001)
 DPI_LIMITS = (20, 1200)
@@ -269,6 +274,7 @@ class Compute(_Section):
     stability_chart: bool | None = None
     comparison: bool | None = None
     validation: bool | None = None
+    boundary_topology: bool | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -353,7 +359,7 @@ class Numerics(_Section):
 
 class Output(_Section):
     folder: str = Field("results", min_length=1)
-    formats: list[Literal["png", "pdf"]] = Field(default_factory=lambda: list(FORMATS), min_length=1)
+    formats: list[Literal["png", "pdf"]] = Field(default_factory=lambda: list(FORMATS), min_length=1)  # type: ignore[arg-type]
     dpi: int = 150
 
     @field_validator("folder")
@@ -379,6 +385,27 @@ class Output(_Section):
         return v
 
 
+class Execution(_Section):
+    """Where the work units run; changes nothing in the results (CSVs are byte-identical whatever is chosen)."""
+
+    workers: int | None = None
+    scheduler: str | None = None
+
+    @field_validator("workers")
+    @classmethod
+    def _workers(cls, v):
+        if v is not None and v < 1:
+            raise ValueError(f"must be an integer >= 1 (1 = in-process); got {v!r}")
+        return v
+
+    @field_validator("scheduler")
+    @classmethod
+    def _scheduler(cls, v):
+        if v is not None and (not v.strip() or any(ch.isspace() for ch in v)):
+            raise ValueError(f"must be a Dask scheduler address such as tcp://host:8786; got {v!r}")
+        return v
+
+
 class Study(_Section):
     """One validated study.  See the module docstring for the file format."""
 
@@ -392,7 +419,8 @@ class Study(_Section):
     compute: Compute = Field(default_factory=Compute)
     lambda_continuation: LambdaContinuation | None = None
     numerics: Numerics = Field(default_factory=Numerics)
-    output: Output = Field(default_factory=Output)
+    output: Output = Field(default_factory=lambda: Output())  # type: ignore[call-arg]  # defaults in Output
+    execution: Execution = Field(default_factory=lambda: Execution())
 
     @field_validator("name")
     @classmethod
@@ -459,6 +487,7 @@ class Study(_Section):
             "stability_chart": self.lambda_range is not None,
             "lambda_continuation": self.lambda_range is not None and has_L,
             "validation": False,
+            "boundary_topology": False,
         }
         resolved = {
             k: (defaults[k] if getattr(self.compute, k) is None else getattr(self.compute, k)) for k in COMPUTE_ITEMS
@@ -473,6 +502,8 @@ class Study(_Section):
                 raise _KeyError("compute.lambda_continuation", "needs 'lambda_range' {min, max}")
             if not has_L:
                 raise _KeyError("compute.lambda_continuation", "needs 'lambda_continuation.jellett_L' (a list of L)")
+        if resolved["boundary_topology"] and self.lambda_range is None:
+            raise _KeyError("compute.boundary_topology", "needs 'lambda_range' {min, max, points or step}")
         if resolved["stability_chart"] and self.lambda_range is None:
             raise _KeyError("compute.stability_chart", "needs 'lambda_range' {min, max, points or step}")
         object.__setattr__(self, "compute", Compute(**resolved))
@@ -547,4 +578,5 @@ SECTIONS: dict[str, type[BaseModel]] = {
     "lambda_continuation": LambdaContinuation,
     "numerics": Numerics,
     "output": Output,
+    "execution": Execution,
 }
