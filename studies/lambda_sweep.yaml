@@ -1,5 +1,7 @@
 # lambda from 0.6 to 1.5: continuation of the rolling family at fixed Jellett constant L, and the (lambda, L)
 # stability chart with the vertical-state thresholds of all three models.
+# boundary_topology: where the nutation boundaries dc/dtau = 0 change topology as lambda varies (saddles of the
+# growth rate on its zero level) and the lobe tips continued in lambda (docs/theory.md).
 #
 # Choice of jellett_L (alpha = 0.2).  The rolling family at fixed L meets upright spinning where
 #   L = L_BP0(lam)  = (1 - alpha)(W0 - 1/W0),   W0  = 1/sqrt(1 - lam + lam alpha)

@@ -106,7 +106,9 @@ def time_series(
     if second:
         handles.append(Line2D([], [], color="#CC79A7", lw=1.6, ls=(0, (1, 1.5)), label=second_label))
     if handles:
-        fig.legend(handles=handles, loc="outside upper right", ncol=len(handles), fontsize=8, frameon=False)
+        # three entries do not fit beside the title: below the time axis then
+        where = "outside upper right" if len(handles) <= 2 else "outside lower center"
+        fig.legend(handles=handles, loc=where, ncol=len(handles), fontsize=8, frameon=False)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
