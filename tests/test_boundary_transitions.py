@@ -104,3 +104,44 @@ def test_transitions_do_not_depend_on_the_search_settings():
     assert len(other) == len(default) >= 2
     for a, b in zip(default, other):
         assert max(abs(a.lam - b.lam), abs(a.W - b.W), abs(a.theta - b.theta)) <= 1e-9
+
+
+TOPOLOGY_STUDY = """\
+name: topo
+top: {alpha: 0.2, mu: 2.25, rho: 0.07, eps: 0.05}
+models: [viscous]
+lambda_range: {min: 0.70, max: 0.78, step: 0.02}
+window: {W_min: -3, W_max: 3}
+compute: [boundary_topology]
+numerics: {grid: [41, 41]}
+output: {formats: [png], dpi: 40}
+"""
+
+
+@pytest.mark.slow
+def test_study_item_writes_the_transition_and_render_redraws_it_without_the_physics(tmp_path, monkeypatch):
+    import csv
+
+    import tippe_bif.analysis.transitions as transitions
+    from tippe_bif.execution import ExecutionSettings
+    from tippe_bif.study import load_study_text, render_study, run_study
+
+    study = load_study_text(TOPOLOGY_STUDY, "topo.yaml")
+    run_study(study, out_dir=tmp_path, execution=ExecutionSettings(workers=1))
+    folder = tmp_path / "topo"
+    rows = list(csv.DictReader((folder / "boundary_transitions.csv").open()))
+    direct = boundary_transitions("viscous", lam_range=(0.70, 0.78), window=(-3, 3, 0.05, np.pi - 0.05))
+    assert len(rows) == len(direct) == 2  # the mirror pair at lam* = 0.738
+    for row, tr in zip(rows, direct):
+        assert float(row["lam"]) == tr.lam and float(row["W"]) == tr.W and row["kind"] == "saddle"
+    tips = list(csv.DictReader((folder / "lobe_tips.csv").open()))
+    assert sum(r["transition"] == "true" for r in tips) == 2
+    figure = folder / "figures" / "boundary_topology_viscous.png"
+    drawn = figure.read_bytes()
+
+    def boom(*args, **kwargs):
+        raise AssertionError("the physics was called while rendering")
+
+    monkeypatch.setattr(transitions, "boundary_topology", boom)
+    render_study(study, out_dir=tmp_path)
+    assert figure.read_bytes() == drawn
