@@ -35,7 +35,8 @@ items left unset get a default that depends on what the study provides:
   ``lambdas`` is given; ``comparison``: on when ``lambdas`` is given and there are >= 2 models;
 * ``stability_chart``: on when ``lambda_range`` is given;
 * ``lambda_continuation``: on when ``lambda_range`` and ``lambda_continuation.jellett_L`` are given;
-* ``validation`` (full simulations, expensive): off.
+* ``validation`` (full simulations, expensive): off;
+* ``boundary_topology`` (transitions of the nutation boundaries over ``lambda_range``): off; needs ``lambda_range``.
 
 With the list form, exactly the listed items are on.  Asking for an item whose input is missing is
 an error (e.g. ``compute.lambda_continuation`` without ``lambda_range``).
@@ -59,7 +60,7 @@ SLUG_PATTERN = r"^[A-Za-z0-9](?:[A-Za-z0-9_.-]{0,62}[A-Za-z0-9])?$"
 AMPLITUDES = ("paper", "theta", "energy", "action")
 FORMATS = ("png", "pdf")
 PER_LAMBDA_ITEMS = ("phase_portraits", "equilibria", "nutation_boundaries", "comparison", "validation")
-RANGE_ITEMS = ("lambda_continuation", "stability_chart")
+RANGE_ITEMS = ("lambda_continuation", "stability_chart", "boundary_topology")
 COMPUTE_ITEMS = (
     "phase_portraits",
     "equilibria",
@@ -68,6 +69,7 @@ COMPUTE_ITEMS = (
     "stability_chart",
     "comparison",
     "validation",
+    "boundary_topology",
 )
 GRID_LIMITS = (3, 2001)
 DPI_LIMITS = (20, 1200)
@@ -272,6 +274,7 @@ class Compute(_Section):
     stability_chart: bool | None = None
     comparison: bool | None = None
     validation: bool | None = None
+    boundary_topology: bool | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -484,6 +487,7 @@ class Study(_Section):
             "stability_chart": self.lambda_range is not None,
             "lambda_continuation": self.lambda_range is not None and has_L,
             "validation": False,
+            "boundary_topology": False,
         }
         resolved = {
             k: (defaults[k] if getattr(self.compute, k) is None else getattr(self.compute, k)) for k in COMPUTE_ITEMS
@@ -498,6 +502,8 @@ class Study(_Section):
                 raise _KeyError("compute.lambda_continuation", "needs 'lambda_range' {min, max}")
             if not has_L:
                 raise _KeyError("compute.lambda_continuation", "needs 'lambda_continuation.jellett_L' (a list of L)")
+        if resolved["boundary_topology"] and self.lambda_range is None:
+            raise _KeyError("compute.boundary_topology", "needs 'lambda_range' {min, max, points or step}")
         if resolved["stability_chart"] and self.lambda_range is None:
             raise _KeyError("compute.stability_chart", "needs 'lambda_range' {min, max, points or step}")
         object.__setattr__(self, "compute", Compute(**resolved))

@@ -7,6 +7,7 @@ Module (same name in `tippe_bif.plots`)  compute items
 ``lambda_continuation``                 lambda_continuation
 ``stability_chart``                     stability_chart
 ``validation``                          validation
+``boundary_topology``                   boundary_topology
 
 Each module's docstring lists its tables, stored products and figures; docs/study-format.md lists every column.
 
@@ -44,6 +45,7 @@ from __future__ import annotations
 
 from tippe_bif.study.contract import TaskSpec
 from tippe_bif.study.products._common import curve_rows
+from tippe_bif.study.products.boundary_topology import task_boundary_topology, units_boundary_topology
 from tippe_bif.study.products.comparison import task_comparison, units_comparison
 from tippe_bif.study.products.lambda_continuation import task_lambda_continuation, units_lambda_continuation
 from tippe_bif.study.products.portraits import (
@@ -91,6 +93,9 @@ TASKS: dict[str, TaskSpec] = {
         "model_lambda",
         (VALIDATION, "equilibrium_branches", "nutation_boundaries", "organising_curves", "averaged_rates"),
         units_validation,
+    ),
+    "boundary_topology": TaskSpec(
+        task_boundary_topology, "model", ("boundary_topology", "nutation_boundaries"), units_boundary_topology
     ),
 }
 

@@ -1,6 +1,7 @@
 """Full simulations against the averaged prediction (compute item ``validation``, scope model, λ).
 
-Table ``validation`` (rows of `tippe_bif.analysis.validation.validate_averaging`); figures
+Table ``validation`` (rows of `tippe_bif.analysis.validation.validate_averaging`: the first-order averaged run's
+errors and, in the ``*_o2`` columns, those of the run with the O(c^2) drift); figures
 ``validation_<model>_lam<λ>`` (the motions over the phase portrait) and ``..._start<k>`` (Θ, c, E, L against
 time), drawn from ``products/validation/<model>_lam<λ>.json|.npz`` and the portrait product of (model, λ)
 (formats: `tippe_bif.plots.validation`, `tippe_bif.plots.portraits`).  Work units: the validation of (model, λ)
@@ -38,6 +39,9 @@ SERIES_KEYS = (
     "c_avg",
     "E_avg",
     "L_avg",
+    "W_avg2",
+    "theta_avg2",
+    "c_avg2",
 )
 
 
@@ -57,7 +61,11 @@ def validation_run(model: str, **wanted: Any) -> dict[str, Any]:
     except (TypeError, ValueError):
         pass
     out = fn(model, **wanted)
-    series = [{k: np.asarray(s[k], dtype=float) for k in SERIES_KEYS} for s in (getattr(out, "series", None) or [])]
+    # a validation function without the second-order run gives NaN series for it (nothing is drawn)
+    series = [
+        {k: np.asarray(s[k] if k in s else np.full(len(s["t_avg"]), np.nan), dtype=float) for k in SERIES_KEYS}
+        for s in (getattr(out, "series", None) or [])
+    ]
     rows = out.rows if hasattr(out, "rows") else out
     if isinstance(rows, Mapping) and all(isinstance(v, (list, tuple)) for v in rows.values()):
         tables = {str(k): [dict(r) for r in v] for k, v in rows.items()}
