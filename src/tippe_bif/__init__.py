@@ -85,4 +85,31 @@ __version__ = "0.1.0"
 
 install_if_default()  # Ctrl-C stops long computations even inside CasADi calls (tippe_bif.interrupt)
 
-__all__ = [*_EXPORTS, "__version__"]
+__all__ = [  # the same names as _EXPORTS (a literal list, for linters)
+    "DEFAULT_WINDOW",
+    "equilibrium_branches",
+    "lambda_continuation",
+    "nutation_boundaries",
+    "organising_curves",
+    "stability_chart",
+    "invert",
+    "simulate",
+    "simulate_newton_euler",
+    "STATE_NAMES",
+    "launch_state",
+    "regular_precession_state",
+    "vertical_thresholds",
+    "AMPLITUDE_MEASURES",
+    "averaged_rates",
+    "FRICTION_LAWS",
+    "MODEL_NAMES",
+    "get_friction_law",
+    "ParameterError",
+    "TopParameters",
+    "PhysicalTop",
+    "from_physical",
+    "moments_about_centre_of_mass",
+    "boundary_topology",
+    "boundary_transitions",
+    "__version__",
+]
