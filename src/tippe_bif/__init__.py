@@ -24,6 +24,7 @@ from tippe_bif.analysis.simulation import simulate
 from tippe_bif.analysis.vertical import vertical_thresholds
 from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
 from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, get_friction_law
+from tippe_bif.model.friction import contact_resultants as contact_resultants  # (F, M) of every law
 from tippe_bif.model.parameters import ParameterError, TopParameters
 
 __version__ = "0.1.0"

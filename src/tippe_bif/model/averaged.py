@@ -207,6 +207,7 @@ def evaluate_field(model: str, W, theta, params) -> dict:
         # a kink of the law (zero slip, zero vertical spin): |value| below round-off of its closed form is zero
         roundoff = 1e-12 * (1 + np.abs(Wb) + 1 / np.abs(Wb))
         at = {"slip": np.abs(result["U"]) <= roundoff, "spin": np.abs(result["spin_r"]) <= roundoff}
+        at["slip_and_spin"] = at["slip"] & at["spin"]  # the exact Contensou law: undefined only where both vanish
     no_rates = singular.copy()  # where even the drift of (W, Theta) is undefined
     no_growth = singular.copy()  # where the second-order expansion behind the nutation rate fails
     for kink in field.law.discontinuous_at:
@@ -225,7 +226,7 @@ def evaluate_field(model: str, W, theta, params) -> dict:
 def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplitude="paper") -> dict:
     """First-order averaged rates of the tippe top's slow variables, divided by eps.
 
-    model      "viscous", "dry" or "contensou"
+    model      "viscous", "dry", "contensou" or "contensou_exact"
     W, theta   precession rate and nutation angle of the reference regular precession (floats or arrays;
                broadcast against each other)
     lam, alpha, mu, rho   the top (C/A, a/R, mR^2/A, sigma/R), validated as in TopParameters
@@ -241,7 +242,9 @@ def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplit
     |sin(Theta)| < 1e-6 (the vertical states, where rounding would dominate) or W = 0 (the variables are singular); for dry friction everything at U = 0 (the force
     jumps there: the curve is a sliding set of the slow flow, see docs/theory.md); for Contensou friction the
     nutation rate "c" at U = 0 and at zero vertical spin, where the law has a kink (its drift of W, Theta and L
-    is continuous there and is returned).
+    is continuous there and is returned).  The exact Contensou law ("contensou_exact") is C^2 everywhere in the
+    plane (it is undefined only at zero slip and zero spin together, which U = 0 excludes), so all its rates are
+    returned, on the no-slip curve too.
     """
     from tippe_bif.model.parameters import TopParameters
 

@@ -16,6 +16,11 @@ vanishes at zero slip, so exact rolling is a steady motion; a slipping top feels
 to a relative error delta^2/(2|v|^2).  The averaged theory uses delta = 0, which makes every
 first-order rate NaN on the set U = 0 where the law is not differentiable.  Contensou-Zhuravlev
 friction uses the same regularised norm for |v| and for |omega_vertical|.
+
+"contensou" is the seed's Pade approximation of the Coulomb-Contensou law of a Hertz contact disc;
+"contensou_exact" is that law itself (closed forms in `tippe_bif.model.contact_disc`).  The exact law is smooth
+except at v = omega = 0 (where it jumps like Coulomb's law) and on the rim s = |v|/(sigma |omega|) = 1, where it is
+C^2 but not C^3 -- enough for the first-order averaging, which needs second derivatives.
 """
 
 from __future__ import annotations
@@ -24,6 +29,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
+
+from tippe_bif.model.contact_disc import disc_law_coefficients
 
 # The Pade constants of the Contensou-Zhuravlev law for a Hertzian pressure distribution in a circular patch.
 CONTENSOU_FORCE_SPIN_WEIGHT = 8.0 / (3.0 * ca.pi)  # |v| + (8/3pi) rho |w|
@@ -84,6 +92,12 @@ def _contensou(slip_x, slip_y, spin, rho, delta):
     return -force_factor * slip_x, -force_factor * slip_y, -torque_factor * spin
 
 
+def _contensou_exact(slip_x, slip_y, spin, rho, delta):
+    # the regularised norms of the Pade law: |v| -> sqrt(|v|^2 + delta^2), |w| -> sqrt(w^2 + delta^2)
+    force_factor, torque_factor = disc_law_coefficients(slip_x**2 + slip_y**2 + delta**2, spin**2 + delta**2, rho)
+    return -force_factor * slip_x, -force_factor * slip_y, -torque_factor * spin
+
+
 FRICTION_LAWS: dict[str, FrictionLaw] = {
     "viscous": FrictionLaw("viscous", "viscous", _viscous, has_pivot_torque=False),
     "dry": FrictionLaw(
@@ -101,6 +115,14 @@ FRICTION_LAWS: dict[str, FrictionLaw] = {
         has_pivot_torque=True,
         not_differentiable_at=frozenset({"slip", "spin"}),
     ),
+    # smooth in slip and spin separately; only where both vanish is it undefined (as Coulomb's law at rest)
+    "contensou_exact": FrictionLaw(
+        "contensou_exact",
+        "Contensou (exact, Hertz disc)",
+        _contensou_exact,
+        has_pivot_torque=True,
+        discontinuous_at=frozenset({"slip_and_spin"}),
+    ),
 }
 
 MODEL_NAMES = tuple(FRICTION_LAWS)
@@ -115,3 +137,34 @@ def get_friction_law(model: str | FrictionLaw) -> FrictionLaw:
     except (KeyError, TypeError):
         allowed = ", ".join(repr(n) for n in FRICTION_LAWS)
         raise ValueError(f"model must be one of {allowed}; got {model!r}") from None
+
+
+_RESULTANT_FUNCTIONS: dict[str, ca.Function] = {}
+
+
+def contact_resultants(model: str | FrictionLaw, v, w, *, rho: float = 0.07) -> tuple[np.ndarray, np.ndarray]:
+    """(F, M): the sizes of the friction force and of the pivot torque per unit eps N, for every law.
+
+    v >= 0 is the slip speed of the contact point, w the spin about the normal (lengths in R); F opposes the slip
+    and M the spin.  Pade law ("contensou"): F = v / (v + (8/3pi) rho |w|), M = rho^2 |w| / (5 v + (16/3pi) rho |w|);
+    exact law ("contensou_exact"): F = f(s), M = rho m(s) with s = v / (rho |w|).  Evaluated without regularisation
+    (delta = 0), so dry friction and the exact law are NaN at v = w = 0 where they are undefined.
+    """
+    from tippe_bif.model.parameters import check_parameter
+
+    law = get_friction_law(model)
+    rho_value = check_parameter("rho", rho)
+    v_arr, w_arr = np.broadcast_arrays(np.asarray(v, dtype=float), np.asarray(w, dtype=float))
+    if np.any(~(v_arr >= 0)) or not np.all(np.isfinite(w_arr)):
+        raise ValueError("v must be a slip speed >= 0 and w a finite spin")
+    if law.name not in _RESULTANT_FUNCTIONS:
+        sv, sw, sr = ca.SX.sym("v"), ca.SX.sym("w"), ca.SX.sym("rho")
+        fx, _fy, pivot = law(sv, 0 * sv, sw, sr, 0.0)
+        _RESULTANT_FUNCTIONS[law.name] = ca.Function(f"resultants_{law.name}", [sv, sw, sr], [-fx, pivot])
+    n = max(v_arr.size, 1)
+    with np.errstate(all="ignore"):
+        force, pivot = _RESULTANT_FUNCTIONS[law.name].map(n)(v_arr.reshape(1, -1), w_arr.reshape(1, -1), rho_value)
+    force_arr = np.array(force).reshape(v_arr.shape)
+    pivot_arr = np.array(pivot).reshape(v_arr.shape)
+    torque = np.where(w_arr != 0, -np.sign(w_arr) * pivot_arr, np.abs(pivot_arr))
+    return force_arr, torque
