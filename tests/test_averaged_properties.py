@@ -119,8 +119,9 @@ def test_bad_arguments_are_rejected():
         averaged_rates("sticky", 1.0, 1.0, lam=1)
 
 
+@pytest.mark.parametrize("model", ["contensou", "contensou_exact"])
 @pytest.mark.parametrize("lam", SEED_LAMBDAS)
-def test_contensou_has_no_interior_equilibria(lam):
+def test_contensou_has_no_interior_equilibria(lam, model):
     """dW = dTheta = 0 would need U = 0 and Omega0r = 0 together; on U = 0, Omega0r = W (1 - alpha cos Theta) != 0.
 
     So along the no-slip curve the pivot torque keeps changing L, and off it the flow never stops either.
@@ -129,11 +130,11 @@ def test_contensou_has_no_interior_equilibria(lam):
     denom = (1 - lam) * np.cos(T) + lam * ALPHA
     T = T[denom > 0.01]
     W = 1 / np.sqrt((1 - lam) * np.cos(T) + lam * ALPHA)  # U = 0
-    r = evaluate_field("contensou", W, T, [lam, ALPHA, MU, RHO])
+    r = evaluate_field(model, W, T, [lam, ALPHA, MU, RHO])
     assert np.allclose(r["spin_r"], W * (1 - ALPHA * np.cos(T)), rtol=1e-12)
     assert np.all(np.abs(r["L_rate"]) > 1e-6)
     Wg, Tg = grid(60)
-    rg = evaluate_field("contensou", Wg, Tg, [lam, ALPHA, MU, RHO])
+    rg = evaluate_field(model, Wg, Tg, [lam, ALPHA, MU, RHO])
     speed = np.hypot(rg["W"], rg["theta"])
     assert np.nanmin(speed) > 1e-4
 

@@ -82,13 +82,13 @@ def test_averaged_rates_match_full_simulation(model, lam):
     assert not failures, failures
 
 
-def run_and_measure(model, lam, W, th, ev):
+def run_and_measure(model, lam, W, th, ev, amplitude=AMPLITUDE):
     omega0 = float(ev["omega0"])
     period = 2 * np.pi / omega0
     duration = PERIODS * period
     speed = abs(float(ev["W"])) + abs(float(ev["theta"])) + abs(float(ev["c_energy"]))
     eps = min(MAX_EPS, EXCURSION / (duration * speed))
-    x0 = regular_precession_state(W, th, lam, omega_x=AMPLITUDE * omega0)
+    x0 = regular_precession_state(W, th, lam, omega_x=amplitude * omega0)
     traj = simulate(
         model, x0, TopParameters(lam, eps=eps), np.arange(0.0, duration, period / 60), rtol=1e-12, atol=1e-14
     )

@@ -42,15 +42,15 @@ def test_jellett_integral_survives_viscous_and_dry_friction(model, lam):
     assert np.ptp(traj.u) > 1e-3
 
 
-def test_contensou_breaks_jellett_by_the_pivot_torque_balance():
+@pytest.mark.parametrize("model", ["contensou", "contensou_exact"])
+def test_contensou_breaks_jellett_by_the_pivot_torque_balance(model):
     """dL/dt = (eps/alpha) N m_r (1 - alpha cos theta): the pivot couple about e_Z projects on e_Z and e_zeta."""
+    from tippe_bif.model.friction import contact_resultants
+
     lam = 0.9
     params = TopParameters(lam, eps=0.05)
     t = np.linspace(0, 50, 5001)
-    traj = simulate("contensou", nutating_start(lam), params, t, rtol=1e-12, atol=1e-13)
-    from tippe_bif.model.friction import get_friction_law
-
-    law = get_friction_law("contensou")
+    traj = simulate(model, nutating_start(lam), params, t, rtol=1e-12, atol=1e-13)
     theta, om_y, om_z = traj.column("theta"), traj.column("Omega_y"), traj.column("Omega_z")
     spin = om_y * np.sin(theta) + om_z * np.cos(theta)
     # the pivot torque does not depend on the direction of slip, only its size; the slip is recomputed
@@ -60,7 +60,11 @@ def test_contensou_breaks_jellett_by_the_pivot_torque_balance():
     v_gs = -traj.column("V_GX") * np.sin(psi) + traj.column("V_GY") * np.cos(psi)
     slip_x = v_gx - (np.cos(theta) - params.alpha) * om_y + np.sin(theta) * om_z
     slip_s = v_gs + (1 - params.alpha * np.cos(theta)) * traj.column("Omega_x")
-    pivot = np.array([float(law(a, b, c, params.rho)[2]) for a, b, c in zip(slip_x, slip_s, spin)])
+    slip = np.hypot(slip_x, slip_s)
+    if model == "contensou_exact":  # the run crosses the rim s = 1 of the disc law, where it is only C^2
+        ratio = slip / (params.rho * np.abs(spin))
+        assert ratio.min() < 0.5 and ratio.max() > 2
+    pivot = -np.sign(spin) * contact_resultants(model, slip, spin, rho=params.rho)[1]
     rate = params.eps / params.alpha * traj.normal * pivot * (1 - params.alpha * np.cos(theta))
     integral = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))])
     change = traj.jellett - traj.jellett[0]
