@@ -72,7 +72,7 @@ def test_contensou_breaks_jellett_by_the_pivot_torque_balance(model):
     assert np.max(np.abs(change - integral)) < 1e-6  # trapezoid error of the quadrature, h = 0.01
 
 
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", [*MODELS, "contensou_exact"])
 def test_energy_changes_by_the_power_of_the_contact_forces(model, rng):
     """dE/dt along the vector field equals the friction power (eps/alpha) N (f . v_P + m_r omega_Z)."""
     import casadi as ca

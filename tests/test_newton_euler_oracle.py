@@ -97,7 +97,7 @@ def test_conversions_round_trip_and_match_the_euler_convention(rng):
 # ---------------------------------------------------------------------------------------------------------
 # pointwise comparison of the two vector fields
 # ---------------------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", [*MODELS, "contensou_exact"])
 def test_vector_fields_normal_force_power_and_invariants_agree_pointwise(model, rng):
     _, jac = _euler_to_ne_jacobian()
     fm, ne = full_model(model), newton_euler_model(model)
@@ -115,7 +115,7 @@ def test_vector_fields_normal_force_power_and_invariants_agree_pointwise(model, 
             assert abs(float(a) - float(b)) < 1e-12
 
 
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", [*MODELS, "contensou_exact"])
 def test_newton_euler_balance_laws_hold_pointwise_including_upright_and_inverted(model, rng):
     ne = newton_euler_model(model)
     x, p, d = ca.SX.sym("x", N_STATE), ca.SX.sym("p", 5), ca.SX.sym("d")
