@@ -29,7 +29,7 @@ def test_paper_study_matches_the_seed():
     s = load_study(STUDIES / "paper.yaml")
     assert (s.top.alpha, s.top.mu, s.top.rho, s.top.eps) == (0.2, 2.25, 0.07, 0.05)
     assert s.lambdas == [0.6, 0.9, 1.1, 1.5]
-    assert s.models == list(MODEL_NAMES)
+    assert s.models == ["viscous", "dry", "contensou"]  # the seed's three laws (MODEL_NAMES adds the exact Contensou)
     assert s.compute.phase_portraits and s.compute.comparison
 
 
