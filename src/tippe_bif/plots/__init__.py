@@ -40,7 +40,7 @@ from tippe_bif.plots.stability_chart import boundary_family, stability_chart
 from tippe_bif.plots.validation import time_series
 from tippe_bif.stored import ProductError, ProductFolder, StoredCurve, StoredPoint, curves_from_data
 
-RENDER_MODULES = ("portraits", "comparison", "lambda_continuation", "stability_chart", "validation")
+RENDER_MODULES = ("portraits", "comparison", "lambda_continuation", "stability_chart", "validation", "friction_models")
 
 
 def renderer(name: str) -> Callable[..., Any]:

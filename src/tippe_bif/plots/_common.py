@@ -19,7 +19,7 @@ TIME_LABEL = "time τ (dimensionless)"
 DEFAULT_WINDOW = (-5.0, 5.0, 0.05, np.pi - 0.05)
 
 # Okabe-Ito: distinguishable under the common colour-vision deficiencies and in greyscale print.
-MODEL_COLORS = {"viscous": "#0072B2", "dry": "#D55E00", "contensou": "#009E73"}
+MODEL_COLORS = {"viscous": "#0072B2", "dry": "#D55E00", "contensou": "#009E73", "contensou_exact": "#CC79A7"}
 _EXTRA_COLORS = ("#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442")
 _GROW_FACE = "#F3D9A4"  # pale amber: visible behind black lines, survives greyscale as a light tone
 _GROW_HATCH = "#B8862B"

@@ -58,7 +58,14 @@ from tippe_bif.model.parameters import ParameterError, check_parameter, describe
 SLUG_PATTERN = r"^[A-Za-z0-9](?:[A-Za-z0-9_.-]{0,62}[A-Za-z0-9])?$"
 AMPLITUDES = ("paper", "theta", "energy", "action")
 FORMATS = ("png", "pdf")
-PER_LAMBDA_ITEMS = ("phase_portraits", "equilibria", "nutation_boundaries", "comparison", "validation")
+PER_LAMBDA_ITEMS = (
+    "phase_portraits",
+    "equilibria",
+    "nutation_boundaries",
+    "comparison",
+    "validation",
+    "friction_models",
+)
 RANGE_ITEMS = ("lambda_continuation", "stability_chart")
 COMPUTE_ITEMS = (
     "phase_portraits",
@@ -68,6 +75,7 @@ COMPUTE_ITEMS = (
     "stability_chart",
     "comparison",
     "validation",
+    "friction_models",
 )
 GRID_LIMITS = (3, 2001)
 DPI_LIMITS = (20, 1200)
@@ -272,6 +280,7 @@ class Compute(_Section):
     stability_chart: bool | None = None
     comparison: bool | None = None
     validation: bool | None = None
+    friction_models: bool | None = None  # the Pade against the exact Contensou law (products/friction_models)
 
     @model_validator(mode="before")
     @classmethod
@@ -484,6 +493,7 @@ class Study(_Section):
             "stability_chart": self.lambda_range is not None,
             "lambda_continuation": self.lambda_range is not None and has_L,
             "validation": False,
+            "friction_models": False,
         }
         resolved = {
             k: (defaults[k] if getattr(self.compute, k) is None else getattr(self.compute, k)) for k in COMPUTE_ITEMS

@@ -7,6 +7,7 @@ Module (same name in `tippe_bif.plots`)  compute items
 ``lambda_continuation``                 lambda_continuation
 ``stability_chart``                     stability_chart
 ``validation``                          validation
+``friction_models``                     friction_models
 
 Each module's docstring lists its tables, stored products and figures; docs/study-format.md lists every column.
 
@@ -45,6 +46,7 @@ from __future__ import annotations
 from tippe_bif.study.contract import TaskSpec
 from tippe_bif.study.products._common import curve_rows
 from tippe_bif.study.products.comparison import task_comparison, units_comparison
+from tippe_bif.study.products.friction_models import task_friction_models, units_friction_models
 from tippe_bif.study.products.lambda_continuation import task_lambda_continuation, units_lambda_continuation
 from tippe_bif.study.products.portraits import (
     boundaries_of,
@@ -85,6 +87,12 @@ TASKS: dict[str, TaskSpec] = {
         "study",
         ("averaged_rates", "equilibrium_branches", "nutation_boundaries", "organising_curves"),
         units_comparison,
+    ),
+    "friction_models": TaskSpec(
+        task_friction_models,
+        "study",
+        ("tippe_bif.analysis.friction_comparison:drift_comparison", "nutation_boundaries", "contact_resultants"),
+        units_friction_models,
     ),
     "validation": TaskSpec(
         task_validation,

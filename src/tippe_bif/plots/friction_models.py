@@ -1,8 +1,8 @@
 """Figures of the friction-models comparison: the exact Contensou law against its Pade approximation.
 
-Each function takes the plain data of `tippe_bif.analysis.friction_comparison` (dicts of numpy arrays, branch
-objects with W and theta), draws on a `matplotlib.figure.Figure` made without pyplot and returns it; nothing here
-writes files.
+Data products: ``products/friction_models/`` of `tippe_bif.study.products.friction_models`.  The figure functions
+take plain data (dicts of numpy arrays, branch objects or dicts with W and theta), draw on a
+`matplotlib.figure.Figure` made without pyplot and return it; the ``render_*`` functions read the stored products.
 """
 
 from __future__ import annotations
@@ -12,6 +12,9 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+
+from tippe_bif.plots._common import _get
+from tippe_bif.stored import ProductFolder
 
 W_LABEL = "precession rate W"
 THETA_LABEL = "nutation angle Θ (rad)"
@@ -93,7 +96,7 @@ def drift_comparison_figure(maps: Sequence[Mapping], window, curves: Sequence[Ma
             _window_axes(ax, window)
         axes[0, j].set_title(f"λ = {m['lam']:g}", fontsize=10)
         axes[1, j].set_xlabel(W_LABEL)
-    for i, name in enumerate(("drift speed ratio", "drift angle")):
+    for i in range(2):
         axes[i, 0].set_ylabel(THETA_LABEL)
     fig.colorbar(im_r, ax=axes[0, :], label="|drift Padé| / |drift exact|", shrink=0.9)
     fig.colorbar(im_a, ax=axes[1, :], label="angle exact → Padé drift (°)", shrink=0.9)
@@ -125,9 +128,9 @@ def boundary_shift_figure(panels: Sequence[Mapping], window) -> Figure:
         for w, t in p["no_slip"]:
             ax.plot(w, t, color="0.55", lw=0.8, ls=(0, (6, 1.5, 1.5, 1.5)))
         for b in p["pade"]:
-            ax.plot(b.W, b.theta, color=PADE_COLOR, lw=2.2, alpha=0.8)
+            ax.plot(_get(b, "W"), _get(b, "theta"), color=PADE_COLOR, lw=2.2, alpha=0.8)
         for b in p["exact"]:
-            ax.plot(b.W, b.theta, color="black", lw=0.9, ls=(0, (4, 2)))
+            ax.plot(_get(b, "W"), _get(b, "theta"), color="black", lw=0.9, ls=(0, (4, 2)))
         _window_axes(ax, window)
         ax.set_title(f"λ = {p['lam']:g}: shift ≤ {p['shift_max']:.3f}", fontsize=10)
         ax.set_xlabel(W_LABEL)
@@ -175,4 +178,53 @@ def spin_decay_figure(panels: Sequence[Mapping]) -> Figure:
     return fig
 
 
-__all__ = ["friction_law_figure", "drift_comparison_figure", "boundary_shift_figure", "spin_decay_figure"]
+# ------------------------------------------------------------------------------------------ renderers
+def _no_slip(arrays) -> list:
+    w, t = arrays["no_slip_W"], arrays["no_slip_theta"]
+    return [(w, t), (-w, t)]  # U = 0 is symmetric under W -> -W
+
+
+def render_law_comparison(products: ProductFolder) -> Figure:
+    return friction_law_figure(products.arrays("friction_models/law_curves"))
+
+
+def render_drift_comparison(products: ProductFolder, *, lams, slugs, window) -> Figure:
+    maps, curves = [], []
+    for lam, slug in zip(lams, slugs):
+        a = products.arrays(f"friction_models/lam{slug}")
+        maps.append({**a, "lam": lam})
+        curves.append({"lam": lam, "no_slip": _no_slip(a)})
+    return drift_comparison_figure(maps, window, curves)
+
+
+def render_boundary_shift(products: ProductFolder, *, lams, slugs, window) -> Figure:
+    panels = []
+    for lam, slug in zip(lams, slugs):
+        b = products.json(f"friction_models/lam{slug}_boundaries")
+        a = products.arrays(f"friction_models/lam{slug}")
+        as_arrays = {
+            law: [{k: np.asarray(br[k], dtype=float) for k in ("W", "theta")} for br in b[law]]
+            for law in ("exact", "pade")
+        }
+        panels.append({"lam": lam, **as_arrays, "no_slip": _no_slip(a), "shift_max": b["shift_max"]})
+    return boundary_shift_figure(panels, window)
+
+
+def render_spin_decay(products: ProductFolder, *, lams, slugs) -> Figure:
+    panels = []
+    for lam, slug in zip(lams, slugs):
+        a = products.arrays(f"friction_models/lam{slug}")
+        panels.append({"lam": lam, **{k[len("spin_decay_") :]: v for k, v in a.items() if k.startswith("spin_decay_")}})
+    return spin_decay_figure(panels)
+
+
+__all__ = [
+    "friction_law_figure",
+    "drift_comparison_figure",
+    "boundary_shift_figure",
+    "spin_decay_figure",
+    "render_law_comparison",
+    "render_drift_comparison",
+    "render_boundary_shift",
+    "render_spin_decay",
+]
