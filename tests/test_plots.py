@@ -230,7 +230,7 @@ def test_overlay_models(tmp_path):
     legend_texts = {t.get_text() for t in ax.get_legend().get_texts()}
     assert {"viscous", "dry (Coulomb)", "Contensou-Zhuravlev", "nutation boundary"} <= legend_texts
     assert texts(fig).count("LP") == 1  # the same point of three models: labelled once, not stacked
-    assert len(set(plots.MODEL_COLORS.values())) == 3
+    assert len(set(plots.MODEL_COLORS.values())) == len(plots.MODEL_COLORS)  # one colour per law
     assert_png(fig, tmp_path / "overlay.png")
 
 
