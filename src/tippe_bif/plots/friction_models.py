@@ -98,8 +98,9 @@ def drift_comparison_figure(maps: Sequence[Mapping], window, curves: Sequence[Ma
         axes[1, j].set_xlabel(W_LABEL)
     for i in range(2):
         axes[i, 0].set_ylabel(THETA_LABEL)
-    fig.colorbar(im_r, ax=axes[0, :], label="|drift Padé| / |drift exact|", shrink=0.9)
-    fig.colorbar(im_a, ax=axes[1, :], label="angle exact → Padé drift (°)", shrink=0.9)
+    if im_r is not None and im_a is not None:  # at least one λ drawn
+        fig.colorbar(im_r, ax=axes[0, :], label="|drift Padé| / |drift exact|", shrink=0.9)
+        fig.colorbar(im_a, ax=axes[1, :], label="angle exact → Padé drift (°)", shrink=0.9)
     handles = [
         Line2D([], [], color="black", lw=0.9, ls=(0, (6, 1.5, 1.5, 1.5)), label="no-slip curve U = 0"),
         Line2D(
