@@ -41,7 +41,7 @@ def friction_law_figure(curves: Mapping[str, np.ndarray]) -> Figure:
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("force f, pivot torque m (per μN, μNσ)")
     ax.legend(loc="center right", fontsize=8, frameon=False)
-    ax.text(1.08, 0.02, "rim: s = 1", fontsize=8, color="0.4", va="bottom")
+    ax.text(0.93, 1.0, "rim: s = 1", fontsize=8, color="0.4", ha="right", va="top")
     ax.set_title("Coulomb–Contensou law on a Hertz disc", fontsize=10)
     for key, color, name in (("f_rel_error", EXACT_COLOR, "f"), ("m_rel_error", "#0072B2", "m")):
         err = 100 * curves[key]
