@@ -44,6 +44,7 @@ _EXPORTS = {
     "moments_about_centre_of_mass": "tippe_bif.model.physical",
     "boundary_topology": "tippe_bif.analysis.transitions",
     "boundary_transitions": "tippe_bif.analysis.transitions",
+    "contact_resultants": "tippe_bif.model.friction",
 }
 
 if TYPE_CHECKING:
@@ -61,7 +62,7 @@ if TYPE_CHECKING:
     from tippe_bif.analysis.vertical import vertical_thresholds
     from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
     from tippe_bif.model.equations import STATE_NAMES, launch_state, regular_precession_state
-    from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, get_friction_law
+    from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, contact_resultants, get_friction_law
     from tippe_bif.model.parameters import ParameterError, TopParameters
     from tippe_bif.model.physical import PhysicalTop, from_physical, moments_about_centre_of_mass
 
@@ -111,5 +112,6 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "moments_about_centre_of_mass",
     "boundary_topology",
     "boundary_transitions",
+    "contact_resultants",
     "__version__",
 ]

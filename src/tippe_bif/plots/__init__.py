@@ -48,6 +48,7 @@ RENDER_MODULES = (
     "stability_chart",
     "validation",
     "boundary_topology",
+    "friction_models",
 )
 
 

@@ -59,7 +59,14 @@ from tippe_bif.model.parameters import ParameterError, check_parameter, describe
 SLUG_PATTERN = r"^[A-Za-z0-9](?:[A-Za-z0-9_.-]{0,62}[A-Za-z0-9])?$"
 AMPLITUDES = ("paper", "theta", "energy", "action")
 FORMATS = ("png", "pdf")
-PER_LAMBDA_ITEMS = ("phase_portraits", "equilibria", "nutation_boundaries", "comparison", "validation")
+PER_LAMBDA_ITEMS = (
+    "phase_portraits",
+    "equilibria",
+    "nutation_boundaries",
+    "comparison",
+    "validation",
+    "friction_models",
+)
 RANGE_ITEMS = ("lambda_continuation", "stability_chart", "boundary_topology")
 COMPUTE_ITEMS = (
     "phase_portraits",
@@ -70,6 +77,7 @@ COMPUTE_ITEMS = (
     "comparison",
     "validation",
     "boundary_topology",
+    "friction_models",
 )
 GRID_LIMITS = (3, 2001)
 DPI_LIMITS = (20, 1200)
@@ -275,6 +283,7 @@ class Compute(_Section):
     comparison: bool | None = None
     validation: bool | None = None
     boundary_topology: bool | None = None
+    friction_models: bool | None = None  # the Pade against the exact Contensou law (products/friction_models)
 
     @model_validator(mode="before")
     @classmethod
@@ -488,6 +497,7 @@ class Study(_Section):
             "lambda_continuation": self.lambda_range is not None and has_L,
             "validation": False,
             "boundary_topology": False,
+            "friction_models": False,
         }
         resolved = {
             k: (defaults[k] if getattr(self.compute, k) is None else getattr(self.compute, k)) for k in COMPUTE_ITEMS
