@@ -1,0 +1,306 @@
+"""Where does a launched top end up?  The full motion run until it settles, and the averaged theory's forecast.
+
+`outcome` launches the top as `invert` does (spin about the symmetry axis, tilted by `tilt` from upright,
+horizontal V_G = 0), integrates the space-frame Newton-Euler equations window by window and stops once the
+motion has settled (or at t_max).  It does not stop at the first pass over pi/2: a top that turns past the
+horizontal and stalls at theta ~ 2.3-2.6 is reported as "tilted", with its theta_max.
+
+Settling is detected, not assumed.  The run is cut into windows of `settle_window(...)` time units (the longer
+of 2/eps, the friction time, and SETTLE_NUTATION_PERIODS nutation periods).  The motion has settled when, over
+two consecutive windows, the mean, the minimum and the maximum of theta each moved by less than
+SETTLE_THETA_TOL and the energy changed by less than SETTLE_ENERGY_TOL (relative): the slow variables are
+frozen, whatever nutation is left.  A top whose spin friction keeps draining (Contensou) may never settle;
+it runs to t_max and says so (settled = False, stop_reason "t_max reached").
+
+final: theta_final (the mean of theta over the last window) below UPRIGHT_THETA -> "upright", above
+INVERTED_THETA -> "inverted", otherwise "tilted".  slip_died: the contact slip speed stayed below SLIP_DEAD
+from some time t_stick on, and t_stick lies before the last window (so the no-slip motion was watched for at
+least one whole window).  With the regularised dry law the "stuck" contact creeps at a slip of order delta,
+so SLIP_DEAD (1e-4) counts as died only for delta well below it.
+
+The theory's forecast (`predicted_final`): for the laws without pivot torque Jellett's L is conserved by the full
+motion, so the top can only end in a steady state with the launch's L: upright spinning at n = L/(lam(1 - alpha))
+(if that spin is below the upright threshold), inverted spinning at n = L/(lam(1 + alpha)) (if above the inverted
+threshold), or a rolling precession of the closed-form family W^2 = 1/((1 - lam) cos Theta + lam alpha) whose L
+equals the launch's.  Friction lowers the energy at fixed L, so the forecast is the admissible state of least
+energy.  This is the sliding (averaged) theory: it says nothing of a top whose slip dies early (dry friction, see
+docs/theory.md, "Why a dry top stops sliding").
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from tippe_bif.analysis.inversion import INVERTED_THETA, contact_slip, initial_state
+from tippe_bif.analysis.simulation import simulate_newton_euler
+from tippe_bif.analysis.vertical import rolling_family_vertical_spins
+from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, get_friction_law
+from tippe_bif.model.newton_euler import newton_euler_model
+from tippe_bif.model.parameters import TopParameters
+
+UPRIGHT_THETA = np.pi - INVERTED_THETA  # 0.34 rad: final theta below it is "upright"
+FINALS = ("upright", "tilted", "inverted")
+SETTLE_THETA_TOL = 0.01  # rad: change of the window mean / min / max of theta between two windows
+SETTLE_ENERGY_TOL = 1e-4  # relative change of the energy between two windows
+SETTLE_NUTATION_PERIODS = 20
+SETTLE_VERTICAL_GROWTH = 0.01  # near a vertical state: largest relative growth of the tilt between two windows
+VERTICAL_RESOLUTION = 1e-6  # rad: tilts below this count as vertical (the integration tolerance's scale)
+SLIP_DEAD = 1e-4  # contact slip speed below which the contact counts as not slipping
+SAMPLES_PER_WINDOW = 800
+DEFAULT_T_MAX_FRICTION_TIMES = 60.0  # t_max = 60/eps by default (the inversions take ~ 5-20 /eps)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What the full motion did from one launch (see the module docstring for every threshold)."""
+
+    model: str
+    lam: float
+    spin: float
+    tilt: float
+    eps: float
+    alpha: float
+    mu: float
+    rho: float
+    delta: float
+    final: str  # "upright" | "tilted" | "inverted"
+    theta_final: float  # mean theta over the last window
+    theta_max: float
+    t_half: float | None  # first time theta > pi/2
+    slip_died: bool
+    t_stick: float | None  # time from which the slip stayed below SLIP_DEAD (None if it did not die)
+    settled: bool
+    stop_reason: str
+    t_end: float
+    jellett_start: float
+    jellett_end: float
+    energy_start: float
+    energy_end: float
+
+    def as_row(self) -> dict:
+        return asdict(self)
+
+
+def classify(theta_final: float) -> str:
+    if theta_final < UPRIGHT_THETA:
+        return "upright"
+    if theta_final > INVERTED_THETA:
+        return "inverted"
+    return "tilted"
+
+
+def settle_window(*, lam: float, spin: float, eps: float) -> float:
+    """Window length of the settling test: max(2/eps, SETTLE_NUTATION_PERIODS fast nutation periods 2 pi/(lam |n|))."""
+    nutation_period = 2 * np.pi / max(lam * abs(spin), 1.0)
+    friction_time = 2.0 / eps if eps > 0 else 50.0
+    return max(friction_time, SETTLE_NUTATION_PERIODS * nutation_period)
+
+
+def _window_stats(theta: np.ndarray, energy: np.ndarray) -> tuple[float, float, float, float, float]:
+    """(mean, min, max of theta, mean energy, largest angular distance from the nearest vertical state)."""
+    mean = float(theta.mean())
+    off_vertical = float(theta.max()) if mean < np.pi / 2 else float(np.pi - theta.min())
+    return mean, float(theta.min()), float(theta.max()), float(energy.mean()), off_vertical
+
+
+def _has_settled(prev, cur) -> bool:
+    if prev is None:
+        return False
+    same_theta = all(abs(a - b) < SETTLE_THETA_TOL for a, b in zip(prev[:3], cur[:3]))
+    same_energy = abs(prev[3] - cur[3]) <= SETTLE_ENERGY_TOL * max(1.0, abs(cur[3]))
+    # Near a vertical state an absolute tolerance cannot see an instability growing from a small tilt: there the
+    # distance from the vertical must not grow (by more than SETTLE_VERTICAL_GROWTH) from one window to the next.
+    near_vertical = cur[0] < UPRIGHT_THETA or cur[0] > INVERTED_THETA
+    not_growing = cur[4] <= prev[4] * (1 + SETTLE_VERTICAL_GROWTH) + VERTICAL_RESOLUTION
+    return same_theta and same_energy and (not near_vertical or not_growing)
+
+
+def outcome(
+    model,
+    *,
+    lam,
+    spin,
+    tilt=0.05,
+    alpha=0.2,
+    mu=2.25,
+    rho=0.07,
+    eps=0.05,
+    t_max=None,
+    delta=None,
+    rtol=1e-9,
+    atol=1e-10,
+) -> Outcome:
+    """Run the full motion from the usual launch until it settles (or t_max) and say where the top ended.
+
+    spin: axial angular velocity (units sqrt(mga/A)); tilt: initial angle from upright (rad); t_max: None =
+    60/eps (100 for eps = 0); delta: slip regularisation, None = the default 1e-6.
+    """
+    law = get_friction_law(model)
+    params = TopParameters(lam=lam, alpha=alpha, mu=mu, rho=rho, eps=eps)
+    delta = DEFAULT_SLIP_REGULARISATION if delta is None else float(delta)
+    if not delta > 0:
+        raise ValueError(f"delta must be > 0; got {delta!r}")
+    t_max = (DEFAULT_T_MAX_FRICTION_TIMES / eps if eps > 0 else 100.0) if t_max is None else float(t_max)
+    if not t_max > 0:
+        raise ValueError(f"t_max must be > 0; got {t_max!r}")
+    window = min(settle_window(lam=lam, spin=spin, eps=eps), t_max)
+    x = initial_state(float(spin), float(tilt))
+    inv = newton_euler_model(law).invariants
+    e0, _, _, l0 = (float(v) for v in inv(x, params.vector()))
+
+    t0, prev, cur = 0.0, None, None
+    theta_max, t_half, last_slipping = float(tilt), None, 0.0
+    settled, reason = False, "t_max reached"
+    e_end, l_end = e0, l0
+    while t0 < t_max - 1e-12:
+        t1 = min(t0 + window, t_max)
+        grid = np.linspace(t0, t1, SAMPLES_PER_WINDOW + 1)
+        seg = simulate_newton_euler(law, x, params, grid, delta=delta, rtol=rtol, atol=atol)
+        theta = seg.theta
+        slip = contact_slip(seg, alpha)
+        theta_max = max(theta_max, float(theta.max()))
+        above = np.flatnonzero(theta > np.pi / 2)
+        if t_half is None and above.size:
+            t_half = float(seg.t[above[0]])
+        slipping = np.flatnonzero(slip >= SLIP_DEAD)
+        if slipping.size:
+            last_slipping = float(seg.t[slipping[-1]])
+        e_end, l_end = float(seg.energy[-1]), float(seg.jellett[-1])
+        if seg.stop_reason != "reached end":
+            reason = seg.stop_reason
+            cur = _window_stats(theta, seg.energy)
+            t1 = float(seg.t[-1])
+            break
+        prev, cur = cur, _window_stats(theta, seg.energy)
+        x, t0 = seg.x[-1], t1
+        if _has_settled(prev, cur):
+            settled, reason = True, "settled"
+            break
+    assert cur is not None
+    t_end = t1
+    slip_died = reason in ("settled", "t_max reached") and last_slipping < t_end - window
+    return Outcome(
+        model=law.name,
+        lam=float(lam),
+        spin=float(spin),
+        tilt=float(tilt),
+        eps=float(eps),
+        alpha=float(alpha),
+        mu=float(mu),
+        rho=float(rho),
+        delta=delta,
+        final=classify(cur[0]),
+        theta_final=cur[0],
+        theta_max=theta_max,
+        t_half=t_half,
+        slip_died=bool(slip_died),
+        t_stick=last_slipping if slip_died else None,
+        settled=settled,
+        stop_reason=reason,
+        t_end=float(t_end),
+        jellett_start=l0,
+        jellett_end=l_end,
+        energy_start=e0,
+        energy_end=e_end,
+    )
+
+
+# ----------------------------------------------------------------------------------------------------------
+# The averaged theory's forecast
+# ----------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Forecast:
+    """The state the sliding theory sends a launch to: final class, its theta, its energy and Jellett's L."""
+
+    final: str
+    theta: float
+    energy: float
+    jellett: float
+
+
+def launch_invariants(*, lam, spin, tilt, alpha=0.2, mu=2.25) -> tuple[float, float]:
+    """(E, L) of the launch state (exact, from the full model's invariants)."""
+    params = TopParameters(lam=lam, alpha=alpha, mu=mu)
+    e, _, _, jl = newton_euler_model("viscous").invariants(initial_state(float(spin), float(tilt)), params.vector())
+    return float(e), float(jl)
+
+
+def rolling_family(theta, *, lam, alpha=0.2, sign=1.0):
+    """Closed form of the rolling precessions: (W, L, E) at theta for the branch W = sign/sqrt((1-lam)cos + lam alpha).
+
+    u = W cos - 1/W, upsilon = W - cos/W, L = upsilon - alpha u, E = V(Theta; u, upsilon) = W^2 sin^2/2 + u^2/(2 lam) - cos.
+    NaN where the family does not exist ((1 - lam) cos Theta + lam alpha <= 0).
+    """
+    theta = np.asarray(theta, dtype=float)
+    c = np.cos(theta)
+    d = (1 - lam) * c + lam * alpha
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w = sign / np.sqrt(np.where(d > 0, d, np.nan))
+        u = w * c - 1 / w
+        ups = w - c / w
+        energy = 0.5 * w**2 * np.sin(theta) ** 2 + u**2 / (2 * lam) - c
+    return w, ups - alpha * u, energy
+
+
+def _rolling_states_with(jellett, *, lam, alpha, n_grid=4001):
+    """All (theta, energy) on the rolling family with Jellett constant `jellett` (both signs of W)."""
+    grid = np.linspace(1e-6, np.pi - 1e-6, n_grid)
+    out = []
+    for sign in (1.0, -1.0):
+
+        def f(th, sign=sign):
+            return float(rolling_family(th, lam=lam, alpha=alpha, sign=sign)[1]) - jellett
+
+        vals = rolling_family(grid, lam=lam, alpha=alpha, sign=sign)[1] - jellett
+        for i in np.flatnonzero(
+            np.isfinite(vals[:-1]) & np.isfinite(vals[1:]) & (np.sign(vals[:-1]) != np.sign(vals[1:]))
+        ):
+            th = brentq(f, grid[i], grid[i + 1], xtol=1e-13)
+            out.append((th, float(rolling_family(th, lam=lam, alpha=alpha, sign=sign)[2])))
+    return out
+
+
+def predicted_final(model, *, lam, spin, tilt=0.05, alpha=0.2, mu=2.25) -> Forecast | None:
+    """The sliding theory's end state for a launch, from conservation of Jellett's L (None for a law with pivot
+    torque, which drains L).  See the module docstring: the admissible steady state with the launch's L and the
+    least energy; vertical states are admissible on their stable side of the spin thresholds (closed forms of
+    `rolling_family_vertical_spins`, equal to the linearised thresholds for viscous and dry friction)."""
+    if get_friction_law(model).has_pivot_torque:
+        return None
+    _, jl = launch_invariants(lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu)
+    thresholds = rolling_family_vertical_spins(lam, alpha)
+    n_up = jl / (lam * (1 - alpha))
+    if thresholds["upright"] is None or abs(n_up) < thresholds["upright"][0]:
+        # launched close to a stable upright state, the top stays there
+        return Forecast(final="upright", theta=0.0, energy=lam * n_up**2 / 2 - 1.0, jellett=jl)
+    candidates = []  # (energy, final, theta)
+    n_inv = jl / (lam * (1 + alpha))
+    if thresholds["inverted"] is not None and abs(n_inv) > thresholds["inverted"][0]:
+        candidates.append((lam * n_inv**2 / 2 + 1.0, "inverted", float(np.pi)))
+    for th, energy in _rolling_states_with(jl, lam=lam, alpha=alpha):
+        candidates.append((energy, classify(th), th))
+    if not candidates:
+        return None
+    energy, final, theta = min(candidates)
+    return Forecast(final=final, theta=float(theta), energy=float(energy), jellett=jl)
+
+
+__all__ = [
+    "Outcome",
+    "Forecast",
+    "outcome",
+    "predicted_final",
+    "rolling_family",
+    "launch_invariants",
+    "classify",
+    "settle_window",
+    "FINALS",
+    "UPRIGHT_THETA",
+    "SETTLE_THETA_TOL",
+    "SETTLE_ENERGY_TOL",
+    "SETTLE_NUTATION_PERIODS",
+    "SLIP_DEAD",
+]
