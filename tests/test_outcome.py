@@ -98,3 +98,32 @@ def test_bad_arguments_fail_loudly():
         outcome("viscous", lam=3.0, spin=5.0)
     with pytest.raises(ValueError, match="delta"):
         outcome("dry", lam=1.0, spin=5.0, delta=0.0)
+
+
+def test_stick_ratio_is_the_traction_a_stuck_dry_contact_actually_carries():
+    # In the stuck phase of a Coulomb run (delta = 1e-6) the regularised law carries |f| = |v|/sqrt(|v|^2 + delta^2);
+    # chi is computed independently from the equations by asking d v_P/dt = 0.  They must agree.
+    from tippe_bif.analysis.inversion import invert
+    from tippe_bif.analysis.sticking import stick_ratio
+    from tippe_bif.model.parameters import TopParameters
+
+    r = invert("dry", lam=0.9, eps=0.05, t_max=40.0, n_out=801, stop_when_inverted=False)
+    stuck = r.t > 5.0
+    assert r.slip[stuck].max() < 1e-5
+    carried = r.slip / np.hypot(r.slip, 1e-6)
+    chi = stick_ratio(r.trajectory.x, TopParameters(lam=0.9, eps=0.05))
+    assert 0.05 < chi[stuck].max() < 1
+    assert np.abs(chi[stuck] - carried[stuck]).max() < 2e-3
+
+
+@pytest.mark.parametrize(("lam", "tilt", "eps"), [(0.9, 0.05, 0.05), (1.1, 0.2, 0.3), (0.9, 0.5, 0.05)])
+def test_launch_stick_ratio_tells_which_dry_tops_stop_sliding_at_once(lam, tilt, eps):
+    from tippe_bif.analysis.sticking import launch_stick_ratio
+
+    spin = {0.9: 9.55, 1.1: 6.93}[lam]
+    chi = launch_stick_ratio(lam=lam, spin=spin, tilt=tilt, eps=eps)
+    o = outcome("dry", lam=lam, spin=spin, tilt=tilt, eps=eps, t_max=150.0)
+    # chi < 1: the slip dies within the first few time units (t ~ v0/(eps K), K = (1/mu + (1 - alpha)^2)/alpha)
+    v0 = spin * np.sin(tilt)
+    sticks_early = o.slip_died and o.t_stick < 2 * v0 / (eps * (1 / 2.25 + 0.8**2) / ALPHA)
+    assert sticks_early == (chi < 1), (chi, o.t_stick)
