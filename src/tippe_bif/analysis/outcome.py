@@ -288,6 +288,110 @@ def predicted_final(model, *, lam, spin, tilt=0.05, alpha=0.2, mu=2.25) -> Forec
     return Forecast(final=final, theta=float(theta), energy=float(energy), jellett=jl)
 
 
+# ----------------------------------------------------------------------------------------------------------
+# One cell of an outcome map: a pure function of JSON-like inputs, for the execution layer
+# ----------------------------------------------------------------------------------------------------------
+MAP_AXES = ("lam", "spin", "tilt", "eps", "alpha")
+MAP_COLUMNS = (
+    "model",
+    "lam",
+    "spin",
+    "tilt",
+    "eps",
+    "alpha",
+    "delta",
+    "final",
+    "theta_final",
+    "theta_max",
+    "t_half",
+    "slip_died",
+    "t_stick",
+    "settled",
+    "stop_reason",
+    "t_end",
+    "jellett_start",
+    "jellett_end",
+    "predicted_final",
+    "predicted_theta",
+    "stick_ratio_launch",
+    "predicted_with_sticking",
+    "agrees",
+    "agrees_with_sticking",
+)
+
+
+def threshold_rule(*, lam, spin, alpha=0.2) -> str:
+    """The averaged theory's verdict without Jellett's L (used for a law with pivot torque): a top spun above the
+    upright threshold n0 leaves upright; inside the inversion window 1/(1+alpha) < lam < 1/(1-alpha) it inverts,
+    outside it ends tilted; below n0 it stays upright."""
+    n0 = rolling_family_vertical_spins(lam, alpha)["upright"]
+    if n0 is not None and abs(spin) < n0[0]:
+        return "upright"
+    if n0 is None:
+        return "upright"  # lam >= 1/(1 - alpha): upright spinning is stable at every spin
+    return "inverted" if 1 / (1 + alpha) < lam < 1 / (1 - alpha) else "tilted"
+
+
+def outcome_cell(
+    *, model, lam, spin, tilt, eps, alpha=0.2, mu=2.25, rho=0.07, delta=None, t_max=None
+) -> dict[str, object]:
+    """One map cell: the full motion's outcome and the theory's forecasts, as a flat row in MAP_COLUMNS order.
+
+    predicted_final: the sliding theory (L conserved: `predicted_final`; pivot torque: `threshold_rule`).
+    stick_ratio_launch (dry only): chi of `sticking.launch_stick_ratio`; predicted_with_sticking: the sliding forecast,
+    except that a dry top with chi < 1 stops sliding at once and stays at its launch class.
+    """
+    from tippe_bif.analysis.sticking import launch_stick_ratio
+
+    law = get_friction_law(model)
+    o = outcome(law.name, lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, rho=rho, eps=eps, t_max=t_max, delta=delta)
+    forecast = predicted_final(law.name, lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu)
+    predicted = forecast.final if forecast else threshold_rule(lam=lam, spin=spin, alpha=alpha)
+    chi = None
+    with_sticking = predicted
+    if law.name == "dry" and eps > 0:
+        chi = launch_stick_ratio(lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, eps=eps)
+        if chi < 1:
+            with_sticking = classify(tilt)
+    row = o.as_row()
+    row.update(
+        predicted_final=predicted,
+        predicted_theta=forecast.theta if forecast else None,
+        stick_ratio_launch=chi,
+        predicted_with_sticking=with_sticking,
+        agrees=predicted == o.final,
+        agrees_with_sticking=with_sticking == o.final,
+    )
+    return {k: row[k] for k in MAP_COLUMNS}
+
+
+def map_axis_values(spec) -> list[float]:
+    """The n values of one map axis {name, min, max, n}, evenly spaced, ends included (n = 1: the min)."""
+    n = int(spec["n"])
+    return [float(v) for v in np.linspace(float(spec["min"]), float(spec["max"]), n)] if n > 1 else [float(spec["min"])]
+
+
+def map_cells(models, x, y, fixed) -> list[dict[str, object]]:
+    """kwargs of `outcome_cell` for every model and (y, x) cell, in a fixed order: model, then y, then x.
+
+    x, y: {name, min, max, n} with name in MAP_AXES (different); fixed: the other inputs (lam, spin, tilt, eps,
+    alpha, mu, rho, delta, t_max; spin None = the default spin of `invert` at that lam).
+    """
+    from tippe_bif.analysis.inversion import default_spin
+
+    if x["name"] == y["name"] or x["name"] not in MAP_AXES or y["name"] not in MAP_AXES:
+        raise ValueError(f"map axes must be two different names of {MAP_AXES}; got {x['name']!r}, {y['name']!r}")
+    cells = []
+    for model in models:
+        for yv in map_axis_values(y):
+            for xv in map_axis_values(x):
+                kw = dict(fixed) | {"model": model, x["name"]: xv, y["name"]: yv}
+                if kw.get("spin") is None:
+                    kw["spin"] = float(default_spin("viscous", lam=kw["lam"], alpha=kw.get("alpha", 0.2)))
+                cells.append(kw)
+    return cells
+
+
 __all__ = [
     "Outcome",
     "Forecast",
@@ -298,6 +402,12 @@ __all__ = [
     "classify",
     "settle_window",
     "FINALS",
+    "MAP_AXES",
+    "MAP_COLUMNS",
+    "outcome_cell",
+    "map_cells",
+    "map_axis_values",
+    "threshold_rule",
     "UPRIGHT_THETA",
     "SETTLE_THETA_TOL",
     "SETTLE_ENERGY_TOL",
