@@ -339,7 +339,7 @@ def outcome_cell(
 
     predicted_final: the sliding theory (L conserved: `predicted_final`; pivot torque: `threshold_rule`).
     stick_ratio_launch (dry only): chi of `sticking.launch_stick_ratio`; predicted_with_sticking: the sliding forecast,
-    except that a dry top with chi < 1 stops sliding at once and stays at its launch class.
+    except that a dry top with chi < 1 and delta <= SLIP_DEAD stops sliding at once and stays at its launch class.
     """
     from tippe_bif.analysis.sticking import launch_stick_ratio
 
@@ -351,7 +351,8 @@ def outcome_cell(
     with_sticking = predicted
     if law.name == "dry" and eps > 0:
         chi = launch_stick_ratio(lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, eps=eps)
-        if chi < 1:
+        # only near the Coulomb limit: a softened law "sticks" by creeping at a slip ~ delta, which does work
+        if chi < 1 and o.delta <= SLIP_DEAD:
             with_sticking = classify(tilt)
     row = o.as_row()
     row.update(
