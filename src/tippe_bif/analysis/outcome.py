@@ -7,9 +7,12 @@ horizontal and stalls at theta ~ 2.3-2.6 is reported as "tilted", with its theta
 
 Settling is detected, not assumed.  The run is cut into windows of `settle_window(...)` time units (the longer
 of 2/eps, the friction time, and SETTLE_NUTATION_PERIODS nutation periods).  The motion has settled when, over
-two consecutive windows, the mean, the minimum and the maximum of theta each moved by less than
+three consecutive windows (two transitions), the mean, the minimum and the maximum of theta each moved by less than
 SETTLE_THETA_TOL and the energy changed by less than SETTLE_ENERGY_TOL (relative): the slow variables are
-frozen, whatever nutation is left.  A top whose spin friction keeps draining (Contensou) may never settle;
+frozen, whatever nutation is left.  Near a vertical state (theta_final < UPRIGHT_THETA or > INVERTED_THETA) the
+largest tilt from it must moreover change by less than SETTLE_VERTICAL_CHANGE (relative) per window, or be below
+VERTICAL_RESOLUTION: an instability growing from a tiny tilt, or a slow mode dying while a fast one grows, would
+pass an absolute test.  A top whose spin friction keeps draining (Contensou) may never settle;
 it runs to t_max and says so (settled = False, stop_reason "t_max reached").
 
 final: theta_final (the mean of theta over the last window) below UPRIGHT_THETA -> "upright", above
@@ -46,8 +49,8 @@ FINALS = ("upright", "tilted", "inverted")
 SETTLE_THETA_TOL = 0.01  # rad: change of the window mean / min / max of theta between two windows
 SETTLE_ENERGY_TOL = 1e-4  # relative change of the energy between two windows
 SETTLE_NUTATION_PERIODS = 20
-SETTLE_VERTICAL_GROWTH = 0.01  # near a vertical state: largest relative growth of the tilt between two windows
-VERTICAL_RESOLUTION = 1e-6  # rad: tilts below this count as vertical (the integration tolerance's scale)
+SETTLE_VERTICAL_CHANGE = 0.01  # near a vertical state: largest relative change of the tilt between two windows
+VERTICAL_RESOLUTION = 1e-4  # rad: a largest tilt below this counts as vertical
 SLIP_DEAD = 1e-4  # contact slip speed below which the contact counts as not slipping
 SAMPLES_PER_WINDOW = 800
 DEFAULT_T_MAX_FRICTION_TIMES = 60.0  # t_max = 60/eps by default (the inversions take ~ 5-20 /eps)
@@ -111,11 +114,13 @@ def _has_settled(prev, cur) -> bool:
         return False
     same_theta = all(abs(a - b) < SETTLE_THETA_TOL for a, b in zip(prev[:3], cur[:3]))
     same_energy = abs(prev[3] - cur[3]) <= SETTLE_ENERGY_TOL * max(1.0, abs(cur[3]))
-    # Near a vertical state an absolute tolerance cannot see an instability growing from a small tilt: there the
-    # distance from the vertical must not grow (by more than SETTLE_VERTICAL_GROWTH) from one window to the next.
+    # Near a vertical state an absolute tolerance cannot see an instability growing from a small tilt (nor a slow
+    # mode decaying while a fast one grows, which passes through a minimum): there the distance from the vertical
+    # must stay constant to SETTLE_VERTICAL_CHANGE (relative) or be below VERTICAL_RESOLUTION.
     near_vertical = cur[0] < UPRIGHT_THETA or cur[0] > INVERTED_THETA
-    not_growing = cur[4] <= prev[4] * (1 + SETTLE_VERTICAL_GROWTH) + VERTICAL_RESOLUTION
-    return same_theta and same_energy and (not near_vertical or not_growing)
+    at_vertical = max(cur[4], prev[4]) < VERTICAL_RESOLUTION
+    steady_tilt = abs(cur[4] - prev[4]) <= SETTLE_VERTICAL_CHANGE * max(cur[4], prev[4])
+    return same_theta and same_energy and (not near_vertical or at_vertical or steady_tilt)
 
 
 def outcome(
@@ -151,7 +156,7 @@ def outcome(
     inv = newton_euler_model(law).invariants
     e0, _, _, l0 = (float(v) for v in inv(x, params.vector()))
 
-    t0, prev, cur = 0.0, None, None
+    t0, before, prev, cur = 0.0, None, None, None
     theta_max, t_half, last_slipping = float(tilt), None, 0.0
     settled, reason = False, "t_max reached"
     e_end, l_end = e0, l0
@@ -174,9 +179,11 @@ def outcome(
             cur = _window_stats(theta, seg.energy)
             t1 = float(seg.t[-1])
             break
-        prev, cur = cur, _window_stats(theta, seg.energy)
+        before, prev, cur = prev, cur, _window_stats(theta, seg.energy)
         x, t0 = seg.x[-1], t1
-        if _has_settled(prev, cur):
+        # two consecutive quiet transitions (three windows): one alone can be the turning point between a decaying
+        # and a growing mode near a vertical state
+        if _has_settled(before, prev) and _has_settled(prev, cur):
             settled, reason = True, "settled"
             break
     assert cur is not None
@@ -311,6 +318,7 @@ MAP_COLUMNS = (
     "t_end",
     "jellett_start",
     "jellett_end",
+    "max_class",
     "predicted_final",
     "predicted_theta",
     "stick_ratio_launch",
@@ -337,7 +345,8 @@ def outcome_cell(
 ) -> dict[str, object]:
     """One map cell: the full motion's outcome and the theory's forecasts, as a flat row in MAP_COLUMNS order.
 
-    predicted_final: the sliding theory (L conserved: `predicted_final`; pivot torque: `threshold_rule`).
+    predicted_final: the sliding theory (L conserved: `predicted_final`, compared with `final`; pivot torque:
+    `threshold_rule`, compared with max_class = classify(theta_max), the furthest the top got).
     stick_ratio_launch (dry only): chi of `sticking.launch_stick_ratio`; predicted_with_sticking: the sliding forecast,
     except that a dry top with chi < 1 and delta <= SLIP_DEAD stops sliding at once and stays at its launch class.
     """
@@ -355,13 +364,18 @@ def outcome_cell(
         if chi < 1 and o.delta <= SLIP_DEAD:
             with_sticking = classify(tilt)
     row = o.as_row()
+    # the threshold rule answers "does it turn over", not "where does it end": a Contensou top inverts and, its spin
+    # drained by the pivot torque, falls back to rest upright; it is compared with the furthest class reached
+    max_class = classify(o.theta_max)
+    observed = max_class if forecast is None else o.final
     row.update(
+        max_class=max_class,
         predicted_final=predicted,
         predicted_theta=forecast.theta if forecast else None,
         stick_ratio_launch=chi,
         predicted_with_sticking=with_sticking,
-        agrees=predicted == o.final,
-        agrees_with_sticking=with_sticking == o.final,
+        agrees=predicted == observed,
+        agrees_with_sticking=with_sticking == observed,
     )
     return {k: row[k] for k in MAP_COLUMNS}
 
@@ -369,7 +383,9 @@ def outcome_cell(
 def map_axis_values(spec) -> list[float]:
     """The n values of one map axis {name, min, max, n}, evenly spaced, ends included (n = 1: the min)."""
     n = int(spec["n"])
-    return [float(v) for v in np.linspace(float(spec["min"]), float(spec["max"]), n)] if n > 1 else [float(spec["min"])]
+    # rounded to 12 digits so that a CSV shows 1.2, not linspace's 1.2000000000000002
+    values = np.linspace(float(spec["min"]), float(spec["max"]), n) if n > 1 else [float(spec["min"])]
+    return [float(f"{v:.12g}") for v in values]
 
 
 def map_cells(models, x, y, fixed) -> list[dict[str, object]]:
@@ -413,5 +429,7 @@ __all__ = [
     "SETTLE_THETA_TOL",
     "SETTLE_ENERGY_TOL",
     "SETTLE_NUTATION_PERIODS",
+    "SETTLE_VERTICAL_CHANGE",
+    "VERTICAL_RESOLUTION",
     "SLIP_DEAD",
 ]
