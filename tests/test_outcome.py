@@ -116,14 +116,20 @@ def test_stick_ratio_is_the_traction_a_stuck_dry_contact_actually_carries():
     assert np.abs(chi[stuck] - carried[stuck]).max() < 2e-3
 
 
-@pytest.mark.parametrize(("lam", "tilt", "eps"), [(0.9, 0.05, 0.05), (1.1, 0.2, 0.3), (0.9, 0.5, 0.05)])
-def test_launch_stick_ratio_tells_which_dry_tops_stop_sliding_at_once(lam, tilt, eps):
-    from tippe_bif.analysis.sticking import launch_stick_ratio
+@pytest.mark.parametrize(
+    ("lam", "spin", "tilt", "eps"),
+    [(0.9, 9.55, 0.05, 0.05), (1.1, 6.93, 0.5, 0.05), (0.9, 9.55, 0.5, 0.05), (0.6, 10.0, 0.05, 0.3)],
+)
+def test_slide_stick_ratio_tells_which_coulomb_tops_stop_sliding_and_never_rise(lam, spin, tilt, eps):
+    # chi of the rolling motion entered when the launch slide ends: below 1 the top rolls on at no more than its
+    # launch tilt for the whole run; otherwise it keeps sliding and rises (the last two launches).
+    from tippe_bif.analysis.sticking import slide_stick_ratio
 
-    spin = {0.9: 9.55, 1.1: 6.93}[lam]
-    chi = launch_stick_ratio(lam=lam, spin=spin, tilt=tilt, eps=eps)
-    o = outcome("dry", lam=lam, spin=spin, tilt=tilt, eps=eps, t_max=150.0)
-    # chi < 1: the slip dies within the first few time units (t ~ v0/(eps K), K = (1/mu + (1 - alpha)^2)/alpha)
-    v0 = spin * np.sin(tilt)
-    sticks_early = o.slip_died and o.t_stick < 2 * v0 / (eps * (1 / 2.25 + 0.8**2) / ALPHA)
-    assert sticks_early == (chi < 1), (chi, o.t_stick)
+    chi = slide_stick_ratio(lam=lam, spin=spin, tilt=tilt, eps=eps)
+    o = outcome("dry", lam=lam, spin=spin, tilt=tilt, eps=eps, t_max=400.0)
+    stays = o.slip_died and o.theta_max <= tilt + 1e-6 and o.final == "upright"
+    assert stays == (chi < 1), (chi, o)
+    if chi < 1:
+        # the slide lasts about v0/(eps K), K = (1/mu + (1 - alpha)^2)/alpha (within a factor 2: gyroscopic coupling)
+        t_slide = spin * np.sin(tilt) / (eps * (1 / 2.25 + 0.8**2) / ALPHA)
+        assert 0.3 * t_slide < o.t_stick < 2 * t_slide

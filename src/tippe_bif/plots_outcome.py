@@ -48,8 +48,10 @@ def outcome_map_figure(
     for r in rows:
         i, j = int(np.searchsorted(ys, float(r[yn]))), int(np.searchsorted(xs, float(r[xn])))
         grid[i, j] = order.index(r["final"])
-        if r.get("stick_ratio_launch") is not None:
-            chi[i, j] = float(r["stick_ratio_launch"])
+        if r.get("model") == "dry":
+            # no slide end within the slide window (empty) counts as far outside the cone
+            value = r.get("stick_ratio_slide")
+            chi[i, j] = float(value) if value not in (None, "") else 10.0
     fig, ax = plt.subplots(figsize=(6.4, 6.4), layout="constrained")
     ax.pcolormesh(
         _centres_to_edges(xs),
@@ -85,7 +87,7 @@ def outcome_map_figure(
         handles.append(Line2D([], [], color="0.35", ls=":", label="inversion window 1/(1±α)"))
     if np.isfinite(chi).sum() >= 4 and len(xs) > 1 and len(ys) > 1 and np.nanmin(chi) < 1 < np.nanmax(chi):
         ax.contour(xs, ys, chi, levels=[1.0], colors="tab:red", linewidths=1.6)
-        handles.append(Line2D([], [], color="tab:red", label="stick ratio χ = 1 (slip dies below)"))
+        handles.append(Line2D([], [], color="tab:red", label="stick ratio after the slide χ = 1 (slip dies below)"))
     x_edges, y_edges = _centres_to_edges(xs), _centres_to_edges(ys)
     ax.set_xlim(float(x_edges[0]), float(x_edges[-1]))
     ax.set_ylim(float(y_edges[0]), float(y_edges[-1]))
@@ -93,11 +95,7 @@ def outcome_map_figure(
     ax.set_ylabel(AXIS_LABELS[yn])
     frac = np.mean([bool(r["agrees"]) for r in rows])
     frac_s = np.mean([bool(r["agrees_with_sticking"]) for r in rows])
-    extra = (
-        f", with the sticking criterion {frac_s:.0%}"
-        if any(r.get("stick_ratio_launch") is not None for r in rows)
-        else ""
-    )
+    extra = f", with the sticking criterion {frac_s:.0%}" if all(r.get("model") == "dry" and float(r["delta"]) <= 1e-4 for r in rows) else ""
     ax.set_title(f"{label}\nsliding theory agrees in {frac:.0%} of {len(rows)} cells{extra}", fontsize=10)
     fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8, frameon=False)
     path.parent.mkdir(parents=True, exist_ok=True)

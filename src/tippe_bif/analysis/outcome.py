@@ -322,6 +322,7 @@ MAP_COLUMNS = (
     "predicted_final",
     "predicted_theta",
     "stick_ratio_launch",
+    "stick_ratio_slide",
     "predicted_with_sticking",
     "agrees",
     "agrees_with_sticking",
@@ -347,21 +348,24 @@ def outcome_cell(
 
     predicted_final: the sliding theory (L conserved: `predicted_final`, compared with `final`; pivot torque:
     `threshold_rule`, compared with max_class = classify(theta_max), the furthest the top got).
-    stick_ratio_launch (dry only): chi of `sticking.launch_stick_ratio`; predicted_with_sticking: the sliding forecast,
-    except that a dry top with chi < 1 and delta <= SLIP_DEAD stops sliding at once and stays at its launch class.
+    stick_ratio_launch, stick_ratio_slide (dry only): chi of `sticking.launch_stick_ratio` (the rolling motion from the
+    launch attitude, a cheap estimate) and of `sticking.slide_stick_ratio` (the rolling motion entered when the launch
+    slide ends; empty if it does not end); predicted_with_sticking: the sliding forecast, except that a dry top with
+    stick_ratio_slide < 1 and delta <= SLIP_DEAD stops sliding at once and stays at its launch class.
     """
-    from tippe_bif.analysis.sticking import launch_stick_ratio
+    from tippe_bif.analysis.sticking import launch_stick_ratio, slide_stick_ratio
 
     law = get_friction_law(model)
     o = outcome(law.name, lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, rho=rho, eps=eps, t_max=t_max, delta=delta)
     forecast = predicted_final(law.name, lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu)
     predicted = forecast.final if forecast else threshold_rule(lam=lam, spin=spin, alpha=alpha)
-    chi = None
+    chi, chi_slide = None, None
     with_sticking = predicted
     if law.name == "dry" and eps > 0:
         chi = launch_stick_ratio(lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, eps=eps)
+        chi_slide = slide_stick_ratio(lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, eps=eps)
         # only near the Coulomb limit: a softened law "sticks" by creeping at a slip ~ delta, which does work
-        if chi < 1 and o.delta <= SLIP_DEAD:
+        if chi_slide < 1 and o.delta <= SLIP_DEAD:
             with_sticking = classify(tilt)
     row = o.as_row()
     # the threshold rule answers "does it turn over", not "where does it end": a Contensou top inverts and, its spin
@@ -373,6 +377,7 @@ def outcome_cell(
         predicted_final=predicted,
         predicted_theta=forecast.theta if forecast else None,
         stick_ratio_launch=chi,
+        stick_ratio_slide=chi_slide if chi_slide is None or np.isfinite(chi_slide) else None,
         predicted_with_sticking=with_sticking,
         agrees=predicted == observed,
         agrees_with_sticking=with_sticking == observed,

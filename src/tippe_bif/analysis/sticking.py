@@ -104,4 +104,51 @@ def launch_stick_ratio(*, lam, spin, tilt, alpha=0.2, mu=2.25, eps=0.05, periods
     return float(stick_ratio(rolling_motion(rolling_launch(spin, tilt, params), params, grid), params).max())
 
 
-__all__ = ["required_traction", "stick_ratio", "rolling_launch", "rolling_motion", "launch_stick_ratio"]
+def contact_inverse_mass(alpha: float, mu: float) -> float:
+    """K = (1/mu + (1 - alpha)^2)/alpha: the slip deceleration per unit traction of a top near upright.
+
+    A horizontal contact force eps N f changes V_G at eps N f/(mu alpha) and, through its lever 1 - alpha about G,
+    the rotation at eps N f (1 - alpha)/alpha (unit transverse inertia); both move P, so a Coulomb slip v0 is killed
+    in about t_slide = v0/(eps K) (gyroscopic coupling aside).
+    """
+    return (1 / mu + (1 - alpha) ** 2) / alpha
+
+
+def slide_stick_ratio(*, lam, spin, tilt, alpha=0.2, mu=2.25, eps=0.05, periods=20, slip_dead=1e-4) -> float:
+    """chi of the rolling motion a Coulomb top enters when its launch slide ends; inf if the slide does not end.
+
+    The slide is integrated with the dry law (delta = 1e-6) up to 3 t_slide + 4 nutation periods, t_slide =
+    v0/(eps K) with v0 = spin sin(tilt) (`contact_inverse_mass`); where the slip first falls below `slip_dead` the
+    state is put exactly on the no-slip set (V_G adjusted) and the rolling motion from there is followed for
+    `periods` nutation periods.  Below 1: the slip dies for good; above 1 (or inf) the top keeps sliding.
+    """
+    from tippe_bif.analysis.inversion import contact_slip
+    from tippe_bif.analysis.simulation import simulate_newton_euler
+
+    if not eps > 0:
+        raise ValueError(f"eps must be > 0 for a stick ratio; got {eps!r}")
+    params = TopParameters(lam=lam, alpha=alpha, mu=mu, eps=eps)
+    period = 2 * np.pi / max(lam * abs(spin), 1.0)
+    t_slide = abs(spin) * np.sin(tilt) / (eps * contact_inverse_mass(alpha, mu))
+    grid = np.linspace(0.0, 3 * t_slide + 4 * period, 2001)
+    seg = simulate_newton_euler("dry", initial_state(float(spin), float(tilt)), params, grid, delta=1e-6)
+    slip = contact_slip(seg, alpha)
+    dead = np.flatnonzero(slip < slip_dead)
+    if not dead.size:
+        return float("inf")
+    x0 = np.array(seg.x[dead[0]], dtype=float)
+    e_zeta = rotation_matrices(x0[QUATERNION])[:, 2]
+    x0[2:4] = -np.cross(x0[OMEGA], alpha * e_zeta - np.array([0.0, 0.0, 1.0]))[:2]
+    roll = rolling_motion(x0, params, np.linspace(0.0, periods * period, 40 * periods + 1))
+    return float(stick_ratio(roll, params).max())
+
+
+__all__ = [
+    "required_traction",
+    "stick_ratio",
+    "rolling_launch",
+    "rolling_motion",
+    "launch_stick_ratio",
+    "slide_stick_ratio",
+    "contact_inverse_mass",
+]
