@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from tippe_bif.interrupt import check_interrupt
 from tippe_bif.model.equations import N_STATE, STATE_NAMES, full_model, symbols
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION
 from tippe_bif.model.parameters import TopParameters
@@ -76,10 +77,10 @@ def _integrator(model: str, rtol: float, atol: float, max_steps: int):
     return _INTEGRATORS[key]
 
 
-def _along(model_fns, x, pvec, delta):
+def _along(model_fns, x, pvec, delta) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(E, u, upsilon, L, N) along the states x, by the formulation's mapped Functions."""
-    invariants = (np.array(v).ravel() for v in model_fns.invariants.map(len(x))(x.T, pvec))
-    return (*invariants, np.array(model_fns.normal.map(len(x))(x.T, pvec, delta)).ravel())
+    energy, u, upsilon, jellett = (np.array(v).ravel() for v in model_fns.invariants.map(len(x))(x.T, pvec))
+    return energy, u, upsilon, jellett, np.array(model_fns.normal.map(len(x))(x.T, pvec, delta)).ravel()
 
 
 def contact_check(normal_fn, pvec, delta, other_ok, other_reason):
@@ -107,12 +108,14 @@ def integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check, renormalise=N
     reason = "reached end"
     i = 0
     while i < len(t_grid) - 1:
+        check_interrupt()
         j = min(i + chunk, len(t_grid) - 1)
         sub = t_grid[i : j + 1]
         integ = ca.integrator("sim", "cvodes", dae, float(sub[0]), list(sub[1:]), opts)
         try:
             out = np.array(integ(x0=xs[-1], p=pvec)["xf"]).T
         except RuntimeError as exc:
+            check_interrupt()  # an interrupt inside CVODES arrives as RuntimeError
             reason = f"integrator failed: {str(exc).splitlines()[0][:120]}"
             break
         bad, why = check(out)
@@ -141,6 +144,17 @@ def simulate(
 ) -> Trajectory:
     """Integrate the full Euler-angle equations from x0 over t_grid (increasing, t_grid[0] = start time).
 
+    State x (8 numbers, dimensionless; `tippe_bif.model.equations.STATE_NAMES`):
+      V_GX, V_GY        horizontal velocity of the centre of mass in the space frame, in units of R/T
+      Omega_x, Omega_y, Omega_z   angular velocity in the semifixed frame Gxyz (x along the line of nodes,
+                        z along the symmetry axis), in units of 1/T
+      theta, psi, phi   Euler angles (nutation, precession, proper rotation), rad
+    with T = sqrt(A/(m g a)) the time unit (t_grid is in units of T; `PhysicalTop.time_unit` converts).
+    Build states with `regular_precession_state(W, theta, lam, ...)` (a regular precession, optionally with a
+    nutation velocity omega_x) or `launch_state(spin, tilt)` (spin about the symmetry axis, tilted, centre of
+    mass at rest).  The Euler angles are singular at theta = 0 and pi: for launches from (near) vertical spin
+    use `simulate_newton_euler` (quaternions) with `tippe_bif.analysis.inversion.initial_state`.
+
     The grid is integrated in chunks of `chunk` output times; after each chunk the normal force and
     sin(theta) are checked, and the run stops at the last good chunk with a recorded reason if contact
     is lost (N <= 0) or the Euler angles become singular (|sin theta| < 1e-6).
@@ -160,8 +174,9 @@ def simulate(
     )
 
     x, reason = integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check)
+    energy, u, upsilon, jellett, normal = _along(fm, x, params.vector(), delta)
     return Trajectory(
-        t_grid[: len(x)], x, *_along(fm, x, params.vector(), delta), reason, params.as_dict() | {"model": model}
+        t_grid[: len(x)], x, energy, u, upsilon, jellett, normal, reason, params.as_dict() | {"model": model}
     )
 
 
@@ -202,6 +217,7 @@ def simulate_newton_euler(
 
     x0 = np.asarray(x0_ne, dtype=float).reshape(ne.N_STATE)
     xarr, reason = integrate_in_chunks(dae, opts, x0, np.array(pvec + [delta]), t_grid, chunk, check, normalised)
+    energy, u, upsilon, jellett, normal = _along(nem, xarr, pvec, delta)
     return NewtonEulerTrajectory(
-        t_grid[: len(xarr)], xarr, *_along(nem, xarr, pvec, delta), reason, pdict | {"model": nem.law.name}
+        t_grid[: len(xarr)], xarr, energy, u, upsilon, jellett, normal, reason, pdict | {"model": nem.law.name}
     )
