@@ -20,7 +20,9 @@ from tippe_bif.analysis.curves import (
     stability_chart,
 )
 from tippe_bif.analysis.inversion import invert
+from tippe_bif.analysis.outcome import Outcome, outcome, predicted_final
 from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
+from tippe_bif.analysis.sticking import slide_stick_ratio, stick_ratio
 from tippe_bif.analysis.vertical import vertical_thresholds
 from tippe_bif.interrupt import install_if_default
 from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
@@ -56,6 +58,11 @@ __all__ = [
     "launch_state",
     "regular_precession_state",
     "invert",
+    "outcome",
+    "Outcome",
+    "predicted_final",
+    "stick_ratio",
+    "slide_stick_ratio",
     "DEFAULT_WINDOW",
     "__version__",
 ]
