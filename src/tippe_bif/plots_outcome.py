@@ -95,7 +95,11 @@ def outcome_map_figure(
     ax.set_ylabel(AXIS_LABELS[yn])
     frac = np.mean([bool(r["agrees"]) for r in rows])
     frac_s = np.mean([bool(r["agrees_with_sticking"]) for r in rows])
-    extra = f", with the sticking criterion {frac_s:.0%}" if all(r.get("model") == "dry" and float(r["delta"]) <= 1e-4 for r in rows) else ""
+    extra = (
+        f", with the sticking criterion {frac_s:.0%}"
+        if all(r.get("model") == "dry" and float(r["delta"]) <= 1e-4 for r in rows)
+        else ""
+    )
     ax.set_title(f"{label}\nsliding theory agrees in {frac:.0%} of {len(rows)} cells{extra}", fontsize=10)
     fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8, frameon=False)
     path.parent.mkdir(parents=True, exist_ok=True)
