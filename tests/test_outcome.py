@@ -98,6 +98,8 @@ def test_bad_arguments_fail_loudly():
         outcome("viscous", lam=3.0, spin=5.0)
     with pytest.raises(ValueError, match="delta"):
         outcome("dry", lam=1.0, spin=5.0, delta=0.0)
+    with pytest.raises(ValueError, match="tilt"):
+        outcome("viscous", lam=1.0, spin=5.0, tilt=0.0)
 
 
 def test_stick_ratio_is_the_traction_a_stuck_dry_contact_actually_carries():

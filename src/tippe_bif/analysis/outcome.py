@@ -145,6 +145,10 @@ def outcome(
     """
     law = get_friction_law(model)
     params = TopParameters(lam=lam, alpha=alpha, mu=mu, rho=rho, eps=eps)
+    if not 0 < float(tilt) < np.pi:
+        raise ValueError(f"tilt must be in (0, pi) rad; got {tilt!r}")
+    if not np.isfinite(float(spin)):
+        raise ValueError(f"spin must be a finite number; got {spin!r}")
     delta = DEFAULT_SLIP_REGULARISATION if delta is None else float(delta)
     if not delta > 0:
         raise ValueError(f"delta must be > 0; got {delta!r}")
