@@ -210,10 +210,18 @@ def run_cells(
         from concurrent.futures import as_completed as done_first
 
         ctx = mp.get_context("forkserver" if sys.platform.startswith("linux") else "spawn")
-        with ProcessPoolExecutor(max_workers=workers or os.cpu_count(), mp_context=ctx) as pool:
+        pool = ProcessPoolExecutor(max_workers=workers or os.cpu_count(), mp_context=ctx)
+        try:
             futs = {pool.submit(_compute, c): k for k, c in pending}
             for fut in done_first(futs):
                 finished(futs[fut], fut.result())
+        except BaseException:
+            # Ctrl-C or a failing cell: drop what is pending and stop the workers; stored cells stay in the cache
+            for proc in list(getattr(pool, "_processes", {}).values()):
+                proc.terminate()
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
     else:
         for k, c in pending:
             finished(k, _compute(c))
@@ -374,6 +382,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"{a.study}: {str(exc).splitlines()[0]}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"\n{a.study}: interrupted; finished cells are kept, run again to resume", file=sys.stderr)
+        return 130
     return 0
 
 
