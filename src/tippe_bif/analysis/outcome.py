@@ -372,6 +372,8 @@ def outcome_cell(
         if chi_slide < 1 and o.delta <= SLIP_DEAD:
             with_sticking = classify(tilt)
     row = o.as_row()
+    if law.smooth_at_zero_slip and not law.has_pivot_torque:
+        row["delta"] = None  # viscous-like laws do not use the slip regularisation: no delta to report
     # the threshold rule answers "does it turn over", not "where does it end": a Contensou top inverts and, its spin
     # drained by the pivot torque, falls back to rest upright; it is compared with the furthest class reached
     max_class = classify(o.theta_max)

@@ -3,7 +3,8 @@
 One module per product kind, with the same name as the task module that computes the product
 (`tippe_bif.study.products.<kind>`): ``portraits`` (phase portraits), ``comparison`` (the laws side by side),
 ``lambda_continuation`` (bifurcation diagrams), ``stability_chart`` ((λ, L) charts, boundary families),
-``validation`` (full against averaged motions).  Each module has
+``validation`` (full against averaged motions), ``outcome_map`` (where the full top ends over a parameter plane).
+Each module has
 
 * figure functions taking plain data (numpy arrays and duck-typed branch objects: only the attributes named
   in their docstrings are read), drawing on a `matplotlib.figure.Figure` made without pyplot (no global state,
@@ -40,7 +41,7 @@ from tippe_bif.plots.stability_chart import boundary_family, stability_chart
 from tippe_bif.plots.validation import time_series
 from tippe_bif.stored import ProductError, ProductFolder, StoredCurve, StoredPoint, curves_from_data
 
-RENDER_MODULES = ("portraits", "comparison", "lambda_continuation", "stability_chart", "validation")
+RENDER_MODULES = ("portraits", "comparison", "lambda_continuation", "stability_chart", "validation", "outcome_map")
 
 
 def renderer(name: str) -> Callable[..., Any]:

@@ -36,6 +36,8 @@ items left unset get a default that depends on what the study provides:
 * ``stability_chart``: on when ``lambda_range`` is given;
 * ``lambda_continuation``: on when ``lambda_range`` and ``lambda_continuation.jellett_L`` are given;
 * ``validation`` (full simulations, expensive): off.
+* ``outcome_map`` (full simulations, one per map cell): on when the ``outcome_map`` section is given; a study
+  with only an outcome map needs neither ``lambdas`` nor ``lambda_range``.
 
 With the list form, exactly the listed items are on.  Asking for an item whose input is missing is
 an error (e.g. ``compute.lambda_continuation`` without ``lambda_range``).
@@ -68,6 +70,7 @@ COMPUTE_ITEMS = (
     "stability_chart",
     "comparison",
     "validation",
+    "outcome_map",
 )
 GRID_LIMITS = (3, 2001)
 DPI_LIMITS = (20, 1200)
@@ -272,6 +275,7 @@ class Compute(_Section):
     stability_chart: bool | None = None
     comparison: bool | None = None
     validation: bool | None = None
+    outcome_map: bool | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -403,6 +407,100 @@ class Execution(_Section):
         return v
 
 
+MAP_AXIS_NAMES = ("lam", "spin", "tilt", "eps", "alpha")
+MAP_CELLS_LIMIT = 1_000_000
+
+
+class MapAxis(_Section):
+    """One axis of an outcome map: `n` evenly spaced values of `name` from `min` to `max` (both included)."""
+
+    name: Literal["lam", "spin", "tilt", "eps", "alpha"]
+    min: float
+    max: float
+    n: int
+
+    @field_validator("min", "max")
+    @classmethod
+    def _finite_end(cls, v):
+        return _check_finite(v)
+
+    @field_validator("n")
+    @classmethod
+    def _n(cls, v):
+        if not 1 <= v <= 10_000:
+            raise ValueError(f"must be an integer in [1, 10000]; got {v!r}")
+        return v
+
+    @model_validator(mode="after")
+    def _range(self):
+        if not self.min <= self.max:
+            raise _KeyError("max", f"must be >= min = {self.min!r}; got {self.max!r}")
+        if self.n > 1 and self.min == self.max:
+            raise _KeyError("max", f"must be greater than min = {self.min!r} when n > 1")
+        for end in ("min", "max"):
+            value = getattr(self, end)
+            if self.name == "spin":
+                continue
+            if self.name == "tilt":
+                if not 0 < value < math.pi:
+                    raise _KeyError(end, f"tilt must be in (0, pi) rad; got {value!r}")
+                continue
+            try:
+                check_parameter(self.name, value)
+            except ParameterError as exc:
+                raise _KeyError(end, str(exc)) from None
+        return self
+
+    def values(self) -> list[float]:
+        if self.n == 1:
+            return [float(self.min)]
+        return [round(self.min + (self.max - self.min) * i / (self.n - 1), 12) for i in range(self.n)]
+
+
+class OutcomeMap(_Section):
+    """The outcome map: two axes (any two of MAP_AXIS_NAMES), the launch tilt, t_max and the dry law's deltas."""
+
+    x: MapAxis
+    y: MapAxis
+    tilt: float = 0.05
+    t_max: float | None = None
+    dry_deltas: list[float] = Field(default_factory=lambda: [1e-6], min_length=1)
+
+    @field_validator("tilt")
+    @classmethod
+    def _tilt(cls, v):
+        if not 0 < v < math.pi:
+            raise ValueError(f"must be in (0, pi) rad; got {v!r}")
+        return v
+
+    @field_validator("t_max")
+    @classmethod
+    def _t_max(cls, v):
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise ValueError(f"must be a number in (0, inf) or null (60/eps); got {v!r}")
+        return v
+
+    @field_validator("dry_deltas")
+    @classmethod
+    def _deltas(cls, v):
+        for i, d in enumerate(v):
+            if not (math.isfinite(d) and 0 < d < 1):
+                raise _KeyError(f"[{i}]", f"must be a slip regularisation in (0, 1); got {d!r}", join="")
+            if d in v[:i]:
+                raise _KeyError(f"[{i}]", f"delta {d!r} is listed twice", join="")
+        return v
+
+    @model_validator(mode="after")
+    def _axes(self):
+        if self.x.name == self.y.name:
+            raise _KeyError(
+                "y.name", f"must differ from x.name ({self.x.name!r}); allowed: {', '.join(MAP_AXIS_NAMES)}"
+            )
+        if self.x.n * self.y.n > MAP_CELLS_LIMIT:
+            raise _KeyError("y.n", f"x.n * y.n must be at most {MAP_CELLS_LIMIT}; got {self.x.n * self.y.n}")
+        return self
+
+
 class Study(_Section):
     """One validated study.  See the module docstring for the file format."""
 
@@ -418,6 +516,7 @@ class Study(_Section):
     numerics: Numerics = Field(default_factory=Numerics)
     output: Output = Field(default_factory=lambda: Output())  # type: ignore[call-arg]  # defaults in Output
     execution: Execution = Field(default_factory=lambda: Execution())
+    outcome_map: OutcomeMap | None = None
 
     @field_validator("name")
     @classmethod
@@ -473,8 +572,10 @@ class Study(_Section):
                 except ValueError as exc:
                     key = str(exc).split(" ", 1)[0]
                     raise _KeyError(f"top.physical.{key}", f"{exc} (model {model!r} is listed)") from None
-        if self.lambdas is None and self.lambda_range is None:
-            raise _KeyError("lambdas", "required: give 'lambdas' (a list of lambda values) and/or 'lambda_range'")
+        if self.lambdas is None and self.lambda_range is None and self.outcome_map is None:
+            raise _KeyError(
+                "lambdas", "required: give 'lambdas' (a list of lambda values) and/or 'lambda_range' (or 'outcome_map')"
+            )
         has_L = self.lambda_continuation is not None
         defaults = {
             "phase_portraits": self.lambdas is not None,
@@ -484,6 +585,7 @@ class Study(_Section):
             "stability_chart": self.lambda_range is not None,
             "lambda_continuation": self.lambda_range is not None and has_L,
             "validation": False,
+            "outcome_map": self.outcome_map is not None,
         }
         resolved = {
             k: (defaults[k] if getattr(self.compute, k) is None else getattr(self.compute, k)) for k in COMPUTE_ITEMS
@@ -498,6 +600,8 @@ class Study(_Section):
                 raise _KeyError("compute.lambda_continuation", "needs 'lambda_range' {min, max}")
             if not has_L:
                 raise _KeyError("compute.lambda_continuation", "needs 'lambda_continuation.jellett_L' (a list of L)")
+        if resolved["outcome_map"] and self.outcome_map is None:
+            raise _KeyError("compute.outcome_map", "needs 'outcome_map' {x: {name, min, max, n}, y: {...}}")
         if resolved["stability_chart"] and self.lambda_range is None:
             raise _KeyError("compute.stability_chart", "needs 'lambda_range' {min, max, points or step}")
         object.__setattr__(self, "compute", Compute(**resolved))
@@ -573,4 +677,7 @@ SECTIONS: dict[str, type[BaseModel]] = {
     "numerics": Numerics,
     "output": Output,
     "execution": Execution,
+    "outcome_map": OutcomeMap,
+    "outcome_map.x": MapAxis,
+    "outcome_map.y": MapAxis,
 }

@@ -7,6 +7,7 @@ Module (same name in `tippe_bif.plots`)  compute items
 ``lambda_continuation``                 lambda_continuation
 ``stability_chart``                     stability_chart
 ``validation``                          validation
+``outcome_map``                         outcome_map
 
 Each module's docstring lists its tables, stored products and figures; docs/study-format.md lists every column.
 
@@ -46,6 +47,7 @@ from tippe_bif.study.contract import TaskSpec
 from tippe_bif.study.products._common import curve_rows
 from tippe_bif.study.products.comparison import task_comparison, units_comparison
 from tippe_bif.study.products.lambda_continuation import task_lambda_continuation, units_lambda_continuation
+from tippe_bif.study.products.outcome_map import task_outcome_map, units_outcome_map
 from tippe_bif.study.products.portraits import (
     boundaries_of,
     equilibria_of,
@@ -92,6 +94,7 @@ TASKS: dict[str, TaskSpec] = {
         (VALIDATION, "equilibrium_branches", "nutation_boundaries", "organising_curves", "averaged_rates"),
         units_validation,
     ),
+    "outcome_map": TaskSpec(task_outcome_map, "model", ("outcome",), units_outcome_map),
 }
 
 __all__ = ["TASKS", "boundaries_of", "curve_rows", "equilibria_of", "organising_of"]
