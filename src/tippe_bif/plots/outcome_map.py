@@ -3,7 +3,8 @@
 Data product (`tippe_bif.study.products.outcome_map`): ``products/outcome_map/<label>.json`` with the rows of
 ``outcome_map.csv`` for one law (``rows``), the axes ``x``, ``y`` ({name, min, max, n}), ``lines`` (closed-form
 theory lines: ``upright_threshold`` and ``inverted_threshold`` as {x, y} lists, ``window``: λ values),
-``coulomb_limit`` (dry at δ <= 1e-4: the sticking criterion applies) and ``agreement``.
+``coulomb_limit`` (dry at δ <= 1e-4: the sticking criterion applies), ``colour_by`` (``final``, or ``max_class``
+for a law with pivot torque, whose tops fall back once their spin is drained) and ``agreement``.
 """
 
 from __future__ import annotations
@@ -42,9 +43,11 @@ def outcome_map(
     title: str,
     lines: Mapping[str, Any] | None = None,
     coulomb_limit: bool = False,
+    colour_by: str = "final",
 ) -> Figure:
-    """Categorical map of `final` over (x_name, y_name); × where `agrees` is false, ○ where the run had not settled;
-    the theory `lines`; for the dry law in the Coulomb limit the curve stick_ratio_slide = 1."""
+    """Categorical map of `colour_by` ("final", or "max_class": the furthest class reached) over (x_name, y_name);
+    × where `agrees` is false, ○ where the run had not settled; the theory `lines`; for the dry law in the Coulomb
+    limit the curve stick_ratio_slide = 1."""
     lines = lines or {}
     xs = np.array(sorted({float(r[x_name]) for r in rows}))
     ys = np.array(sorted({float(r[y_name]) for r in rows}))
@@ -53,7 +56,7 @@ def outcome_map(
     chi = np.full_like(grid, np.nan)
     for r in rows:
         i, j = int(np.searchsorted(ys, float(r[y_name]))), int(np.searchsorted(xs, float(r[x_name])))
-        grid[i, j] = order.index(r["final"])
+        grid[i, j] = order.index(r[colour_by])
         if r.get("model") == "dry":
             value = r.get("stick_ratio_slide")
             chi[i, j] = float(value) if value is not None else 10.0  # the slide did not end: far outside the cone
@@ -70,7 +73,8 @@ def outcome_map(
         shading="flat",
         rasterized=True,
     )
-    handles: list[Any] = [Patch(color=c, label=f"full motion: {k}") for k, c in FINAL_COLOURS.items()]
+    what = "full motion" if colour_by == "final" else "furthest reached"
+    handles: list[Any] = [Patch(color=c, label=f"{what}: {k}") for k, c in FINAL_COLOURS.items()]
     bad = [r for r in rows if not r["agrees"]]
     if bad:
         ax.plot([r[x_name] for r in bad], [r[y_name] for r in bad], "kx", ms=6, mew=1.2)
@@ -112,4 +116,5 @@ def render_outcome_map(products: ProductFolder, *, product: str) -> Figure:
         title=data["title"],
         lines=data["lines"],
         coulomb_limit=bool(data["coulomb_limit"]),
+        colour_by=data.get("colour_by", "final"),
     )

@@ -18,7 +18,7 @@ import numpy as np
 from tippe_bif.analysis.outcome import FINALS, MAP_COLUMNS, outcome_cell
 from tippe_bif.execution import Unit
 from tippe_bif.study.contract import FigureSpec, TaskOutput
-from tippe_bif.study.products._common import model_title, top_keywords
+from tippe_bif.study.products._common import has_pivot_torque, model_title, top_keywords
 from tippe_bif.study.schema import Study
 from tippe_bif.study.units import result
 
@@ -138,6 +138,8 @@ def task_outcome_map(study: Study, model: str, lam: float | None = None) -> Task
             "y": m.y.model_dump(),
             "tilt": m.tilt,
             "coulomb_limit": model == "dry" and delta is not None and delta <= 1e-4,
+            # a law with pivot torque is judged on how far it got (it falls back once its spin is drained)
+            "colour_by": "max_class" if has_pivot_torque(model) else "final",
             "rows": cells,
             "lines": lines,
             "agreement": agree,
