@@ -51,7 +51,7 @@ def test_smoke_study_is_small():
 def test_full_example_with_every_key_validates_and_normalises():
     s = load_study_text(FULL_STUDY, "full.yaml")
     assert s.numerics.grid == [41, 31]
-    assert s.enabled_outputs() == [c for c in COMPUTE_ITEMS if c != "validation"]
+    assert s.enabled_outputs() == [c for c in COMPUTE_ITEMS if c not in ("validation", "outcome_map")]
     again = Study.model_validate(s.normalised())
     assert again == s
 
