@@ -45,6 +45,11 @@ _EXPORTS = {
     "boundary_topology": "tippe_bif.analysis.transitions",
     "boundary_transitions": "tippe_bif.analysis.transitions",
     "contact_resultants": "tippe_bif.model.friction",
+    "Outcome": "tippe_bif.analysis.outcome",
+    "outcome": "tippe_bif.analysis.outcome",
+    "predicted_final": "tippe_bif.analysis.outcome",
+    "slide_stick_ratio": "tippe_bif.analysis.sticking",
+    "stick_ratio": "tippe_bif.analysis.sticking",
 }
 
 if TYPE_CHECKING:
@@ -57,7 +62,9 @@ if TYPE_CHECKING:
         stability_chart,
     )
     from tippe_bif.analysis.inversion import invert
+    from tippe_bif.analysis.outcome import Outcome, outcome, predicted_final
     from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
+    from tippe_bif.analysis.sticking import slide_stick_ratio, stick_ratio
     from tippe_bif.analysis.transitions import boundary_topology, boundary_transitions
     from tippe_bif.analysis.vertical import vertical_thresholds
     from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
@@ -113,5 +120,10 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "boundary_topology",
     "boundary_transitions",
     "contact_resultants",
+    "Outcome",
+    "outcome",
+    "predicted_final",
+    "slide_stick_ratio",
+    "stick_ratio",
     "__version__",
 ]

@@ -4,7 +4,7 @@ One module per product kind, with the same name as the task module that computes
 (`tippe_bif.study.products.<kind>`): ``portraits`` (phase portraits), ``comparison`` (the laws side by side),
 ``lambda_continuation`` (bifurcation diagrams), ``stability_chart`` ((λ, L) charts, boundary families),
 ``validation`` (full against averaged motions), ``boundary_topology`` (topology changes of the nutation boundaries
-in λ).  Each module has
+in λ), ``outcome_map`` (where the full top ends over a parameter plane).  Each module has
 
 * figure functions taking plain data (numpy arrays and duck-typed branch objects: only the attributes named
   in their docstrings are read), drawing on a `matplotlib.figure.Figure` made without pyplot (no global state,
@@ -49,6 +49,7 @@ RENDER_MODULES = (
     "validation",
     "boundary_topology",
     "friction_models",
+    "outcome_map",
 )
 
 

@@ -9,6 +9,7 @@ Module (same name in `tippe_bif.plots`)  compute items
 ``validation``                          validation
 ``boundary_topology``                   boundary_topology
 ``friction_models``                     friction_models
+``outcome_map``                         outcome_map
 
 Each module's docstring lists its tables, stored products and figures; docs/study-format.md lists every column.
 
@@ -50,6 +51,7 @@ from tippe_bif.study.products.boundary_topology import task_boundary_topology, u
 from tippe_bif.study.products.comparison import task_comparison, units_comparison
 from tippe_bif.study.products.friction_models import task_friction_models, units_friction_models
 from tippe_bif.study.products.lambda_continuation import task_lambda_continuation, units_lambda_continuation
+from tippe_bif.study.products.outcome_map import task_outcome_map, units_outcome_map
 from tippe_bif.study.products.portraits import (
     boundaries_of,
     equilibria_of,
@@ -105,6 +107,7 @@ TASKS: dict[str, TaskSpec] = {
     "boundary_topology": TaskSpec(
         task_boundary_topology, "model", ("boundary_topology", "nutation_boundaries"), units_boundary_topology
     ),
+    "outcome_map": TaskSpec(task_outcome_map, "model", ("outcome",), units_outcome_map),
 }
 
 __all__ = ["TASKS", "boundaries_of", "curve_rows", "equilibria_of", "organising_of"]
