@@ -286,11 +286,22 @@ def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplit
                Contensou), and for Contensou also c << |vertical spin| / |its Theta-derivative| (see
                docs/theory.md).
 
-    Returns a dict of numpy arrays: "W" = dW/dtau / eps, "theta" = dTheta/dtau / eps (orders as above),
-    "c" = (1/a) da/dtau / eps, always the leading order, O(c^0), of the growth rate (whatever `c`),
-    "U" = the slip of the contact point at the precession (the Jellett constant "L", its zero-amplitude
-    rate "L_rate" and "omega0" are included too).  With `c` given, "W0" and "theta0" hold the zero-amplitude
-    drift as well.
+    eps is the small friction constant of the law (the body feels the contact force eps * N * traction /
+    alpha, N the normal force in m g; for a top in SI units: the Coulomb coefficient for the dry and Contensou
+    laws, e R / T for the viscous law f = -e n v_P, see `from_physical`).  The slow variables move on the time
+    scale tau / eps, so every rate here is returned DIVIDED BY eps: multiply by eps for d/dtau.
+
+    Returns a dict of numpy arrays, all per unit eps:
+      "W"       dW/dtau / eps, the drift of the precession rate W (orders as above);
+      "theta"   dTheta/dtau / eps, the drift of the nutation angle Theta;
+      "c"       (1/a) da/dtau / eps, the relative growth rate of the nutation amplitude a in the measure
+                `amplitude`, always the leading order, O(c^0) (whatever `c`): a grows where it is positive;
+      "U"       the slip of the contact point at the precession (zero on the rolling curve);
+      "L"       Jellett's constant L = upsilon - alpha u of the precession (u = W cos Theta - 1/W, upsilon =
+                W - cos Theta / W; in units of A R / T; L = lam n (1 - alpha) for upright spin n > 0);
+      "L_rate"  dL/dtau / eps at zero amplitude (zero for laws without pivot torque, which conserve L);
+      "omega0"  the frequency of small nutations (1/T).
+    With `c` given, "W0" and "theta0" hold the zero-amplitude drift as well.
 
     Points where the theory does not hold are NaN, never a wrong finite number: everything at
     |sin(Theta)| < 1e-6 (the vertical states, where rounding would dominate) or W = 0 (the variables are
