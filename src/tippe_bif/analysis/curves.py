@@ -26,13 +26,21 @@ Built on the generic continuation core (tippe_bif.continuation) with the slow fu
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
 from tippe_bif.analysis.slow_functions import slow_functions, vertical_chart_functions
-from tippe_bif.continuation import ContinuationProblem, ContinuationSettings, continue_branch, find_curve_components
+from tippe_bif.continuation import (
+    DEFAULT_CURVE_SETTINGS,
+    ContinuationProblem,
+    ContinuationSettings,
+    continue_branch,
+    find_curve_components,
+)
 from tippe_bif.model.averaged import VERTICAL_GUARD  # |sin Theta| below which rates are rounding noise
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import TopParameters
@@ -146,7 +154,7 @@ def _relabel(core_branch, rename, lam_index=None, stable=None):
 
 
 def equilibrium_branches(
-    model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, amplitude="paper"
+    model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, amplitude="paper", continuation=None
 ) -> list[CurveBranch]:
     """Regular-precession equilibria of the averaged (W, Theta) flow in the window, with stability.
 
@@ -167,7 +175,15 @@ def equilibrium_branches(
     tests = {"FOLD_L": sf["fold"]}
     if nutation_known:
         tests["HB"] = sf["growth"]
-    raw = find_curve_components(sf["rolling"], w, grid, test_functions=tests, parameter_index=None, detect_bp=True)
+    raw = find_curve_components(
+        sf["rolling"],
+        w,
+        grid,
+        settings=with_step_control(DEFAULT_CURVE_SETTINGS, continuation),
+        test_functions=tests,
+        parameter_index=None,
+        detect_bp=True,
+    )
     out = []
     for br in raw:
         X = br.x
@@ -193,7 +209,7 @@ def equilibrium_branches(
 
 
 def nutation_boundaries(
-    model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, amplitude="paper"
+    model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, amplitude="paper", continuation=None
 ) -> list[CurveBranch]:
     """Every component of the curve (1/a) da/dtau = 0 in the window (the borders of the regions where the
     nutation amplitude a grows), for the amplitude measure `amplitude` ("paper", "theta", "energy", "action").
@@ -210,6 +226,7 @@ def nutation_boundaries(
         sf["growth_scaled"],
         w,
         grid,
+        settings=with_step_control(DEFAULT_CURVE_SETTINGS, continuation),
         test_functions={crossing_label: slip_times_W},
         parameter_index=None,
         detect_bp=True,
@@ -247,7 +264,7 @@ def _crossing_towards_smaller_slip(sf, X):
     return np.array(flux.map(len(X))(X.T)).ravel() < 0
 
 
-def organising_curves(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID):
+def organising_curves(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, continuation=None):
     """The no-slip curve U = 0 and the nullclines dW/dtau = 0, dTheta/dtau = 0 of the slow flow.
 
     For Contensou friction these organise the phase portrait in place of equilibria; `stable` is True where
@@ -259,7 +276,8 @@ def organising_curves(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, 
     sf = slow_functions(law.name, lam=top.lam, alpha=top.alpha, mu=top.mu, rho=top.rho)
     out = []
     for kind, name in (("no-slip curve", "rolling"), ("nullcline dW=0", "dW"), ("nullcline dTheta=0", "dtheta")):
-        for br in find_curve_components(sf[name], w, grid, detect_bp=False):
+        settings = with_step_control(DEFAULT_CURVE_SETTINGS, continuation)
+        for br in find_curve_components(sf[name], w, grid, settings=settings, detect_bp=False):
             X = br.x
             flags = _crossing_towards_smaller_slip(sf, X) if name == "rolling" else np.zeros(len(X), bool)
             out.append(
@@ -281,6 +299,21 @@ def organising_curves(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, 
 
 LAMBDA_CONTINUATION_SETTINGS = ContinuationSettings(initial_step=0.01, max_step=0.05, min_step=1e-9, max_points=5000)
 
+STEP_CONTROL_KEYS = ("initial_step", "min_step", "max_step", "max_points")
+
+
+def with_step_control(base: ContinuationSettings, continuation: Mapping[str, float] | None) -> ContinuationSettings:
+    """`base` with the caller's step control: `continuation` maps any of STEP_CONTROL_KEYS to a value (steps in
+    the continuation's scaled arclength: grid cells for curves in the (W, Theta) window, the scaled (W, cos Theta,
+    lam) for lam-continuation); None or {} keeps the adaptive defaults."""
+    if not continuation:
+        return base
+    unknown = sorted(set(continuation) - set(STEP_CONTROL_KEYS))
+    if unknown:
+        raise ValueError(f"continuation: unknown key(s) {unknown}; allowed: {', '.join(STEP_CONTROL_KEYS)}")
+    values: dict = {k: (int(v) if k == "max_points" else float(v)) for k, v in continuation.items()}
+    return dataclasses.replace(base, **values)
+
 
 def lambda_continuation(
     model,
@@ -294,6 +327,7 @@ def lambda_continuation(
     amplitude="paper",
     seeds_per_lambda=61,
     lambda_seeds=13,
+    continuation=None,
 ) -> list[CurveBranch]:
     """The rolling-precession family at fixed Jellett constant L, continued in lam over lam_range.
 
@@ -333,7 +367,8 @@ def lambda_continuation(
         for W, t, lam in _family_seeds(sf, L, lo, hi, seeds_per_lambda, lambda_seeds, W_max)
     ]
     branches = []
-    for br in _trace_new_branches(problem, seeds, []):
+    settings = with_step_control(LAMBDA_CONTINUATION_SETTINGS, continuation)
+    for br in _trace_new_branches(problem, seeds, [], settings=settings):
         Y = br.x
         X = np.column_stack([Y[:, 0], np.arccos(np.clip(Y[:, 1], -1, 1)), Y[:, 2]])
         sigma = _evaluate(sf, "sigma", X)
@@ -382,7 +417,9 @@ def lambda_continuation(
     return branches
 
 
-def _trace_new_branches(problem, seeds, traced, scale=(1.0, 0.2, 0.2), cover=0.05, hold=None):
+def _trace_new_branches(
+    problem, seeds, traced, scale=(1.0, 0.2, 0.2), cover=0.05, hold=None, settings=LAMBDA_CONTINUATION_SETTINGS
+):
     """Trace each seed not already within `cover` (scaled) of a branch in `traced`; `traced` grows in place.
 
     hold: a coordinate kept fixed while the seed is corrected onto the curve (see `continue_branch`)."""
@@ -390,7 +427,7 @@ def _trace_new_branches(problem, seeds, traced, scale=(1.0, 0.2, 0.2), cover=0.0
         if any(np.min(np.linalg.norm((Y - seed) / np.asarray(scale), axis=1)) < cover for Y in traced):
             continue
         try:
-            br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True, hold=hold)
+            br = continue_branch(problem, seed, settings, both_directions=True, hold=hold)
         except ValueError:
             continue  # the seed could not be corrected onto the curve: nothing to trace from it
         if len(br) < 2:
@@ -451,7 +488,16 @@ class Locus:
 
 
 def stability_chart(
-    model, *, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, rho=0.07, W_max=20.0, amplitude="paper", lambda_seeds=19
+    model,
+    *,
+    lam_range=(0.6, 1.5),
+    alpha=0.2,
+    mu=2.25,
+    rho=0.07,
+    W_max=20.0,
+    amplitude="paper",
+    lambda_seeds=19,
+    continuation=None,
 ):
     """Two-parameter continuation of the rolling family's special points in the (lam, L) plane.
 
@@ -464,6 +510,7 @@ def stability_chart(
     """
     law = get_friction_law(model)
     lo, hi = _lam_range(lam_range, alpha, mu, rho)
+    settings = with_step_control(LAMBDA_CONTINUATION_SETTINGS, continuation)
     if law.has_pivot_torque:
         return [], []  # no rolling family, so no loci (the study's chart then shows the vertical thresholds only)
     sf = slow_functions(law.name, lam=None, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
@@ -480,7 +527,7 @@ def stability_chart(
             seed = _vertical_seed(sf, theta_v, sign, lo, hi, alpha, W_max)
             if seed is None:
                 continue
-            br = continue_branch(problem, seed, LAMBDA_CONTINUATION_SETTINGS, both_directions=True)
+            br = continue_branch(problem, seed, settings, both_directions=True)
             Z = np.column_stack([br.x[:, 0], np.full(len(br), theta_v), br.x[:, 1]])
             loci.append(
                 Locus(
@@ -508,7 +555,7 @@ def stability_chart(
         )
         traced: list = []
         seeds = _locus_seeds(vc["fold"] if in_cos else sf["growth"], in_cos, lo, hi, lambda_seeds, alpha, W_max)
-        for br in _trace_new_branches(problem, seeds, traced, hold=2):
+        for br in _trace_new_branches(problem, seeds, traced, hold=2, settings=settings):
             Y = br.x
             theta = np.arccos(np.clip(Y[:, 1], -1, 1)) if in_cos else Y[:, 1]
             X = np.column_stack([Y[:, 0], theta, Y[:, 2]])

@@ -18,10 +18,10 @@ unless marked)::
     lambda_continuation: {jellett_L: [0.5, 1.0]}   # needed by compute.lambda_continuation
     numerics:
       grid: [81, 81]            # (nW, ntheta) sample grid of the (W, theta) window
-      ds: 0.01                  # continuation step, ds_min <= ds <= ds_max
-      ds_min: 1.0e-05
-      ds_max: 0.05
-      max_points: 2000
+      ds: null                  # continuation step control (null: adaptive defaults), ds_min <= ds <= ds_max
+      ds_min: null
+      ds_max: null
+      max_points: null
       amplitude: paper          # paper | theta | energy | action
     output: {folder: results, formats: [png, pdf], dpi: 150}
     execution: {workers: 2, scheduler: "tcp://host:8786"}   # optional: where the work units run (default:
@@ -82,6 +82,18 @@ COMPUTE_ITEMS = (
     "friction_models",
     "outcome_map",
 )
+# the compute items whose continuations take numerics.ds, ds_min, ds_max, max_points ...
+CURVE_ITEMS = (
+    "phase_portraits",
+    "equilibria",
+    "nutation_boundaries",
+    "lambda_continuation",
+    "stability_chart",
+    "comparison",
+    "validation",
+)
+# ... and those that continue curves with settings of their own (the keys would not reach them)
+OWN_STEP_CONTROL_ITEMS = ("boundary_topology", "friction_models")
 GRID_LIMITS = (3, 2001)
 DPI_LIMITS = (20, 1200)
 MAX_POINTS_LIMIT = 1_000_000
@@ -332,10 +344,13 @@ class LambdaContinuation(_Section):
 
 class Numerics(_Section):
     grid: list[int] = Field(default_factory=lambda: [81, 81], min_length=2, max_length=2)
-    ds: float = 0.01
-    ds_min: float = 1e-5
-    ds_max: float = 0.05
-    max_points: int = 2000
+    # Step control of every continuation the study runs (None: the adaptive defaults of tippe_bif.analysis.curves).
+    # Steps are in the continuation's scaled arclength: grid cells for curves in the (W, theta) window, the
+    # scaled (W, cos theta, lam) for lam-continuation and the stability chart's loci.
+    ds: float | None = None
+    ds_min: float | None = None
+    ds_max: float | None = None
+    max_points: int | None = None
     amplitude: Literal["paper", "theta", "energy", "action"] = "paper"
 
     @field_validator("grid")
@@ -350,24 +365,30 @@ class Numerics(_Section):
     @field_validator("ds", "ds_min", "ds_max")
     @classmethod
     def _positive(cls, v):
-        if not (math.isfinite(v) and v > 0):
+        if v is not None and not (math.isfinite(v) and v > 0):
             raise ValueError(f"must be a number in (0, inf); got {v!r}")
         return v
 
     @field_validator("max_points")
     @classmethod
     def _max_points(cls, v):
-        if not 1 <= v <= MAX_POINTS_LIMIT:
+        if v is not None and not 1 <= v <= MAX_POINTS_LIMIT:
             raise ValueError(f"must be an integer in [1, {MAX_POINTS_LIMIT}]; got {v!r}")
         return v
 
     @model_validator(mode="after")
     def _steps(self):
-        if not self.ds_min <= self.ds_max:
-            raise _KeyError("ds_max", f"must be >= ds_min = {self.ds_min!r}; got {self.ds_max!r}")
-        if not self.ds_min <= self.ds <= self.ds_max:
-            raise _KeyError("ds", f"must be in [ds_min, ds_max] = [{self.ds_min!r}, {self.ds_max!r}]; got {self.ds!r}")
+        lo, hi = self.ds_min, self.ds_max
+        if lo is not None and hi is not None and not lo <= hi:
+            raise _KeyError("ds_max", f"must be >= ds_min = {lo!r}; got {hi!r}")
+        if self.ds is not None and not ((lo is None or lo <= self.ds) and (hi is None or self.ds <= hi)):
+            raise _KeyError("ds", f"must be in [ds_min, ds_max] = [{lo!r}, {hi!r}]; got {self.ds!r}")
         return self
+
+    def step_control(self) -> dict[str, float]:
+        """The continuation step control the study sets (keys of tippe_bif.analysis.curves.STEP_CONTROL_KEYS)."""
+        names = {"ds": "initial_step", "ds_min": "min_step", "ds_max": "max_step", "max_points": "max_points"}
+        return {names[k]: getattr(self, k) for k in names if getattr(self, k) is not None}
 
 
 class Output(_Section):
@@ -620,6 +641,21 @@ class Study(_Section):
             raise _KeyError("compute.outcome_map", "needs 'outcome_map' {x: {name, min, max, n}, y: {...}}")
         if resolved["stability_chart"] and self.lambda_range is None:
             raise _KeyError("compute.stability_chart", "needs 'lambda_range' {min, max, points or step}")
+        if self.numerics.step_control():
+            key = next(k for k in ("ds", "ds_min", "ds_max", "max_points") if getattr(self.numerics, k) is not None)
+            own = [item for item in OWN_STEP_CONTROL_ITEMS if resolved[item]]
+            if own:
+                raise _KeyError(
+                    f"numerics.{key}",
+                    f"does not reach {', '.join(own)} (its continuation has step control of its own); remove it, "
+                    "or compute that item in a study of its own",
+                )
+            if not any(resolved[item] for item in CURVE_ITEMS):
+                raise _KeyError(
+                    f"numerics.{key}",
+                    f"only continuations use it, and none of the computed items continues a curve (those that do: "
+                    f"{', '.join(CURVE_ITEMS)}); remove it",
+                )
         object.__setattr__(self, "compute", Compute(**resolved))
         return self
 

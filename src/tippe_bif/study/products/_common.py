@@ -65,6 +65,8 @@ def curve_unit(function: str, study: Study, model: str, lam: float, *, amplitude
     }
     if amplitude:
         kwargs["amplitude"] = study.numerics.amplitude
+    if study.numerics.step_control():  # only when set, so that default runs keep their unit keys
+        kwargs["continuation"] = study.numerics.step_control()
     return Unit(traced_curves, kwargs, label=f"{function} ({model}, lam={lam:g})")
 
 

@@ -7,6 +7,8 @@ L, drawn from the product ``products/lambda_continuation/<model>_L<L>.json`` (fo
 
 from __future__ import annotations
 
+from typing import Any
+
 from tippe_bif.execution import Unit
 from tippe_bif.stored import curves_from_data
 from tippe_bif.study.contract import FigureSpec, TaskOutput
@@ -22,17 +24,13 @@ from tippe_bif.study.products._common import (
 from tippe_bif.study.schema import Study
 from tippe_bif.study.units import result
 
-UNUSED_NUMERICS = (
-    "numerics.ds, ds_min, ds_max and max_points are not used: the physics API's continuation "
-    "settings are fixed (tippe_bif.analysis.curves.LAMBDA_CONTINUATION_SETTINGS)"
-)
 TABLES = ("lambda_continuation", "lambda_continuation_special_points", "lambda_continuation_branches")
 
 
 def _unit(study: Study, model: str, L: float) -> Unit:
     lr = study.lambda_range
     assert lr is not None  # the schema requires lambda_range for this item
-    kwargs = {
+    kwargs: dict[str, Any] = {
         "function": "lambda_continuation",
         "model": model,
         "L": L,
@@ -40,6 +38,8 @@ def _unit(study: Study, model: str, L: float) -> Unit:
         **top_keywords(study),
         "amplitude": study.numerics.amplitude,
     }
+    if study.numerics.step_control():
+        kwargs["continuation"] = study.numerics.step_control()
     return Unit(traced_curves, kwargs, label=f"lambda_continuation ({model}, L={L:g})")
 
 
@@ -64,7 +64,7 @@ def task_lambda_continuation(study: Study, model: str, lam: None = None) -> Task
             {},
             [f"{model} friction has no rolling equilibria and no Jellett integral: no lambda-continuation at fixed L"],
         )
-    figures, notes, products = {}, [UNUSED_NUMERICS], {}
+    figures, notes, products = {}, [], {}
     for L in _jellett_values(study):
         docs = result(_unit(study, model, L))
         branches = curves_from_data(docs)

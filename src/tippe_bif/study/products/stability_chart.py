@@ -45,10 +45,12 @@ def vertical_threshold_scan(model: str, *, lam: float, alpha: float, mu: float, 
     return {state: (None if th.get(state) is None else float(th[state])) for state in ("upright", "inverted")}
 
 
-def chart_loci(model: str, *, lam_range: list, alpha: float, mu: float, rho: float, amplitude: str) -> dict:
+def chart_loci(
+    model: str, *, lam_range: list, alpha: float, mu: float, rho: float, amplitude: str, continuation=None
+) -> dict:
     """WORK UNIT: the loci of the rolling family's special points in (λ, L) and the codimension-2 points."""
     loci, points = physics("stability_chart")(
-        model, lam_range=tuple(lam_range), alpha=alpha, mu=mu, rho=rho, amplitude=amplitude
+        model, lam_range=tuple(lam_range), alpha=alpha, mu=mu, rho=rho, amplitude=amplitude, continuation=continuation
     )
     arrays = ("lam", "L", "W", "theta")
     return {
@@ -80,6 +82,8 @@ def _loci_unit(study: Study, model: str) -> Unit:
         **top_keywords(study),
         "amplitude": study.numerics.amplitude,
     }
+    if study.numerics.step_control():
+        kwargs["continuation"] = study.numerics.step_control()
     return Unit(chart_loci, kwargs, label=f"stability chart loci ({model})")
 
 
