@@ -160,8 +160,47 @@ def render_overlay(products: ProductFolder, *, product: str) -> Figure:
                 label="averaged, O(c²) drift" if k == 0 else None,
             )
         ax.plot([s["W_full"][0]], [s["theta_full"][0]], "o", color="#D55E00", ms=4)
+        stops = meta.get("stops") or []
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        first = np.isfinite(s["W_avg"]) & np.isfinite(s["theta_avg"])
+        first &= (s["W_avg"] >= x0) & (s["W_avg"] <= x1) & (s["theta_avg"] >= y0) & (s["theta_avg"] <= y1)
+        if k < len(stops) and first.any():  # the last point drawn: runs to the vertical leave the window first
+            _annotate_end(ax, s["W_avg"][first][-1], s["theta_avg"][first][-1], stops[k].get("averaged", ""), k + 1)
     ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
     return fig
+
+
+def _short_reason(reason: str) -> str:
+    """A stop reason of validation.csv in words short enough for a figure ("" for a run that reached its end)."""
+    if reason.startswith("reached end") or not reason:
+        return ""
+    if "sin(Theta) = 0" in reason:
+        return "reaches the vertical,\nwhere the theory stops"
+    if "sliding set" in reason:
+        return "rests on sliding set U = 0"
+    if "second-order" in reason:
+        return "O(c²) drift invalid: c ω0 > |U|/2"
+    return reason.split(":")[0].strip()
+
+
+def _annotate_end(ax, W, theta, reason: str, start: int) -> None:
+    """Mark where an averaged run ended early, and why (the words of validation.csv's stop_avg)."""
+    why = _short_reason(reason)
+    if not why:
+        return
+    ax.plot([W], [theta], marker="x", color="black", ms=6, mew=1.5, zorder=6)
+    note = ax.annotate(
+        f"averaged run {start}:\n{why}",
+        (W, theta),
+        xytext=(6 if W > 0 else -6, (10 + 11 * (start - 1)) * (1 if theta < 2.5 else -1)),
+        textcoords="offset points",
+        ha="left" if W > 0 else "right",  # away from the middle, where the runs of the other sign end
+        arrowprops={"arrowstyle": "-", "color": "0.5", "lw": 0.6},
+        fontsize=6.5,
+        bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.6", "alpha": 0.85},
+        zorder=7,
+    )
+    note.set_in_layout(False)  # a label must not shrink the axes
 
 
 def render_time_series(products: ProductFolder, *, product: str, start: int) -> Figure:

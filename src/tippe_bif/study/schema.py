@@ -326,6 +326,49 @@ class Compute(_Section):
         return [k for k in COMPUTE_ITEMS if getattr(self, k)]
 
 
+class ValidationStart(_Section):
+    """One start of the validation: the regular precession (W, theta) with a nutation of theta-amplitude c."""
+
+    W: float
+    theta: float
+    c: float
+
+    @field_validator("W")
+    @classmethod
+    def _W(cls, v):
+        if not (math.isfinite(v) and v != 0):
+            raise ValueError(f"must be a finite nonzero number (the slow variables are singular at W = 0); got {v!r}")
+        return v
+
+    @field_validator("theta")
+    @classmethod
+    def _theta(cls, v):
+        if not (math.isfinite(v) and 0 < v < math.pi):
+            raise ValueError(f"must be in (0, pi) (the vertical states are singular); got {v!r}")
+        return v
+
+    @field_validator("c")
+    @classmethod
+    def _c(cls, v):
+        if not (math.isfinite(v) and 0 < v < 1):
+            raise ValueError(f"must be in (0, 1) (a small nutation amplitude, rad); got {v!r}")
+        return v
+
+
+class Validation(_Section):
+    """Choices of the validation item: its starts (default: three spread over the window) and length."""
+
+    starts: list[ValidationStart] | None = Field(None, min_length=1, max_length=20)
+    t_max: float | None = None  # length of each run in tau; default 3/eps
+
+    @field_validator("t_max")
+    @classmethod
+    def _t_max(cls, v):
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise ValueError(f"must be a number in (0, inf); got {v!r}")
+        return v
+
+
 class LambdaContinuation(_Section):
     """Jellett constants L at which the rolling family is continued in lambda."""
 
@@ -546,6 +589,7 @@ class Study(_Section):
     window: Window = Field(default_factory=Window)
     compute: Compute = Field(default_factory=Compute)
     lambda_continuation: LambdaContinuation | None = None
+    validation: Validation | None = None
     numerics: Numerics = Field(default_factory=Numerics)
     output: Output = Field(default_factory=lambda: Output())  # type: ignore[call-arg]  # defaults in Output
     execution: Execution = Field(default_factory=lambda: Execution())
@@ -641,6 +685,8 @@ class Study(_Section):
             raise _KeyError("compute.outcome_map", "needs 'outcome_map' {x: {name, min, max, n}, y: {...}}")
         if resolved["stability_chart"] and self.lambda_range is None:
             raise _KeyError("compute.stability_chart", "needs 'lambda_range' {min, max, points or step}")
+        if self.validation is not None and not resolved["validation"]:
+            raise _KeyError("validation", "is used by compute.validation only, which is off; add it to compute")
         if self.numerics.step_control():
             key = next(k for k in ("ds", "ds_min", "ds_max", "max_points") if getattr(self.numerics, k) is not None)
             own = [item for item in OWN_STEP_CONTROL_ITEMS if resolved[item]]
@@ -726,6 +772,7 @@ SECTIONS: dict[str, type[BaseModel]] = {
     "window": Window,
     "compute": Compute,
     "lambda_continuation": LambdaContinuation,
+    "validation": Validation,
     "numerics": Numerics,
     "output": Output,
     "execution": Execution,

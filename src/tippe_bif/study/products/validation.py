@@ -78,13 +78,17 @@ def validation_run(model: str, **wanted: Any) -> dict[str, Any]:
 
 def _unit(study: Study, model: str, lam: float) -> Unit:
     study.top_parameters(lam, model)
-    wanted = {
+    wanted: dict[str, Any] = {
         "lam": lam,
         **top_keywords(study),
         "eps": study.top.eps_for(model),
         "window": list(study.window.as_tuple()),
         "amplitude": study.numerics.amplitude,
     }
+    if study.validation is not None and study.validation.starts is not None:
+        wanted["starts"] = [[s.W, s.theta, s.c] for s in study.validation.starts]
+    if study.validation is not None and study.validation.t_max is not None:
+        wanted["t_max"] = study.validation.t_max
     return Unit(validation_run, {"model": model, **wanted}, label=f"validation ({model}, lam={lam:g})")
 
 
@@ -109,6 +113,11 @@ def task_validation(study: Study, model: str, lam: float) -> TaskOutput:
             "eps": study.top.eps_for(model),
             "time_unit_s": time_unit_s(study),
             "starts": len(series),
+            # why each run ended, for the figure (the same words as stop_full / stop_avg in validation.csv)
+            "stops": [
+                {"full": str(row.get("stop_full", "")), "averaged": str(row.get("stop_avg", ""))}
+                for row in out["tables"].get("validation", [])
+            ],
             "portrait": portrait.name,
         }
         products[f"{name}.npz"] = {f"s{k}_{key}": s[key] for k, s in enumerate(series, start=1) for key in SERIES_KEYS}
