@@ -88,7 +88,7 @@ def test_cli_stops_promptly_and_keeps_results(tmp_path, items, delay):
     assert "interrupted" in err and "Traceback" not in err
     assert _tree_digest(tmp_path / "out") == before  # old results intact, no partial folder left behind
     cache = tmp_path / "out" / ".busy.cache"  # finished work units only (complete files: no temporaries)
-    assert all(p.suffix == ".pkl" for p in cache.glob("*")) if cache.exists() else True
+    assert not cache.exists() or all(p.suffix == ".pkl" for p in cache.glob("*"))
 
 
 @pytest.mark.slow
