@@ -42,6 +42,9 @@ _EXPORTS = {
     "PhysicalTop": "tippe_bif.model.physical",
     "from_physical": "tippe_bif.model.physical",
     "moments_about_centre_of_mass": "tippe_bif.model.physical",
+    "boundary_topology": "tippe_bif.analysis.transitions",
+    "boundary_transitions": "tippe_bif.analysis.transitions",
+    "contact_resultants": "tippe_bif.model.friction",
 }
 
 if TYPE_CHECKING:
@@ -55,10 +58,11 @@ if TYPE_CHECKING:
     )
     from tippe_bif.analysis.inversion import invert
     from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
+    from tippe_bif.analysis.transitions import boundary_topology, boundary_transitions
     from tippe_bif.analysis.vertical import vertical_thresholds
     from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
     from tippe_bif.model.equations import STATE_NAMES, launch_state, regular_precession_state
-    from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, get_friction_law
+    from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, contact_resultants, get_friction_law
     from tippe_bif.model.parameters import ParameterError, TopParameters
     from tippe_bif.model.physical import PhysicalTop, from_physical, moments_about_centre_of_mass
 
@@ -82,29 +86,32 @@ __version__ = "0.1.0"
 
 install_if_default()  # Ctrl-C stops long computations even inside CasADi calls (tippe_bif.interrupt)
 
-__all__ = [
-    "ParameterError",
-    "PhysicalTop",
-    "from_physical",
-    "moments_about_centre_of_mass",
-    "TopParameters",
-    "FRICTION_LAWS",
-    "MODEL_NAMES",
-    "AMPLITUDE_MEASURES",
-    "get_friction_law",
-    "averaged_rates",
+__all__ = [  # the same names as _EXPORTS (a literal list, for linters)
+    "DEFAULT_WINDOW",
     "equilibrium_branches",
+    "lambda_continuation",
     "nutation_boundaries",
     "organising_curves",
-    "lambda_continuation",
     "stability_chart",
-    "vertical_thresholds",
+    "invert",
     "simulate",
     "simulate_newton_euler",
     "STATE_NAMES",
     "launch_state",
     "regular_precession_state",
-    "invert",
-    "DEFAULT_WINDOW",
+    "vertical_thresholds",
+    "AMPLITUDE_MEASURES",
+    "averaged_rates",
+    "FRICTION_LAWS",
+    "MODEL_NAMES",
+    "get_friction_law",
+    "ParameterError",
+    "TopParameters",
+    "PhysicalTop",
+    "from_physical",
+    "moments_about_centre_of_mass",
+    "boundary_topology",
+    "boundary_transitions",
+    "contact_resultants",
     "__version__",
 ]
