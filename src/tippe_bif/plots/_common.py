@@ -32,8 +32,32 @@ _SPECIAL_STYLE = {  # marker, size, annotate?
 }
 
 
+SPECIAL_POINT_MEANING = {
+    "LP": "LP: fold",
+    "BP": "BP: branch point",
+    "HB": "HB: nutation stability changes",
+    "UZ": "UZ: crosses the no-slip curve",
+    "EP": "EP: branch end (window edge or stop)",
+}
+
+
+def special_point_handles(branches, color) -> list:
+    """Legend entries for the special-point markers that `branches` carry, in the order of SPECIAL_POINT_MEANING."""
+    present = {str(_get(sp, "label", "")) for br in branches or () for sp in (_get(br, "special_points", ()) or ())}
+    handles = []
+    for label, meaning in SPECIAL_POINT_MEANING.items():
+        if label in present and label in _SPECIAL_STYLE:
+            marker, size, _annotate = _SPECIAL_STYLE[label]
+            face = color if label == "EP" else "white"
+            handles.append(
+                Line2D([], [], ls="none", marker=marker, ms=size, mfc=face, mec=color, color=color, label=meaning)
+            )
+    return handles
+
+
 _CURVE_STYLE = {  # kind -> colour, width, dashes, legend label (organising curves, see phase_portrait)
-    "no-slip curve": ("black", 1.1, (0, (6, 1.5, 1.5, 1.5)), "no-slip curve U = 0"),
+    # not black, not dashed: black dashes are unstable equilibria in these figures
+    "no-slip curve": ("#1B7837", 2.0, (0, (0.8, 1.6)), "no-slip curve U = 0"),
     "nullcline dW=0": ("#0072B2", 0.9, (0, (3.0, 1.5)), "nullcline dW/dτ = 0"),
     "nullcline dTheta=0": ("#D55E00", 0.9, (0, (1.0, 1.0)), "nullcline dΘ/dτ = 0"),
 }

@@ -110,6 +110,11 @@ def comparison_grid(
 
 
 # ------------------------------------------------------------------------------------------ overlays
+# one line style per law for the nutation boundaries (the k-th model drawn gets the k-th), so that the laws stay
+# apart in greyscale and where their colours are hard to tell apart
+BOUNDARY_DASHES = ("-", (0, (5.0, 2.0)), (0, (1.0, 1.3)), (0, (6.0, 1.5, 1.5, 1.5)))
+
+
 def overlay_models(
     lam: float,
     data: Mapping[str, Mapping],
@@ -134,19 +139,25 @@ def overlay_models(
     ax.set_xlim(window[0], window[1])
     ax.set_ylim(window[2], window[3])
     model_handles = []
+    boundary_handles = []
     eq_models = [m for m, d in data.items() if list(_get(d, "equilibria", ()) or ())]
     for k, (model, d) in enumerate(data.items()):
         color = _model_color(model, k)
-        for br in _get(d, "boundaries", ()) or ():
+        dashes = BOUNDARY_DASHES[k % len(BOUNDARY_DASHES)]  # colour AND line style tell the laws apart
+        boundaries = list(_get(d, "boundaries", ()) or ())
+        for br in boundaries:
             for _flag, idx in _finite_runs(_get(br, "W"), _get(br, "theta")):
                 ax.plot(
                     np.asarray(br.W, float)[idx],
                     np.asarray(br.theta, float)[idx],
                     color=color,
-                    lw=0.8,
-                    ls=(0, (1.0, 1.2)),
+                    lw=1.1,
+                    ls=dashes,
                     zorder=3,
                 )
+        if boundaries:
+            title = _model_title(model, (titles or {}).get(model))
+            boundary_handles.append(Line2D([], [], color=color, lw=1.1, ls=dashes, label=f"nutation boundary, {title}"))
         _draw_special_points(ax, _get(d, "boundaries", ()), "W", "theta", color=color, skip=("EP",))
         # the rolling equilibria of viscous and dry friction coincide (U = 0 for both): later models are drawn
         # thinner on top of the earlier ones, so that every model stays visible where they overlap
@@ -164,7 +175,7 @@ def overlay_models(
     style_handles = [
         Line2D([], [], color="0.2", lw=1.8, ls="-", label="equilibria, stable"),
         Line2D([], [], color="0.2", lw=1.8, ls=(0, (4.0, 2.5)), label="equilibria, unstable"),
-        Line2D([], [], color="0.2", lw=0.8, ls=(0, (1.0, 1.2)), label="nutation boundary"),
+        *boundary_handles,
     ]
     ax.set_xlim(window[0], window[1])
     ax.set_ylim(window[2], window[3])

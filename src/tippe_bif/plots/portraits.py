@@ -34,6 +34,7 @@ from tippe_bif.plots._common import (
     _quiver_unit,
     _straddles_singularity,
     _unit_axes_direction,
+    special_point_handles,
 )
 from tippe_bif.stored import ProductFolder, curves_from_data
 
@@ -191,12 +192,13 @@ def phase_portrait(
         rolling_curve = not equilibria and not any(_get(c, "kind") == "no-slip curve" for c in curves or ())
     if rolling_curve:
         U = np.where(singular, np.nan, rates["U"])
+        ns_color, ns_lw, ns_ls, _label = _CURVE_STYLE["no-slip curve"]
         drew = False
         for seg in _contour_lines(W, T, U, 0.0):
-            ax.plot(seg[:, 0], seg[:, 1], color="black", lw=1.1, ls=(0, (6, 1.5, 1.5, 1.5)), zorder=4)
+            ax.plot(seg[:, 0], seg[:, 1], color=ns_color, lw=ns_lw, ls=ns_ls, zorder=4)
             drew = True
         if drew:
-            handles.append(Line2D([], [], color="black", lw=1.1, ls=(0, (6, 1.5, 1.5, 1.5)), label="U = 0 (rolling)"))
+            handles.append(Line2D([], [], color=ns_color, lw=ns_lw, ls=ns_ls, label="U = 0 (rolling)"))
 
     drawn_kinds = []
     for cv in curves or ():
@@ -231,6 +233,7 @@ def phase_portrait(
     handles += _draw_branches(
         ax, equilibria, "W", "theta", color="black", labels=("equilibria, stable", "equilibria, unstable")
     )
+    handles += special_point_handles(equilibria, "black")
 
     ax.set_xlim(window[0], window[1])
     ax.set_ylim(window[2], window[3])
