@@ -7,6 +7,7 @@ from conftest import MODELS, SEED_LAMBDAS
 from tippe_bif.analysis.vertical import (
     N_TILT,
     growth_rate,
+    growth_rates,
     linearisation,
     rolling_family_vertical_spins,
     tilt_eigenvalues,
@@ -121,3 +122,12 @@ def test_threshold_on_a_scan_point_is_still_found(model):
     got = vertical_thresholds(model, lam=lam)
     assert got["upright"] == pytest.approx((1 - a) / np.sqrt(1 - lam + lam * a), abs=1e-9)
     assert got["inverted"] == pytest.approx((1 + a) / np.sqrt(lam * (1 + a) - 1), abs=1e-9)
+
+
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("state", ("upright", "inverted"))
+def test_scan_in_one_mapped_call_equals_the_pointwise_growth_rate(model, state):
+    spins = np.geomspace(0.05, 60.0, 37)
+    delta = 1e-3 if model == "dry" else 1e-6
+    one_by_one = np.array([growth_rate(model, n, state=state, lam=1.1, delta=delta) for n in spins])
+    assert np.abs(growth_rates(model, spins, state=state, lam=1.1, delta=delta) - one_by_one).max() < 1e-14

@@ -18,8 +18,9 @@ trivial eigenvalue is left to be filtered numerically:
     eigenvalue; we keep n as a parameter and linearise the six tilting equations only (`linearisation`
     also returns the 7x7 matrix so that tests can check the decoupling).
 
-Thresholds.  max Re of the six eigenvalues is scanned in n and the change of sign bracketed and refined by
-brentq.  "upright": the spin above which upright spinning is linearly unstable; "inverted": the spin above
+Thresholds.  max Re of the six eigenvalues is scanned in n (one mapped CasADi evaluation of the whole scan, stacked
+eigenvalues and polish: `growth_rates`) and the change of sign bracketed and refined by brentq on the pointwise
+`growth_rate`, so the threshold does not depend on how the scan was evaluated.  "upright": the spin above which upright spinning is linearly unstable; "inverted": the spin above
 which inverted spinning is linearly stable; None where no such spin exists.
 
 How the thresholds are defined for each law at zero slip:
@@ -148,6 +149,32 @@ def _evaluate(model, n, state, lam, alpha, mu, rho, eps, delta):
     return [np.array(v) for v in fn(z0, _params(lam, alpha, mu, rho, eps), float(delta))]
 
 
+_MAPPED_CACHE: dict = {}
+
+
+def _evaluate_scan(model, spins, state, lam, alpha, mu, rho, eps, delta):
+    """(J, A, B, C, K) at every spin of `spins` in one mapped CasADi call, each stacked along a first axis of len(spins).
+
+    The map evaluates the same SX instructions as `_evaluate` at each point, so every entry is bit-identical.
+    """
+    check_interrupt()
+    fn = _jacobian_function(model, state)
+    count = len(spins)
+    key = (fn.name(), count)
+    if key not in _MAPPED_CACHE:
+        _MAPPED_CACHE[key] = fn.map(count)
+    z = np.zeros((len(REDUCED_NAMES), count))
+    z[6] = spins
+    params = np.repeat(np.reshape(_params(lam, alpha, mu, rho, eps), (-1, 1)), count, axis=1)
+    outputs = _MAPPED_CACHE[key](z, params, np.full((1, count), float(delta)))
+    stacked = []
+    for value in outputs[1:]:
+        block = np.array(value)  # rows x (count * cols): the per-point matrices side by side
+        rows = block.shape[0]
+        stacked.append(block.reshape(rows, count, -1).transpose(1, 0, 2))
+    return stacked
+
+
 def linearisation(
     model, n, *, state="upright", lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, delta=DEFAULT_SLIP_REGULARISATION
 ):
@@ -213,6 +240,59 @@ def growth_rate(model, n, **kw) -> float:
     return float(np.max(tilt_eigenvalues(model, n, **kw).real))
 
 
+def _polish_many(s, a, b, c, k_inv, iters=8):
+    """`_polish` on many eigenvalues at once: s (m,), a (m,6,6), b (m,6,2), c (m,2,6), k_inv (m,2,2).
+
+    Each entry runs the same Newton steps as `_polish` (an entry stops updating where `_polish` would stop), with
+    numpy's stacked solves; should a stacked solve meet a singular matrix, the entries are polished one by one.
+    """
+    eye = np.eye(a.shape[-1])
+    s0 = s.copy()
+    s = s.copy()
+    active = np.ones(len(s), dtype=bool)
+    for _ in range(iters):
+        idx = np.nonzero(active)[0]
+        if len(idx) == 0:
+            break
+        shifted = a[idx] - s[idx, None, None] * eye
+        try:
+            r = np.linalg.solve(shifted, b[idx])
+            dr = np.linalg.solve(shifted, r)
+        except np.linalg.LinAlgError:
+            return np.array([_polish(complex(v), a[i], b[i], c[i], k_inv[i], iters) for i, v in enumerate(s0)])
+        m = k_inv[idx] - c[idx] @ r
+        dm = -c[idx] @ dr
+        h = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+        dh = dm[:, 0, 0] * m[:, 1, 1] + m[:, 0, 0] * dm[:, 1, 1] - dm[:, 0, 1] * m[:, 1, 0] - m[:, 0, 1] * dm[:, 1, 0]
+        zero = dh == 0
+        step = np.divide(h, dh, out=np.zeros_like(h), where=~zero)
+        moved = idx[~zero]
+        s[moved] = s[moved] - step[~zero]
+        done = zero.copy()
+        done[~zero] = np.abs(step[~zero]) <= 1e-15 * (1 + np.abs(s[moved]))
+        active[idx[done]] = False
+    return np.where(np.abs(s - s0) <= 1e-6 * (1 + np.abs(s0)), s, s0)
+
+
+def growth_rates(
+    model, spins, *, state="upright", lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, delta=DEFAULT_SLIP_REGULARISATION
+) -> np.ndarray:
+    """`growth_rate` at every spin of `spins`: one mapped CasADi call, stacked eigenvalues and polish."""
+    spins = np.asarray(spins, dtype=float)
+    j7, a7, b7, c7, k = _evaluate_scan(model, spins, state, lam, alpha, mu, rho, eps, delta)
+    sl = slice(0, N_TILT)
+    ev = np.linalg.eigvals(j7[:, sl, sl])
+    if eps != 0:
+        count = len(spins)
+        point = np.repeat(np.arange(count), N_TILT)
+        k_inv = np.linalg.inv(k)
+        flat = _polish_many(
+            ev.ravel().astype(complex), a7[:, sl, sl][point], b7[:, sl, :][point], c7[:, :, sl][point], k_inv[point]
+        )
+        ev = flat.reshape(count, N_TILT)
+    return np.max(ev.real, axis=1)
+
+
 def rolling_family_vertical_spins(lam, alpha=0.2) -> dict:
     """Closed form: where the rolling regular precessions W^2 = 1/((1-lam) cos Theta + lam alpha) meet the vertical.
 
@@ -230,7 +310,7 @@ def rolling_family_vertical_spins(lam, alpha=0.2) -> dict:
 
 def _threshold(model, state, kw, n_min=N_MIN, n_max=N_MAX, n_scan=N_SCAN, xtol=1e-12):
     grid = np.geomspace(n_min, n_max, n_scan)
-    g = np.array([growth_rate(model, n, state=state, **kw) for n in grid])
+    g = growth_rates(model, grid, state=state, **kw)
     # Tilting modes can be exactly neutral (Re = 0 to rounding); only a definite sign counts.
     tol = 1e-12 * max(1.0, float(np.max(np.abs(g))))
     sign = np.where(g > tol, 1, np.where(g < -tol, -1, 0))
@@ -288,6 +368,7 @@ __all__ = [
     "linearisation",
     "tilt_eigenvalues",
     "growth_rate",
+    "growth_rates",
     "rolling_family_vertical_spins",
     "vertical_thresholds",
 ]
