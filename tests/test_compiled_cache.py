@@ -61,3 +61,55 @@ def test_a_damaged_cache_entry_gives_none(cache, monkeypatch):
 
     monkeypatch.setattr(compiled, "_build", write_junk)
     assert compiled.compiled_function(small_function(5.0)) is None
+
+
+def kernel_probe():
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    p = ca.SX.sym("p", 2)
+    s = ca.sin(x) * p[0] + ca.cos(x) / y
+    outs = [ca.sqrt(s) - ca.fabs(y) * ca.sign(x - p[1]), 1 / (x * y) + 2 * s - y**2, ca.sign(y)]
+    return ca.Function("kernel_probe", [x, p, y], outs)
+
+
+def test_pointwise_kernel_is_bit_identical_to_the_virtual_machine(cache):
+    if compiled._compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    fn = kernel_probe()
+    kernel = compiled.pointwise_kernel(fn, shared=(1,))
+    assert kernel is not None
+    rng = np.random.default_rng(3)
+    x = np.concatenate([rng.normal(size=5000), [0.0, -0.0, np.nan, np.inf, 1e-308, 0.4]])
+    y = np.concatenate([rng.normal(size=5000), [0.0, 1.0, 2.0, -np.inf, 3.0, -0.0]])
+    p = np.array([0.7, 0.4])
+    with np.errstate(all="ignore"):
+        ours = kernel([x, y], [p])
+        vm = fn.map(x.size)(x.reshape(1, -1), p.reshape(-1, 1), y.reshape(1, -1))
+    for got, want in zip(ours, vm):
+        np.testing.assert_array_equal(got, np.array(want).ravel())  # NaN where NaN, every other bit equal
+    assert len(list(cache.glob("kernel_probe_kernel_*.so"))) == 1
+
+
+def test_pointwise_kernel_declines_what_it_cannot_vectorise(cache):
+    x = ca.SX.sym("x")
+    assert compiled.pointwise_kernel(ca.Function("k1", [x], [ca.atan2(x, 2 * x)])) is None  # an unlisted operation
+    assert compiled.pointwise_kernel(ca.Function("k2", [x], [ca.sin(x * x)])) is None  # sin of an intermediate
+    v = ca.SX.sym("v", 2)
+    assert compiled.pointwise_kernel(ca.Function("k3", [v], [v[0] + v[1]])) is None  # a non-scalar point input
+
+
+@pytest.mark.parametrize("model", ["viscous", "dry", "contensou"])
+def test_averaged_field_on_a_grid_is_bit_identical_to_the_virtual_machine(model):
+    from tippe_bif.model.averaged import _evaluate_compiled, averaged_field
+
+    field = averaged_field(model)
+    if field.kernel is None and field.compiled is None:
+        pytest.skip("no C compiler on this machine")
+    W, T = (a.ravel() for a in np.meshgrid(np.linspace(-3, 3, 60), np.linspace(-0.3, np.pi + 0.3, 50)))
+    W = np.concatenate([W, [0.0, np.inf, np.nan, 1e-300, -1e300]])
+    T = np.concatenate([T, [0.0, 1.0, 2.0, np.pi, 0.0]])
+    p = np.array([0.9, 0.2, 2.25, 0.07])
+    with np.errstate(all="ignore"):
+        ours = _evaluate_compiled(field, W, T, p)
+        vm = field.function.map(W.size)(W.reshape(1, -1), T.reshape(1, -1), p.reshape(-1, 1))
+    for got, want in zip(ours, vm):
+        np.testing.assert_array_equal(got, np.array(want).ravel())

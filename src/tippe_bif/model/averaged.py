@@ -28,13 +28,14 @@ drift.  Supported measures:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from tippe_bif.interrupt import check_interrupt
-from tippe_bif.model.compiled import compiled_function
+from tippe_bif.model.compiled import compiled_function, pointwise_kernel
 from tippe_bif.model.equations import invariant_expressions, rhs_expressions
 from tippe_bif.model.evolutionary import precession_quantities, top_symbols
 from tippe_bif.model.friction import FrictionLaw, get_friction_law
@@ -123,6 +124,7 @@ class AveragedField:
     law: FrictionLaw
     function: ca.Function
     compiled: ca.Function | None = None  # the same Function compiled to C, for evaluation on large grids
+    kernel: Callable | None = None  # the same instructions as one vectorised C loop over the points of a grid
 
     def expressions(self, W, theta, p) -> dict:
         outs = self.function(W, theta, p)
@@ -135,10 +137,11 @@ _FIELDS: dict[str, AveragedField] = {}
 def _compiled_or_none(name, args):
     """The field compiled to C for grid evaluation (disk-cached, see `compiled`); None where no compiler works.
 
-    Common subexpressions are merged first (ca.cse: the same operations, bit for bit, ~45 % fewer of them)."""
+    Common subexpressions are merged first (ca.cse: the same operations, bit for bit, ~45 % fewer of them).
+    Returns (the compiled Function, the vectorised point-wise kernel), each None where it cannot be built."""
     inputs, outputs, in_names, out_names = args
     lean = ca.Function(f"averaged_{name}_c", inputs, list(ca.cse(list(outputs))), in_names, out_names)
-    return compiled_function(lean)
+    return compiled_function(lean), pointwise_kernel(lean, shared=(2,))  # input 2, the parameters, is shared
 
 
 def averaged_field(model: str | FrictionLaw) -> AveragedField:
@@ -147,23 +150,32 @@ def averaged_field(model: str | FrictionLaw) -> AveragedField:
         W, theta, p = top_symbols()
         ex = averaged_expressions(law, W, theta, p)
         args = ([W, theta, p], [ex[n] for n in OUTPUT_NAMES], ["W_in", "Theta_in", "p"], list(OUTPUT_NAMES))
-        _FIELDS[law.name] = AveragedField(
-            law, ca.Function(f"averaged_{law.name}", *args), _compiled_or_none(law.name, args)
-        )
+        compiled, kernel = _compiled_or_none(law.name, args)
+        _FIELDS[law.name] = AveragedField(law, ca.Function(f"averaged_{law.name}", *args), compiled, kernel)
     return _FIELDS[law.name]
 
 
 _MAPPED: dict = {}
 
 
+KERNEL_SLICE = 1 << 18  # points per call of the vectorised kernel (~0.1 s): how often an interrupt is checked
 GRID_CHUNK = 8192  # points per call of the mapped compiled field: building a map over 10^6 points takes seconds
 
 
 def _evaluate_compiled(field: AveragedField, W: np.ndarray, theta: np.ndarray, params: np.ndarray) -> list:
-    """The compiled field over n points, in chunks of GRID_CHUNK through one mapped Function whose buffer reads and
+    """The compiled field over n points: through the vectorised kernel where there is one, else in chunks of
+    GRID_CHUNK through one mapped Function whose buffer reads and
     writes numpy memory directly (no DM copies).  The inputs are padded to whole chunks (the padding's outputs
     are discarded); every point is evaluated on its own, so chunking does not change a bit."""
     n = W.size
+    if field.kernel is not None:
+        # the vectorised loop, in slices of KERNEL_SLICE points between interrupt checks
+        results = [np.empty(n) for _ in OUTPUT_NAMES]
+        for start in range(0, n, KERNEL_SLICE):
+            check_interrupt()
+            part = slice(start, min(n, start + KERNEL_SLICE))
+            field.kernel([W[part], theta[part]], [params], out=[arr[part] for arr in results])
+        return results
     key = field.law.name
     if key not in _MAPPED:
         assert field.compiled is not None  # callers use this path only for compiled fields
@@ -206,7 +218,8 @@ def evaluate_field(model: str, W, theta, params) -> dict:
             outs = _evaluate_compiled(field, np.ascontiguousarray(Wb.ravel()), np.ascontiguousarray(Tb.ravel()), pvec)
         else:
             outs = field.function.map(n)(Wb.reshape(1, -1), Tb.reshape(1, -1), pvec.reshape(-1, 1))
-    result = {name: np.array(v).reshape(shape) for name, v in zip(OUTPUT_NAMES, outs)}
+    # every output is a fresh array (kernel, map buffers or DM conversion), so the masking below may write into it
+    result = {name: np.asarray(v, dtype=float).reshape(shape) for name, v in zip(OUTPUT_NAMES, outs)}
     # Where first-order averaging does not apply, say so with NaN rather than a finite wrong number.
     with np.errstate(all="ignore"):
         # within 1e-6 of the vertical the formulas lose their accuracy to rounding (error ~ 1e-16 / sin^2 Theta)
@@ -223,9 +236,9 @@ def evaluate_field(model: str, W, theta, params) -> dict:
     no_growth |= no_rates
     for name in OUTPUT_NAMES:
         if name.startswith("c_"):
-            result[name] = np.where(no_growth, np.nan, result[name])
+            result[name][no_growth] = np.nan
         elif name in ("W", "theta", "L_rate", "u_rate", "ups_rate"):
-            result[name] = np.where(no_rates, np.nan, result[name])
+            result[name][no_rates] = np.nan
     return result
 
 
