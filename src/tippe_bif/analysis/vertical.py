@@ -48,7 +48,6 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import brentq
 
 from tippe_bif.interrupt import check_interrupt
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, FrictionLaw, get_friction_law
@@ -329,6 +328,8 @@ def _threshold(model, state, kw, n_min=N_MIN, n_max=N_MAX, n_scan=N_SCAN, xtol=1
     if len(below) == 0:
         return float("nan")  # only neutral scan points below: no bracketed change of stability
     a, b = grid[below[-1]], grid[k]
+    from scipy.optimize import brentq  # here, not at import: scipy.optimize costs ~0.8 s of every CLI start
+
     return float(
         brentq(
             lambda n: growth_rate(model, n, state=state, **kw),

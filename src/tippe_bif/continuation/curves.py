@@ -22,7 +22,6 @@ from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import brentq
 
 from tippe_bif.interrupt import check_interrupt
 
@@ -99,6 +98,8 @@ def _refine_edge(problem, settings, f_at: InPlaceFunction, pa, pb, va, vb, axis)
         if not np.isfinite(v):
             raise _NonFinite
         return v
+
+    from scipy.optimize import brentq  # here, not at import: scipy.optimize costs ~0.8 s of every CLI start
 
     try:
         s_root = brentq(phi, 0.0, 1.0, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
