@@ -113,3 +113,16 @@ def test_averaged_field_on_a_grid_is_bit_identical_to_the_virtual_machine(model)
         vm = field.function.map(W.size)(W.reshape(1, -1), T.reshape(1, -1), p.reshape(-1, 1))
     for got, want in zip(ours, vm):
         np.testing.assert_array_equal(got, np.array(want).ravel())
+
+
+def test_pointwise_kernel_survives_pickling(cache):
+    import pickle
+
+    if compiled._compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    kernel = compiled.pointwise_kernel(kernel_probe(), shared=(1,))
+    assert kernel is not None
+    x, y, p = np.array([0.3, 1.2]), np.array([0.5, -2.0]), np.array([0.7, 0.4])
+    again = pickle.loads(pickle.dumps(kernel))
+    for a, b in zip(kernel([x, y], [p]), again([x, y], [p])):
+        np.testing.assert_array_equal(a, b)

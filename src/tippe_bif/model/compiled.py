@@ -18,6 +18,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
@@ -197,7 +198,12 @@ class PointwiseKernel:
     (contiguous float64 arrays) when given.
     """
 
-    def __init__(self, library: ctypes.CDLL, name: str, n_out: int):
+    def __init__(self, library: Path, name: str, n_out: int):
+        self._library, self._name = library, name
+        self._load(n_out)
+
+    def _load(self, n_out: int) -> None:
+        library, name = ctypes.CDLL(str(self._library)), self._name
         self._run = getattr(library, name)
         self._run.restype = None
         self._run.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
@@ -205,6 +211,13 @@ class PointwiseKernel:
         count.restype = ctypes.c_int
         self._n_hoisted = int(count())
         self._n_out = n_out
+
+    def __getstate__(self) -> dict:  # ctypes pointers do not pickle: a worker process loads the library again
+        return {"library": self._library, "name": self._name, "n_out": self._n_out}
+
+    def __setstate__(self, state: dict) -> None:
+        self._library, self._name = state["library"], state["name"]
+        self._load(state["n_out"])
 
     def __call__(
         self, point_inputs: list[np.ndarray], shared_inputs: list[np.ndarray], out: list[np.ndarray] | None = None
@@ -235,7 +248,7 @@ def pointwise_kernel(fn: ca.Function, shared: tuple[int, ...] = ()) -> Callable 
         return None
     name = fn.name() + "_kernel"
     key = hashlib.sha256(
-        source.encode() + " ".join((compiler, *KERNEL_FLAGS, ca.CasadiMeta.version())).encode()
+        source.encode() + " ".join((compiler, *KERNEL_FLAGS, ca.CasadiMeta.version(), platform.machine())).encode()
     ).hexdigest()[:20]
     folder = cache_folder()
     library = folder / f"{name}_{key}.so"
@@ -246,6 +259,6 @@ def pointwise_kernel(fn: ca.Function, shared: tuple[int, ...] = ()) -> Callable 
             if not _build(compiler, path, folder, library, KERNEL_FLAGS):
                 return None
     try:
-        return PointwiseKernel(ctypes.CDLL(str(library)), name, fn.n_out())
+        return PointwiseKernel(library, name, fn.n_out())
     except (OSError, AttributeError):  # a damaged cache entry: the caller's map gives the same numbers
         return None
