@@ -97,7 +97,7 @@ def test_pointwise_kernel_declines_what_it_cannot_vectorise(cache):
     assert compiled.pointwise_kernel(ca.Function("k3", [v], [v[0] + v[1]])) is None  # a non-scalar point input
 
 
-@pytest.mark.parametrize("model", ["viscous", "dry", "contensou"])
+@pytest.mark.parametrize("model", ["viscous", "dry", "contensou", "contensou_exact"])  # the last: no kernel (atan)
 def test_averaged_field_on_a_grid_is_bit_identical_to_the_virtual_machine(model):
     from tippe_bif.model.averaged import _evaluate_compiled, averaged_field
 

@@ -29,7 +29,7 @@ def test_paper_study_matches_the_seed():
     s = load_study(STUDIES / "paper.yaml")
     assert (s.top.alpha, s.top.mu, s.top.rho, s.top.eps) == (0.2, 2.25, 0.07, 0.05)
     assert s.lambdas == [0.6, 0.9, 1.1, 1.5]
-    assert s.models == list(MODEL_NAMES)
+    assert s.models == ["viscous", "dry", "contensou"]  # the seed's three laws (MODEL_NAMES adds the exact Contensou)
     assert s.compute.phase_portraits and s.compute.comparison
 
 
@@ -51,7 +51,9 @@ def test_smoke_study_is_small():
 def test_full_example_with_every_key_validates_and_normalises():
     s = load_study_text(FULL_STUDY, "full.yaml")
     assert s.numerics.grid == [41, 31]
-    assert s.enabled_outputs() == [c for c in COMPUTE_ITEMS if c != "validation"]
+    assert s.enabled_outputs() == [
+        c for c in COMPUTE_ITEMS if c not in ("validation", "boundary_topology", "friction_models", "outcome_map")
+    ]  # off by default
     again = Study.model_validate(s.normalised())
     assert again == s
 
@@ -159,3 +161,13 @@ def test_ranges_come_from_parameters_module(monkeypatch):
     """The schema has no copy of the ranges: changing PARAMETER_RANGES changes what it accepts."""
     monkeypatch.setitem(PARAMETER_RANGES, "alpha", (0.0, False, 0.5, False, "test"))
     assert "top.alpha: must be in (0, 0.5); got 0.6" in _err(BASE + "top: {alpha: 0.6}")
+
+
+def test_boundary_topology_needs_a_lambda_range():
+    text = "name: t\nlambdas: [0.9]\ncompute: [boundary_topology]\n"
+    with pytest.raises(StudyError, match="compute.boundary_topology.*lambda_range"):
+        load_study_text(text, "t.yaml")
+    s = load_study_text(
+        "name: t\nlambda_range: {min: 0.8, max: 1.0, step: 0.1}\ncompute: [boundary_topology]\n", "t.yaml"
+    )
+    assert s.enabled_outputs() == ["boundary_topology"]

@@ -5,7 +5,8 @@ Data product (`tippe_bif.study.products.validation`): ``products/validation/<mod
 model_title, lam, eps, number of starts, the portrait product drawn behind) and ``.npz`` with, per start k
 (1-based), ``s<k>_<name>`` for the names in `SERIES_KEYS` (the full motion sampled once per nutation period:
 ``t_full, W_full, theta_full, c_full, E_full, L_full``; the raw nutation angle: ``t_raw, theta_raw``; the averaged
-solution: ``t_avg, W_avg, theta_avg, c_avg, E_avg, L_avg``).
+solution: ``t_avg, W_avg, theta_avg, c_avg, E_avg, L_avg``; the averaged solution with the O(c²) drift of (W, Θ),
+on the same times: ``W_avg2, theta_avg2, c_avg2``).
 """
 
 from __future__ import annotations
@@ -36,6 +37,9 @@ SERIES_KEYS = (
     "c_avg",
     "E_avg",
     "L_avg",
+    "W_avg2",
+    "theta_avg2",
+    "c_avg2",
 )
 
 
@@ -59,15 +63,22 @@ def time_series(
     title: str | None = None,
     full_label="full equations",
     averaged_label="averaged",
+    second: Mapping[str, np.ndarray] | None = None,
+    second_label="averaged, O(c²) drift",
     figsize=None,
+    time_unit_s: float | None = None,
 ) -> Figure:
     """Small multiples, one panel per series (Θ(t), c(t), E(t), L(t), ...), sharing the time axis.
 
     series      name -> values of the full simulation at times t (thin line)
     averaged    name -> values of the averaged solution at times t_averaged (default t), drawn over it (thick
                 dashed); names absent from `series` get their own panel
+    time_unit_s the time unit T in seconds of a physical top: a second time axis in seconds on the top panel
+    second      name -> values of a second averaged solution at times t_averaged (dotted), e.g. the run with the
+                O(c²) drift
     """
     averaged = dict(averaged or {})
+    second = {k: v for k, v in (second or {}).items() if np.isfinite(np.asarray(v, dtype=float)).any()}
     names = list(series) + [n for n in averaged if n not in series]
     labels = {**_SERIES_LABELS, **(labels or {})}
     n = max(len(names), 1)
@@ -82,17 +93,27 @@ def time_series(
         if name in averaged:
             for _f, idx in _finite_runs(ta, averaged[name]):
                 ax.plot(ta[idx], np.asarray(averaged[name], float)[idx], color="black", lw=1.8, ls=(0, (5, 2)))
+        if name in second:
+            for _f, idx in _finite_runs(ta, second[name]):
+                ax.plot(ta[idx], np.asarray(second[name], float)[idx], color="#CC79A7", lw=1.6, ls=(0, (1, 1.5)))
         ax.set_ylabel(labels.get(name, name), fontsize=8)
         ax.tick_params(labelsize=8)
         ax.set_xlabel(TIME_LABEL)
         ax.label_outer()
+    if time_unit_s:
+        T = float(time_unit_s)
+        top = axes[0].secondary_xaxis("top", functions=(lambda tau: tau * T, lambda sec: sec / T))
+        top.set_xlabel("time t (s)", fontsize=8)
+        top.tick_params(labelsize=8)
     handles = []
     if series:
         handles.append(Line2D([], [], color="#0072B2", lw=0.7, label=full_label))
     if averaged:
         handles.append(Line2D([], [], color="black", lw=1.8, ls=(0, (5, 2)), label=averaged_label))
+    if second:
+        handles.append(Line2D([], [], color="#CC79A7", lw=1.6, ls=(0, (1, 1.5)), label=second_label))
     if handles:
-        fig.legend(handles=handles, loc="outside upper right", ncol=len(handles), fontsize=8, frameon=False)
+        fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8, frameon=False)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
@@ -128,6 +149,16 @@ def render_overlay(products: ProductFolder, *, product: str) -> Figure:
             ls=(0, (4, 2)),
             label="averaged equations" if k == 0 else None,
         )
+        ok = np.isfinite(s["W_avg2"]) & np.isfinite(s["theta_avg2"])
+        if ok.any():
+            ax.plot(
+                s["W_avg2"][ok],
+                s["theta_avg2"][ok],
+                color="#CC79A7",
+                lw=1.5,
+                ls=(0, (1, 1.5)),
+                label="averaged, O(c²) drift" if k == 0 else None,
+            )
         ax.plot([s["W_full"][0]], [s["theta_full"][0]], "o", color="#D55E00", ms=4)
     ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
     return fig
@@ -150,11 +181,15 @@ def render_time_series(products: ProductFolder, *, product: str, start: int) -> 
     L0 = float(s["L_avg"][0])
     full = {"theta": s["theta_raw"], "c": on_raw("c_full"), "E": on_raw("E_full"), "L": on_raw("L_full") - L0}
     avg = {"theta": s["theta_avg"], "c": s["c_avg"], "E": s["E_avg"], "L": s["L_avg"] - L0}
+    second = {"theta": s["theta_avg2"], "c": s["c_avg2"]}
     return time_series(
         t_raw,
         full,
         averaged=avg,
+        second=second,
+        averaged_label="averaged (zero-amplitude drift)",
         t_averaged=s["t_avg"],
         labels={"theta": "ϑ, Θ (rad)", "L": "L − L(0)"},
         title=f"{_model_title(meta['model'], meta['model_title'])}, λ = {meta['lam']:g}, start {start}",
+        time_unit_s=meta.get("time_unit_s"),
     )

@@ -18,10 +18,10 @@ unless marked)::
     lambda_continuation: {jellett_L: [0.5, 1.0]}   # needed by compute.lambda_continuation
     numerics:
       grid: [81, 81]            # (nW, ntheta) sample grid of the (W, theta) window
-      ds: 0.01                  # continuation step, ds_min <= ds <= ds_max
-      ds_min: 1.0e-05
-      ds_max: 0.05
-      max_points: 2000
+      ds: null                  # continuation step control (null: adaptive defaults), ds_min <= ds <= ds_max
+      ds_min: null
+      ds_max: null
+      max_points: null
       amplitude: paper          # paper | theta | energy | action
     output: {folder: results, formats: [png, pdf], dpi: 150}
     execution: {workers: 2, scheduler: "tcp://host:8786"}   # optional: where the work units run (default:
@@ -35,7 +35,10 @@ items left unset get a default that depends on what the study provides:
   ``lambdas`` is given; ``comparison``: on when ``lambdas`` is given and there are >= 2 models;
 * ``stability_chart``: on when ``lambda_range`` is given;
 * ``lambda_continuation``: on when ``lambda_range`` and ``lambda_continuation.jellett_L`` are given;
-* ``validation`` (full simulations, expensive): off.
+* ``validation`` (full simulations, expensive): off;
+* ``boundary_topology`` (transitions of the nutation boundaries over ``lambda_range``): off; needs ``lambda_range``.
+* ``outcome_map`` (full simulations, one per map cell): on when the ``outcome_map`` section is given; a study
+  with only an outcome map needs neither ``lambdas`` nor ``lambda_range``.
 
 With the list form, exactly the listed items are on.  Asking for an item whose input is missing is
 an error (e.g. ``compute.lambda_continuation`` without ``lambda_range``).
@@ -58,8 +61,15 @@ from tippe_bif.model.parameters import ParameterError, check_parameter, describe
 SLUG_PATTERN = r"^[A-Za-z0-9](?:[A-Za-z0-9_.-]{0,62}[A-Za-z0-9])?$"
 AMPLITUDES = ("paper", "theta", "energy", "action")
 FORMATS = ("png", "pdf")
-PER_LAMBDA_ITEMS = ("phase_portraits", "equilibria", "nutation_boundaries", "comparison", "validation")
-RANGE_ITEMS = ("lambda_continuation", "stability_chart")
+PER_LAMBDA_ITEMS = (
+    "phase_portraits",
+    "equilibria",
+    "nutation_boundaries",
+    "comparison",
+    "validation",
+    "friction_models",
+)
+RANGE_ITEMS = ("lambda_continuation", "stability_chart", "boundary_topology")
 COMPUTE_ITEMS = (
     "phase_portraits",
     "equilibria",
@@ -68,7 +78,22 @@ COMPUTE_ITEMS = (
     "stability_chart",
     "comparison",
     "validation",
+    "boundary_topology",
+    "friction_models",
+    "outcome_map",
 )
+# the compute items whose continuations take numerics.ds, ds_min, ds_max, max_points ...
+CURVE_ITEMS = (
+    "phase_portraits",
+    "equilibria",
+    "nutation_boundaries",
+    "lambda_continuation",
+    "stability_chart",
+    "comparison",
+    "validation",
+)
+# ... and those that continue curves with settings of their own (the keys would not reach them)
+OWN_STEP_CONTROL_ITEMS = ("boundary_topology", "friction_models")
 GRID_LIMITS = (3, 2001)
 DPI_LIMITS = (20, 1200)
 MAX_POINTS_LIMIT = 1_000_000
@@ -272,6 +297,9 @@ class Compute(_Section):
     stability_chart: bool | None = None
     comparison: bool | None = None
     validation: bool | None = None
+    boundary_topology: bool | None = None
+    friction_models: bool | None = None  # the Pade against the exact Contensou law (products/friction_models)
+    outcome_map: bool | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -316,10 +344,13 @@ class LambdaContinuation(_Section):
 
 class Numerics(_Section):
     grid: list[int] = Field(default_factory=lambda: [81, 81], min_length=2, max_length=2)
-    ds: float = 0.01
-    ds_min: float = 1e-5
-    ds_max: float = 0.05
-    max_points: int = 2000
+    # Step control of every continuation the study runs (None: the adaptive defaults of tippe_bif.analysis.curves).
+    # Steps are in the continuation's scaled arclength: grid cells for curves in the (W, theta) window, the
+    # scaled (W, cos theta, lam) for lam-continuation and the stability chart's loci.
+    ds: float | None = None
+    ds_min: float | None = None
+    ds_max: float | None = None
+    max_points: int | None = None
     amplitude: Literal["paper", "theta", "energy", "action"] = "paper"
 
     @field_validator("grid")
@@ -334,24 +365,30 @@ class Numerics(_Section):
     @field_validator("ds", "ds_min", "ds_max")
     @classmethod
     def _positive(cls, v):
-        if not (math.isfinite(v) and v > 0):
+        if v is not None and not (math.isfinite(v) and v > 0):
             raise ValueError(f"must be a number in (0, inf); got {v!r}")
         return v
 
     @field_validator("max_points")
     @classmethod
     def _max_points(cls, v):
-        if not 1 <= v <= MAX_POINTS_LIMIT:
+        if v is not None and not 1 <= v <= MAX_POINTS_LIMIT:
             raise ValueError(f"must be an integer in [1, {MAX_POINTS_LIMIT}]; got {v!r}")
         return v
 
     @model_validator(mode="after")
     def _steps(self):
-        if not self.ds_min <= self.ds_max:
-            raise _KeyError("ds_max", f"must be >= ds_min = {self.ds_min!r}; got {self.ds_max!r}")
-        if not self.ds_min <= self.ds <= self.ds_max:
-            raise _KeyError("ds", f"must be in [ds_min, ds_max] = [{self.ds_min!r}, {self.ds_max!r}]; got {self.ds!r}")
+        lo, hi = self.ds_min, self.ds_max
+        if lo is not None and hi is not None and not lo <= hi:
+            raise _KeyError("ds_max", f"must be >= ds_min = {lo!r}; got {hi!r}")
+        if self.ds is not None and not ((lo is None or lo <= self.ds) and (hi is None or self.ds <= hi)):
+            raise _KeyError("ds", f"must be in [ds_min, ds_max] = [{lo!r}, {hi!r}]; got {self.ds!r}")
         return self
+
+    def step_control(self) -> dict[str, float]:
+        """The continuation step control the study sets (keys of tippe_bif.analysis.curves.STEP_CONTROL_KEYS)."""
+        names = {"ds": "initial_step", "ds_min": "min_step", "ds_max": "max_step", "max_points": "max_points"}
+        return {names[k]: getattr(self, k) for k in names if getattr(self, k) is not None}
 
 
 class Output(_Section):
@@ -403,6 +440,100 @@ class Execution(_Section):
         return v
 
 
+MAP_AXIS_NAMES = ("lam", "spin", "tilt", "eps", "alpha")
+MAP_CELLS_LIMIT = 1_000_000
+
+
+class MapAxis(_Section):
+    """One axis of an outcome map: `n` evenly spaced values of `name` from `min` to `max` (both included)."""
+
+    name: Literal["lam", "spin", "tilt", "eps", "alpha"]
+    min: float
+    max: float
+    n: int
+
+    @field_validator("min", "max")
+    @classmethod
+    def _finite_end(cls, v):
+        return _check_finite(v)
+
+    @field_validator("n")
+    @classmethod
+    def _n(cls, v):
+        if not 1 <= v <= 10_000:
+            raise ValueError(f"must be an integer in [1, 10000]; got {v!r}")
+        return v
+
+    @model_validator(mode="after")
+    def _range(self):
+        if not self.min <= self.max:
+            raise _KeyError("max", f"must be >= min = {self.min!r}; got {self.max!r}")
+        if self.n > 1 and self.min == self.max:
+            raise _KeyError("max", f"must be greater than min = {self.min!r} when n > 1")
+        for end in ("min", "max"):
+            value = getattr(self, end)
+            if self.name == "spin":
+                continue
+            if self.name == "tilt":
+                if not 0 < value < math.pi:
+                    raise _KeyError(end, f"tilt must be in (0, pi) rad; got {value!r}")
+                continue
+            try:
+                check_parameter(self.name, value)
+            except ParameterError as exc:
+                raise _KeyError(end, str(exc)) from None
+        return self
+
+    def values(self) -> list[float]:
+        if self.n == 1:
+            return [float(self.min)]
+        return [round(self.min + (self.max - self.min) * i / (self.n - 1), 12) for i in range(self.n)]
+
+
+class OutcomeMap(_Section):
+    """The outcome map: two axes (any two of MAP_AXIS_NAMES), the launch tilt, t_max and the dry law's deltas."""
+
+    x: MapAxis
+    y: MapAxis
+    tilt: float = 0.05
+    t_max: float | None = None
+    dry_deltas: list[float] = Field(default_factory=lambda: [1e-6], min_length=1)
+
+    @field_validator("tilt")
+    @classmethod
+    def _tilt(cls, v):
+        if not 0 < v < math.pi:
+            raise ValueError(f"must be in (0, pi) rad; got {v!r}")
+        return v
+
+    @field_validator("t_max")
+    @classmethod
+    def _t_max(cls, v):
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise ValueError(f"must be a number in (0, inf) or null (60/eps); got {v!r}")
+        return v
+
+    @field_validator("dry_deltas")
+    @classmethod
+    def _deltas(cls, v):
+        for i, d in enumerate(v):
+            if not (math.isfinite(d) and 0 < d < 1):
+                raise _KeyError(f"[{i}]", f"must be a slip regularisation in (0, 1); got {d!r}", join="")
+            if d in v[:i]:
+                raise _KeyError(f"[{i}]", f"delta {d!r} is listed twice", join="")
+        return v
+
+    @model_validator(mode="after")
+    def _axes(self):
+        if self.x.name == self.y.name:
+            raise _KeyError(
+                "y.name", f"must differ from x.name ({self.x.name!r}); allowed: {', '.join(MAP_AXIS_NAMES)}"
+            )
+        if self.x.n * self.y.n > MAP_CELLS_LIMIT:
+            raise _KeyError("y.n", f"x.n * y.n must be at most {MAP_CELLS_LIMIT}; got {self.x.n * self.y.n}")
+        return self
+
+
 class Study(_Section):
     """One validated study.  See the module docstring for the file format."""
 
@@ -418,6 +549,7 @@ class Study(_Section):
     numerics: Numerics = Field(default_factory=Numerics)
     output: Output = Field(default_factory=lambda: Output())  # type: ignore[call-arg]  # defaults in Output
     execution: Execution = Field(default_factory=lambda: Execution())
+    outcome_map: OutcomeMap | None = None
 
     @field_validator("name")
     @classmethod
@@ -473,8 +605,10 @@ class Study(_Section):
                 except ValueError as exc:
                     key = str(exc).split(" ", 1)[0]
                     raise _KeyError(f"top.physical.{key}", f"{exc} (model {model!r} is listed)") from None
-        if self.lambdas is None and self.lambda_range is None:
-            raise _KeyError("lambdas", "required: give 'lambdas' (a list of lambda values) and/or 'lambda_range'")
+        if self.lambdas is None and self.lambda_range is None and self.outcome_map is None:
+            raise _KeyError(
+                "lambdas", "required: give 'lambdas' (a list of lambda values) and/or 'lambda_range' (or 'outcome_map')"
+            )
         has_L = self.lambda_continuation is not None
         defaults = {
             "phase_portraits": self.lambdas is not None,
@@ -484,6 +618,9 @@ class Study(_Section):
             "stability_chart": self.lambda_range is not None,
             "lambda_continuation": self.lambda_range is not None and has_L,
             "validation": False,
+            "boundary_topology": False,
+            "friction_models": False,
+            "outcome_map": self.outcome_map is not None,
         }
         resolved = {
             k: (defaults[k] if getattr(self.compute, k) is None else getattr(self.compute, k)) for k in COMPUTE_ITEMS
@@ -498,8 +635,27 @@ class Study(_Section):
                 raise _KeyError("compute.lambda_continuation", "needs 'lambda_range' {min, max}")
             if not has_L:
                 raise _KeyError("compute.lambda_continuation", "needs 'lambda_continuation.jellett_L' (a list of L)")
+        if resolved["boundary_topology"] and self.lambda_range is None:
+            raise _KeyError("compute.boundary_topology", "needs 'lambda_range' {min, max, points or step}")
+        if resolved["outcome_map"] and self.outcome_map is None:
+            raise _KeyError("compute.outcome_map", "needs 'outcome_map' {x: {name, min, max, n}, y: {...}}")
         if resolved["stability_chart"] and self.lambda_range is None:
             raise _KeyError("compute.stability_chart", "needs 'lambda_range' {min, max, points or step}")
+        if self.numerics.step_control():
+            key = next(k for k in ("ds", "ds_min", "ds_max", "max_points") if getattr(self.numerics, k) is not None)
+            own = [item for item in OWN_STEP_CONTROL_ITEMS if resolved[item]]
+            if own:
+                raise _KeyError(
+                    f"numerics.{key}",
+                    f"does not reach {', '.join(own)} (its continuation has step control of its own); remove it, "
+                    "or compute that item in a study of its own",
+                )
+            if not any(resolved[item] for item in CURVE_ITEMS):
+                raise _KeyError(
+                    f"numerics.{key}",
+                    f"only continuations use it, and none of the computed items continues a curve (those that do: "
+                    f"{', '.join(CURVE_ITEMS)}); remove it",
+                )
         object.__setattr__(self, "compute", Compute(**resolved))
         return self
 
@@ -573,4 +729,7 @@ SECTIONS: dict[str, type[BaseModel]] = {
     "numerics": Numerics,
     "output": Output,
     "execution": Execution,
+    "outcome_map": OutcomeMap,
+    "outcome_map.x": MapAxis,
+    "outcome_map.y": MapAxis,
 }

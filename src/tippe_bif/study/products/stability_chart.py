@@ -45,10 +45,12 @@ def vertical_threshold_scan(model: str, *, lam: float, alpha: float, mu: float, 
     return {state: (None if th.get(state) is None else float(th[state])) for state in ("upright", "inverted")}
 
 
-def chart_loci(model: str, *, lam_range: list, alpha: float, mu: float, rho: float, amplitude: str) -> dict:
+def chart_loci(
+    model: str, *, lam_range: list, alpha: float, mu: float, rho: float, amplitude: str, continuation=None
+) -> dict:
     """WORK UNIT: the loci of the rolling family's special points in (λ, L) and the codimension-2 points."""
     loci, points = physics("stability_chart")(
-        model, lam_range=tuple(lam_range), alpha=alpha, mu=mu, rho=rho, amplitude=amplitude
+        model, lam_range=tuple(lam_range), alpha=alpha, mu=mu, rho=rho, amplitude=amplitude, continuation=continuation
     )
     arrays = ("lam", "L", "W", "theta")
     return {
@@ -66,8 +68,8 @@ def chart_loci(model: str, *, lam_range: list, alpha: float, mu: float, rho: flo
 
 
 def _threshold_unit(study: Study, model: str, lam: float) -> Unit:
-    study.top_parameters(lam)
-    kwargs = {"model": model, "lam": lam, **top_keywords(study), "eps": study.top.eps}
+    study.top_parameters(lam, model)
+    kwargs = {"model": model, "lam": lam, **top_keywords(study), "eps": study.top.eps_for(model)}
     return Unit(vertical_threshold_scan, kwargs, label=f"vertical thresholds ({model}, lam={lam:g})")
 
 
@@ -80,6 +82,8 @@ def _loci_unit(study: Study, model: str) -> Unit:
         **top_keywords(study),
         "amplitude": study.numerics.amplitude,
     }
+    if study.numerics.step_control():
+        kwargs["continuation"] = study.numerics.step_control()
     return Unit(chart_loci, kwargs, label=f"stability chart loci ({model})")
 
 
@@ -109,11 +113,12 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
     lr = study.lambda_range
     assert lr is not None
     alpha = study.top.alpha
+    physical = study.top.physical_top()
     thr_rows: list[dict[str, Any]] = []
     notes: list[str] = []
     failed: list[str] = []
     for lam_k in study.range_lambdas():
-        row: dict[str, Any] = {"model": model, "lam": lam_k, **top_keywords(study), "eps": study.top.eps}
+        row: dict[str, Any] = {"model": model, "lam": lam_k, **top_keywords(study), "eps": study.top.eps_for(model)}
         remark = []
         th = result(_threshold_unit(study, model, lam_k))
         if "failed" in th:
@@ -127,6 +132,9 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
                 v = None
             row[state] = finite_or_none(v)
             row[f"L_{state}"] = _jellett_of_vertical(state, lam_k, alpha, v)
+            if physical is not None:  # the same threshold as a spin of the real top
+                row[f"{state}_rad_s"] = None if row[state] is None else physical.spin_rad_s(row[state])
+                row[f"{state}_rpm"] = None if row[state] is None else physical.spin_rpm(row[state])
         row["note"] = "; ".join(remark)
         thr_rows.append(row)
     n_bad = sum(1 for r in thr_rows if "scanned spin range" in r["note"])

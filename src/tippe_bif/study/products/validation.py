@@ -1,6 +1,7 @@
 """Full simulations against the averaged prediction (compute item ``validation``, scope model, λ).
 
-Table ``validation`` (rows of `tippe_bif.analysis.validation.validate_averaging`); figures
+Table ``validation`` (rows of `tippe_bif.analysis.validation.validate_averaging`: the first-order averaged run's
+errors and, in the ``*_o2`` columns, those of the run with the O(c^2) drift); figures
 ``validation_<model>_lam<λ>`` (the motions over the phase portrait) and ``..._start<k>`` (Θ, c, E, L against
 time), drawn from ``products/validation/<model>_lam<λ>.json|.npz`` and the portrait product of (model, λ)
 (formats: `tippe_bif.plots.validation`, `tippe_bif.plots.portraits`).  Work units: the validation of (model, λ)
@@ -17,7 +18,7 @@ import numpy as np
 
 from tippe_bif.execution import Unit
 from tippe_bif.study.contract import FigureSpec, TaskOutput, physics
-from tippe_bif.study.products._common import model_title, slug_number, top_keywords
+from tippe_bif.study.products._common import model_title, slug_number, time_unit_s, top_keywords
 from tippe_bif.study.products.portraits import portrait_product, portrait_units
 from tippe_bif.study.schema import Study
 from tippe_bif.study.units import result
@@ -38,6 +39,9 @@ SERIES_KEYS = (
     "c_avg",
     "E_avg",
     "L_avg",
+    "W_avg2",
+    "theta_avg2",
+    "c_avg2",
 )
 
 
@@ -57,7 +61,11 @@ def validation_run(model: str, **wanted: Any) -> dict[str, Any]:
     except (TypeError, ValueError):
         pass
     out = fn(model, **wanted)
-    series = [{k: np.asarray(s[k], dtype=float) for k in SERIES_KEYS} for s in (getattr(out, "series", None) or [])]
+    # a validation function without the second-order run gives NaN series for it (nothing is drawn)
+    series = [
+        {k: np.asarray(s[k] if k in s else np.full(len(s["t_avg"]), np.nan), dtype=float) for k in SERIES_KEYS}
+        for s in (getattr(out, "series", None) or [])
+    ]
     rows = out.rows if hasattr(out, "rows") else out
     if isinstance(rows, Mapping) and all(isinstance(v, (list, tuple)) for v in rows.values()):
         tables = {str(k): [dict(r) for r in v] for k, v in rows.items()}
@@ -69,11 +77,11 @@ def validation_run(model: str, **wanted: Any) -> dict[str, Any]:
 
 
 def _unit(study: Study, model: str, lam: float) -> Unit:
-    study.top_parameters(lam)
+    study.top_parameters(lam, model)
     wanted = {
         "lam": lam,
         **top_keywords(study),
-        "eps": study.top.eps,
+        "eps": study.top.eps_for(model),
         "window": list(study.window.as_tuple()),
         "amplitude": study.numerics.amplitude,
     }
@@ -98,7 +106,8 @@ def task_validation(study: Study, model: str, lam: float) -> TaskOutput:
             "model": model,
             "model_title": model_title(model),
             "lam": lam,
-            "eps": study.top.eps,
+            "eps": study.top.eps_for(model),
+            "time_unit_s": time_unit_s(study),
             "starts": len(series),
             "portrait": portrait.name,
         }
@@ -108,4 +117,10 @@ def task_validation(study: Study, model: str, lam: float) -> TaskOutput:
             figures[f"validation_{model}_lam{lam:g}_start{k}"] = FigureSpec(
                 "validation:render_time_series", {"product": name, "start": k}
             )
+    T = time_unit_s(study)
+    if T is not None:  # a physical top: the run's length in seconds too
+        for rows in out["tables"].values():
+            for row in rows:
+                if row.get("t_end") is not None:
+                    row["t_end_s"] = float(row["t_end"]) * T
     return TaskOutput(out["tables"], figures, [], products)
