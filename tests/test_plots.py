@@ -229,7 +229,11 @@ def test_overlay_models(tmp_path):
     for m in data:
         assert styles_of(fig, plots.MODEL_COLORS[m]) >= {"-", "--"}
     legend_texts = {t.get_text() for t in ax.get_legend().get_texts()}
-    assert {"viscous", "dry (Coulomb)", "Contensou-Zhuravlev", "nutation boundary"} <= legend_texts
+    assert {"viscous", "dry (Coulomb)", "Contensou-Zhuravlev"} <= legend_texts
+    # each law's nutation boundary has its own legend entry and line style (not only a colour)
+    boundary_entries = [h for h in ax.get_legend().legend_handles if h.get_label().startswith("nutation boundary, ")]
+    assert {h.get_label() for h in boundary_entries} == {f"nutation boundary, {t}" for t in titles.values()}
+    assert len({str(h._unscaled_dash_pattern) for h in boundary_entries}) == 3  # three different dash patterns
     assert texts(fig).count("LP") == 1  # the same point of three models: labelled once, not stacked
     assert len(set(plots.MODEL_COLORS.values())) == len(plots.MODEL_COLORS)  # one colour per law
     assert_png(fig, tmp_path / "overlay.png")
