@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 import tippe_bif as tb
+from timing import best_times
 
 ALPHA, MU, RHO, LAM = 0.2, 2.25, 0.07, 0.9
 
@@ -50,16 +51,6 @@ def numpy_closed_form(model, W, T, lam=LAM, a=ALPHA, mu=MU):
         xi3 = s / (4 * a * w2) * jac - (c - mu * a**2 * w2 * s**2) / (2 * a) * L_W
         rate = (xi1 + U * xi3 / D) / np.abs(U)
     return {"W": -s * factor * L_T / (a * D), "theta": s * factor * L_W / (a * D), "c": rate}
-
-
-def best_times(fns, repeats=5):
-    best = [np.inf] * len(fns)
-    for _ in range(repeats):
-        for i, fn in enumerate(fns):
-            t0 = time.perf_counter()
-            fn()
-            best[i] = min(best[i], time.perf_counter() - t0)
-    return best
 
 
 def main(n=1000):

@@ -24,11 +24,10 @@ the same LP and BP (lam, W, cos Theta) to 1e-12 and prints times and the ratio t
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 import tippe_bif as tb
+from timing import best_times
 
 ALPHA, MU, RHO = 0.2, 2.25, 0.07
 LAM_RANGE = (0.6, 1.5)
@@ -225,17 +224,6 @@ def special_points_package(branches):
     )
 
 
-def best_times(fns, repeats=15):
-    """Smallest wall time of each function over `repeats` interleaved runs (robust on a shared machine)."""
-    best = [np.inf] * len(fns)
-    for _ in range(repeats):
-        for i, fn in enumerate(fns):
-            t0 = time.perf_counter()
-            fn()
-            best[i] = min(best[i], time.perf_counter() - t0)
-    return best
-
-
 def main():
     package_family(FAMILIES[0])  # build the CasADi Functions once (cached per process, as in a study)
     worst = 0.0
@@ -247,7 +235,7 @@ def main():
             worst = max(worst, max(abs(a[1] - b[1]), abs(a[2] - b[2]), abs(a[3] - b[3])))
         print(f"L = {L0}: " + ", ".join(f"{p[0]} at lam = {p[3]:.12f}" for p in ours))
     t_pkg, t_np = best_times(
-        [lambda: [package_family(L0) for L0 in FAMILIES], lambda: [numpy_family(L0) for L0 in FAMILIES]]
+        [lambda: [package_family(L0) for L0 in FAMILIES], lambda: [numpy_family(L0) for L0 in FAMILIES]], repeats=15
     )
     print(f"largest difference of the LP/BP points (W, cos Theta, lam) between the two: {worst:.1e}")
     print(

@@ -8,23 +8,10 @@ Functions are built once per process, as in a study).
 
 from __future__ import annotations
 
-import time
-
-import numpy as np
-
 import tippe_bif as tb
+from timing import best_times
 
 ALPHA, MU, RHO, LAM_RANGE = 0.2, 2.25, 0.07, (0.6, 1.5)
-
-
-def best_times(fns, repeats=5):
-    best = [np.inf] * len(fns)
-    for _ in range(repeats):
-        for i, fn in enumerate(fns):
-            t0 = time.perf_counter()
-            fn()
-            best[i] = min(best[i], time.perf_counter() - t0)
-    return best
 
 
 def main():

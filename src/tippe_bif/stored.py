@@ -197,3 +197,26 @@ def product_bytes(name: str, data: Any) -> bytes:
     if name.endswith(".npz"):
         return npz_bytes(data)
     raise ValueError(f"product {name!r}: the name must end in .json or .npz")
+
+
+# The arrays of one validation start in the validation product (validation/<model>_lam<λ>.npz, prefixed s<k>_):
+# the full motion per nutation period (_full), theta itself (_raw), the first- and second-order averaged runs.
+VALIDATION_SERIES_KEYS = (
+    "t_full",
+    "W_full",
+    "theta_full",
+    "c_full",
+    "E_full",
+    "L_full",
+    "t_raw",
+    "theta_raw",
+    "t_avg",
+    "W_avg",
+    "theta_avg",
+    "c_avg",
+    "E_avg",
+    "L_avg",
+    "W_avg2",
+    "theta_avg2",
+    "c_avg2",
+)

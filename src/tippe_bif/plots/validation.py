@@ -20,28 +20,8 @@ from matplotlib.lines import Line2D
 
 from tippe_bif.plots._common import TIME_LABEL, _finite_runs, _model_title
 from tippe_bif.plots.portraits import phase_portrait, portrait_arguments
+from tippe_bif.stored import VALIDATION_SERIES_KEYS as SERIES_KEYS
 from tippe_bif.stored import ProductFolder
-
-SERIES_KEYS = (
-    "t_full",
-    "W_full",
-    "theta_full",
-    "c_full",
-    "E_full",
-    "L_full",
-    "t_raw",
-    "theta_raw",
-    "t_avg",
-    "W_avg",
-    "theta_avg",
-    "c_avg",
-    "E_avg",
-    "L_avg",
-    "W_avg2",
-    "theta_avg2",
-    "c_avg2",
-)
-
 
 _SERIES_LABELS = {
     "theta": "Θ (rad)",

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from tippe_bif.execution import Unit
+from tippe_bif.stored import VALIDATION_SERIES_KEYS as SERIES_KEYS
 from tippe_bif.study.contract import FigureSpec, TaskOutput, physics
 from tippe_bif.study.products._common import model_title, slug_number, time_unit_s, top_keywords
 from tippe_bif.study.products.portraits import portrait_product, portrait_units
@@ -24,25 +25,6 @@ from tippe_bif.study.schema import Study
 from tippe_bif.study.units import result
 
 VALIDATION = "tippe_bif.analysis.validation:validate_averaging"
-SERIES_KEYS = (
-    "t_full",
-    "W_full",
-    "theta_full",
-    "c_full",
-    "E_full",
-    "L_full",
-    "t_raw",
-    "theta_raw",
-    "t_avg",
-    "W_avg",
-    "theta_avg",
-    "c_avg",
-    "E_avg",
-    "L_avg",
-    "W_avg2",
-    "theta_avg2",
-    "c_avg2",
-)
 
 
 def validation_run(model: str, **wanted: Any) -> dict[str, Any]:
