@@ -126,3 +126,18 @@ def test_pointwise_kernel_survives_pickling(cache):
     again = pickle.loads(pickle.dumps(kernel))
     for a, b in zip(kernel([x, y], [p]), again([x, y], [p])):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("model", ["viscous", "dry", "contensou"])
+def test_a_subset_of_the_outputs_has_the_same_values(model):
+    from tippe_bif.model.averaged import evaluate_field
+
+    W, T = np.meshgrid(np.linspace(-3, 3, 50), np.linspace(0.02, np.pi - 0.02, 40))  # 2000 points: the grid path
+    p = [0.9, 0.2, 2.25, 0.07]
+    every = evaluate_field(model, W, T, p)
+    some = evaluate_field(model, W, T, p, outputs=["theta", "c_paper", "omega0"])
+    assert set(some) == {"theta", "c_paper", "omega0", "U", "spin_r"}
+    for name, value in some.items():
+        np.testing.assert_array_equal(value, every[name])
+    with pytest.raises(ValueError, match="outputs must be among"):
+        evaluate_field(model, W, T, p, outputs=["nope"])

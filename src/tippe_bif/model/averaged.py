@@ -28,7 +28,8 @@ drift.  Supported measures:
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import hashlib
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import casadi as ca
@@ -173,7 +174,25 @@ def averaged_field(model: str | FrictionLaw) -> AveragedField:
         args = ([W, theta, p], [ex[n] for n in OUTPUT_NAMES], ["W_in", "Theta_in", "p"], list(OUTPUT_NAMES))
         compiled, kernel = _compiled_or_none(law.name, args)
         _FIELDS[law.name] = AveragedField(law, ca.Function(f"averaged_{law.name}", *args), compiled, kernel)
+        _EXPRESSIONS[law.name] = ([W, theta, p], ex)
     return _FIELDS[law.name]
+
+
+_EXPRESSIONS: dict[str, tuple[list, dict]] = {}  # law -> (inputs, SX of every output), to build subset kernels
+_SUBSET_KERNELS: dict[tuple[str, tuple[str, ...]], Callable | None] = {}
+
+
+def _subset_kernel(law_name: str, names: tuple[str, ...]) -> Callable | None:
+    """The vectorised kernel of only the outputs `names` (fewer operations: the second-order drift alone is ~40 %
+    of the field).  Each output is the same SX expression as in the full field, so the same operations on the same
+    values: bit-identical to the full kernel."""
+    key = (law_name, names)
+    if key not in _SUBSET_KERNELS:
+        inputs, ex = _EXPRESSIONS[law_name]
+        digest = hashlib.sha256(" ".join(names).encode()).hexdigest()[:8]
+        lean = ca.Function(f"averaged_{law_name}_{digest}", inputs, list(ca.cse([ex[n] for n in names])))
+        _SUBSET_KERNELS[key] = pointwise_kernel(lean, shared=(2,))
+    return _SUBSET_KERNELS[key]
 
 
 _MAPPED: dict = {}
@@ -183,19 +202,22 @@ KERNEL_SLICE = 1 << 18  # points per call of the vectorised kernel (~0.1 s): how
 GRID_CHUNK = 8192  # points per call of the mapped compiled field: building a map over 10^6 points takes seconds
 
 
-def _evaluate_compiled(field: AveragedField, W: np.ndarray, theta: np.ndarray, params: np.ndarray) -> list:
-    """The compiled field over n points: through the vectorised kernel where there is one, else in chunks of
-    GRID_CHUNK through one mapped Function whose buffer reads and
+def _evaluate_compiled(
+    field: AveragedField, W: np.ndarray, theta: np.ndarray, params: np.ndarray, names: tuple[str, ...] = OUTPUT_NAMES
+) -> list:
+    """The outputs `names` of the compiled field over n points: through the vectorised kernel (of those outputs
+    only) where there is one, else in chunks of GRID_CHUNK through one mapped Function whose buffer reads and
     writes numpy memory directly (no DM copies).  The inputs are padded to whole chunks (the padding's outputs
     are discarded); every point is evaluated on its own, so chunking does not change a bit."""
     n = W.size
-    if field.kernel is not None:
+    kernel = field.kernel if names == OUTPUT_NAMES or field.kernel is None else _subset_kernel(field.law.name, names)
+    if kernel is not None:
         # the vectorised loop, in slices of KERNEL_SLICE points between interrupt checks
-        results = [np.empty(n) for _ in OUTPUT_NAMES]
+        results = [np.empty(n) for _ in names]
         for start in range(0, n, KERNEL_SLICE):
             check_interrupt()
             part = slice(start, min(n, start + KERNEL_SLICE))
-            field.kernel([W[part], theta[part]], [params], out=[arr[part] for arr in results])
+            kernel([W[part], theta[part]], [params], out=[arr[part] for arr in results])
         return results
     key = field.law.name
     if key not in _MAPPED:
@@ -220,15 +242,25 @@ def _evaluate_compiled(field: AveragedField, W: np.ndarray, theta: np.ndarray, p
         for i, arr in enumerate(outs):
             buf.set_res(i, memoryview(arr[part]))  # type: ignore[arg-type]
         run()
-    return [arr[:n] for arr in outs]
+    return [outs[OUTPUT_NAMES.index(name)][:n] for name in names]
 
 
-def evaluate_field(model: str, W, theta, params) -> dict:
-    """Evaluate every output of the averaged field on broadcast arrays (W, theta) with numpy in and out.
+def evaluate_field(model: str, W, theta, params, outputs: Sequence[str] | None = None) -> dict:
+    """Evaluate the outputs of the averaged field on broadcast arrays (W, theta) with numpy in and out.
 
-    params: sequence (lam, alpha, mu, rho).  Uses CasADi's Function.map, so a grid is one call.
+    params: sequence (lam, alpha, mu, rho).  outputs: the names wanted (default: all of OUTPUT_NAMES); "U" and
+    "spin_r" are always included (they mark the law's kinks).  On large grids only the wanted outputs are computed;
+    the values are the same whichever are asked for.
     """
-
+    names: tuple[str, ...]
+    if outputs is None:
+        names = OUTPUT_NAMES
+    else:
+        unknown = set(outputs) - set(OUTPUT_NAMES)
+        if unknown:
+            raise ValueError(f"outputs must be among {', '.join(OUTPUT_NAMES)}; got {', '.join(sorted(unknown))}")
+        wanted = set(outputs) | {"U", "spin_r"}
+        names = tuple(name for name in OUTPUT_NAMES if name in wanted)
     field = averaged_field(model)
     Wb, Tb = np.broadcast_arrays(np.asarray(W, dtype=float), np.asarray(theta, dtype=float))
     shape = Wb.shape
@@ -236,11 +268,13 @@ def evaluate_field(model: str, W, theta, params) -> dict:
     pvec = np.ascontiguousarray(np.asarray(params, dtype=float).ravel())
     with np.errstate(all="ignore"):
         if field.compiled is not None and n >= 1000:
-            outs = _evaluate_compiled(field, np.ascontiguousarray(Wb.ravel()), np.ascontiguousarray(Tb.ravel()), pvec)
+            flat_W, flat_T = np.ascontiguousarray(Wb.ravel()), np.ascontiguousarray(Tb.ravel())
+            outs = _evaluate_compiled(field, flat_W, flat_T, pvec, names)
         else:
-            outs = field.function.map(n)(Wb.reshape(1, -1), Tb.reshape(1, -1), pvec.reshape(-1, 1))
+            every = field.function.map(n)(Wb.reshape(1, -1), Tb.reshape(1, -1), pvec.reshape(-1, 1))
+            outs = [every[OUTPUT_NAMES.index(name)] for name in names]
     # every output is a fresh array (kernel, map buffers or DM conversion), so the masking below may write into it
-    result = {name: np.asarray(v, dtype=float).reshape(shape) for name, v in zip(OUTPUT_NAMES, outs)}
+    result = {name: np.asarray(v, dtype=float).reshape(shape) for name, v in zip(names, outs)}
     # Where first-order averaging does not apply, say so with NaN rather than a finite wrong number.
     with np.errstate(all="ignore"):
         # within 1e-6 of the vertical the formulas lose their accuracy to rounding (error ~ 1e-16 / sin^2 Theta)
@@ -256,7 +290,7 @@ def evaluate_field(model: str, W, theta, params) -> dict:
     for kink in field.law.not_differentiable_at:
         no_growth |= at[kink]
     no_growth |= no_rates
-    for name in OUTPUT_NAMES:
+    for name in names:
         if name.startswith("c_") or name.endswith("_c2"):
             result[name][no_growth] = np.nan
         elif name in ("W", "theta", "L_rate", "u_rate", "ups_rate"):
@@ -336,7 +370,10 @@ def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplit
             allowed = "[0, inf)" if amplitude in ("energy", "action") else "(-inf, inf)"
             raise ValueError(f"c must be finite and in {allowed} for amplitude {amplitude!r}; got {c!r}")
         W, theta, c_arr = np.broadcast_arrays(np.asarray(W, dtype=float), np.asarray(theta, dtype=float), c_arr)
-    res = evaluate_field(model, W, theta, [top.lam, top.alpha, top.mu, top.rho])
+    wanted = ["W", "theta", f"c_{amplitude}", "U", "L", "L_rate", "omega0"]
+    if c is not None:
+        wanted += ["V2", "mass", "W_c2", "theta_c2"]
+    res = evaluate_field(model, W, theta, [top.lam, top.alpha, top.mu, top.rho], outputs=wanted)
     out = {
         "W": res["W"],
         "theta": res["theta"],
