@@ -171,3 +171,13 @@ def test_study_physical_top_errors_name_the_key(edit, message):
     with pytest.raises(StudyError) as info:
         load_study_text(edit(PHYS), "s.yaml")
     assert str(info.value).startswith("s.yaml: " + message), str(info.value)
+
+
+def test_exponent_without_a_dot_is_a_number_in_study_files():
+    """YAML 1.1 reads 1e-6 as text; a physicist writes moments of inertia that way, so the loader reads a number."""
+    from tippe_bif.study import load_study_text
+
+    text = PHYS.replace("A: 1.5e-6, C: 1.35e-6", "A: 15e-7, C: 135e-8")
+    study = load_study_text(text, "s.yaml")
+    assert study.lambdas == [pytest.approx(0.9)]
+    assert load_study_text("name: x\nlambdas: [9e-1]\n", "s.yaml").lambdas == [0.9]

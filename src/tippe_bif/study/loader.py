@@ -13,6 +13,7 @@ step at a time.  `load_study` never raises anything but StudyError for a bad fil
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -82,6 +83,13 @@ class _StudyLoader(yaml.SafeLoader):
                 f" ({type(exc).__name__}: {exc})",
                 node.start_mark,
             ) from None
+
+
+# YAML 1.1 (PyYAML) reads 1e-6 as a string (it wants 1.0e-6); in YAML 1.2, and to every physicist, it is a number.
+# Resolve exponent floats without a dot as floats too (the resolver of floats is per first character).
+_FLOAT_WITHOUT_DOT = re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$")
+for _first in "-+0123456789":
+    _StudyLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_WITHOUT_DOT, [_first])
 
 
 def _yaml_error_message(source: str, exc: yaml.YAMLError) -> str:
