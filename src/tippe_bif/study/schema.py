@@ -107,6 +107,13 @@ def _check_physical(name: str, value: float) -> float:
         raise ValueError(f"must be in {describe_range(name)}; got {value!r}") from None
 
 
+def _positive_or_none(value: float | None, or_else: str = "") -> float | None:
+    """A positive finite number, or None (a key left to its default)."""
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise ValueError(f"must be a number in (0, inf){or_else}; got {value!r}")
+    return value
+
+
 def _check_finite(value: float) -> float:
     if not math.isfinite(value):
         raise ValueError(f"must be a finite number; got {value!r}")
@@ -226,9 +233,7 @@ class LambdaRange(_Section):
     @field_validator("step")
     @classmethod
     def _step(cls, v):
-        if v is not None and not (math.isfinite(v) and v > 0):
-            raise ValueError(f"must be a number in (0, inf); got {v!r}")
-        return v
+        return _positive_or_none(v)
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -364,9 +369,7 @@ class Validation(_Section):
     @field_validator("t_max")
     @classmethod
     def _t_max(cls, v):
-        if v is not None and not (math.isfinite(v) and v > 0):
-            raise ValueError(f"must be a number in (0, inf); got {v!r}")
-        return v
+        return _positive_or_none(v)
 
 
 class LambdaContinuation(_Section):
@@ -408,9 +411,7 @@ class Numerics(_Section):
     @field_validator("ds", "ds_min", "ds_max")
     @classmethod
     def _positive(cls, v):
-        if v is not None and not (math.isfinite(v) and v > 0):
-            raise ValueError(f"must be a number in (0, inf); got {v!r}")
-        return v
+        return _positive_or_none(v)
 
     @field_validator("max_points")
     @classmethod
@@ -552,9 +553,7 @@ class OutcomeMap(_Section):
     @field_validator("t_max")
     @classmethod
     def _t_max(cls, v):
-        if v is not None and not (math.isfinite(v) and v > 0):
-            raise ValueError(f"must be a number in (0, inf) or null (60/eps); got {v!r}")
-        return v
+        return _positive_or_none(v, " or null (60/eps)")
 
     @field_validator("dry_deltas")
     @classmethod
