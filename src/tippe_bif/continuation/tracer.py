@@ -115,18 +115,23 @@ class _Tracer:
         det = bordered_det(J, t)
         return TracePoint(u, t, self.p.test_values(u, J, t, det), res.iterations, step, det)
 
-    def _step(self, cur: TracePoint, h: float, prev_rate: float | None) -> TracePoint | str:
-        pred = cur.u + h * cur.t
-        res = nw.bordered_newton(
+    def _correct(self, guess, normal, value, max_distance):
+        """Bordered Newton from `guess` onto the curve within the plane normal . u = value, with the tracer's
+        tolerances, moving at most `max_distance`."""
+        return nw.bordered_newton(
             self.p,
-            pred,
-            cur.t,
-            float(cur.t @ pred),
+            guess,
+            normal,
+            value,
             ftol=self.s.ftol,
             xtol=self.s.xtol,
             max_iter=self.s.newton_max_iter,
-            max_distance=h,
+            max_distance=max_distance,
         )
+
+    def _step(self, cur: TracePoint, h: float, prev_rate: float | None) -> TracePoint | str:
+        pred = cur.u + h * cur.t
+        res = self._correct(pred, cur.t, float(cur.t @ pred), h)
         if not res.ok:
             return res.status
         pt = self._point_at(res, cur.t, h)
@@ -159,16 +164,7 @@ class _Tracer:
         plane = float(cur.t @ (cur.u + h * cur.t))
         dt = float(cur.t @ mid.t)
         pred = mid.u + (plane - float(cur.t @ mid.u)) / dt * mid.t
-        res = nw.bordered_newton(
-            self.p,
-            pred,
-            cur.t,
-            plane,
-            ftol=self.s.ftol,
-            xtol=self.s.xtol,
-            max_iter=self.s.newton_max_iter,
-            max_distance=h,
-        )
+        res = self._correct(pred, cur.t, plane, h)
         tol = 1e-8 * (1.0 + float(np.max(np.abs(new.u))))
         return res.ok and float(np.linalg.norm(res.u - new.u)) <= tol
 
@@ -206,16 +202,7 @@ class _Tracer:
             guess[i] = value
             c = np.zeros(self.p.dim)
             c[i] = 1.0
-            res = nw.bordered_newton(
-                self.p,
-                guess,
-                c,
-                value,
-                ftol=self.s.ftol,
-                xtol=self.s.xtol,
-                max_iter=self.s.newton_max_iter,
-                max_distance=2.0 * reach + 1e-12,
-            )
+            res = self._correct(guess, c, value, 2.0 * reach + 1e-12)
             if not res.ok:
                 return None
             u = res.solution()[0].copy()
@@ -244,16 +231,7 @@ class _Tracer:
         if dist > 1.2 * h or sigma <= 0 or cur.t @ start.t < self.cos_max:
             return None
         pred = cur.u + sigma * cur.t
-        res = nw.bordered_newton(
-            self.p,
-            pred,
-            cur.t,
-            float(cur.t @ pred),
-            ftol=self.s.ftol,
-            xtol=self.s.xtol,
-            max_iter=self.s.newton_max_iter,
-            max_distance=dist + 1e-12,
-        )
+        res = self._correct(pred, cur.t, float(cur.t @ pred), dist + 1e-12)
         if not res.ok or np.linalg.norm(res.u - start.u) > self.s.closure_tol:
             return None
         return TracePoint(start.u.copy(), start.t.copy(), start.g.copy(), res.iterations, sigma, start.det)

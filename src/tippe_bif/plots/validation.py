@@ -111,34 +111,17 @@ def render_overlay(products: ProductFolder, *, product: str) -> Figure:
     meta, series = _series(products, product)
     fig = phase_portrait(None, meta["model"], **portrait_arguments(products, meta["portrait"]))
     ax = fig.axes[0]
+    runs = (  # suffix of the series, colour, width, dashes, legend label
+        ("full", "#D55E00", 1.2, "-", f"full equations (ε = {meta['eps']:g})"),
+        ("avg", "black", 1.5, (0, (4, 2)), "averaged equations"),
+        ("avg2", "#CC79A7", 1.5, (0, (1, 1.5)), "averaged, O(c²) drift"),
+    )
     for k, s in enumerate(series):
-        ok = np.isfinite(s["W_full"]) & np.isfinite(s["theta_full"])
-        ax.plot(
-            s["W_full"][ok],
-            s["theta_full"][ok],
-            color="#D55E00",
-            lw=1.2,
-            label=f"full equations (ε = {meta['eps']:g})" if k == 0 else None,
-        )
-        ok = np.isfinite(s["W_avg"]) & np.isfinite(s["theta_avg"])
-        ax.plot(
-            s["W_avg"][ok],
-            s["theta_avg"][ok],
-            color="black",
-            lw=1.5,
-            ls=(0, (4, 2)),
-            label="averaged equations" if k == 0 else None,
-        )
-        ok = np.isfinite(s["W_avg2"]) & np.isfinite(s["theta_avg2"])
-        if ok.any():
-            ax.plot(
-                s["W_avg2"][ok],
-                s["theta_avg2"][ok],
-                color="#CC79A7",
-                lw=1.5,
-                ls=(0, (1, 1.5)),
-                label="averaged, O(c²) drift" if k == 0 else None,
-            )
+        for suffix, color, lw, ls, label in runs:
+            W, theta = s[f"W_{suffix}"], s[f"theta_{suffix}"]
+            ok = np.isfinite(W) & np.isfinite(theta)
+            if ok.any():
+                ax.plot(W[ok], theta[ok], color=color, lw=lw, ls=ls, label=label if k == 0 else None)
         ax.plot([s["W_full"][0]], [s["theta_full"][0]], "o", color="#D55E00", ms=4)
         stops = meta.get("stops") or []
         (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()

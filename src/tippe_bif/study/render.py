@@ -192,8 +192,10 @@ def render_study(
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     seconds = time.perf_counter() - t0
-    others = [f for f in record.get("files", []) if not f.startswith("figures/") and f != "run.json"]
-    record["files"] = others + written + ["run.json"]
+    # the same order as a run writes: tables and products, figures, then run.log and run.json
+    tail = ("run.log", "run.json")
+    others = [f for f in record.get("files", []) if not f.startswith("figures/") and f not in tail]
+    record["files"] = others + written + [f for f in tail if f == "run.json" or f in record.get("files", [])]
     record.setdefault("study", {})["output"] = study.normalised()["output"]
     record["rendered"] = {
         "at": datetime.now(timezone.utc).isoformat(timespec="seconds"),

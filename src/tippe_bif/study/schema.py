@@ -82,18 +82,10 @@ COMPUTE_ITEMS = (
     "friction_models",
     "outcome_map",
 )
-# the compute items whose continuations take numerics.ds, ds_min, ds_max, max_points ...
-CURVE_ITEMS = (
-    "phase_portraits",
-    "equilibria",
-    "nutation_boundaries",
-    "lambda_continuation",
-    "stability_chart",
-    "comparison",
-    "validation",
-)
-# ... and those that continue curves with settings of their own (the keys would not reach them)
+# the compute items that continue curves with step control of their own (numerics.ds etc. would not reach them)
 OWN_STEP_CONTROL_ITEMS = ("boundary_topology", "friction_models")
+# the compute items whose continuations take numerics.ds, ds_min, ds_max, max_points: all others but the map
+CURVE_ITEMS = tuple(item for item in COMPUTE_ITEMS if item not in (*OWN_STEP_CONTROL_ITEMS, "outcome_map"))
 GRID_LIMITS = (3, 2001)
 DPI_LIMITS = (20, 1200)
 MAX_POINTS_LIMIT = 1_000_000
