@@ -28,7 +28,7 @@ STUDY = textwrap.dedent(
     top: {{alpha: 0.2, mu: 2.25, rho: 0.07, eps: 0.05}}
     models: [viscous, dry]
     lambdas: [0.9, 1.1]
-    lambda_range: {{min: 0.6, max: 1.5}}
+    lambda_range: {{min: 0.6, max: 1.5, points: 400}}
     compute: [{items}]
     lambda_continuation: {{jellett_L: [1.0, 2.1, 2.6, 3.0]}}
     output: {{formats: [png], dpi: 40}}
@@ -73,9 +73,8 @@ def _interrupt_after(cmd: list[str], delay: float, cwd: Path, started: Path | No
 @pytest.mark.parametrize(
     ("items", "delay"),
     [
-        ("stability_chart", 4.0),  # inside the LP-locus seeding and tracing
-        ("stability_chart", 9.0),  # inside the threshold scans of the chart
-        ("lambda_continuation, stability_chart", 2.5),  # inside the lambda-continuation
+        ("stability_chart", 4.0),  # inside the loci and threshold scans of the chart (~25 s in all)
+        ("stability_chart", 9.0),
         ("validation", 5.0),  # inside CVODES runs of the full equations
     ],
 )
@@ -171,3 +170,24 @@ def test_continuation_stops_at_the_next_step_after_a_swallowed_interrupt():
             continue_branch(problem, np.array([1.0, 0.0]), settings)
     finally:
         clear()
+
+
+@pytest.mark.slow
+def test_api_lambda_continuation_loop_stops_promptly(tmp_path):
+    """A lambda-continuation takes a few tens of milliseconds: a loop of them is interrupted inside the tracer."""
+    script = tmp_path / "loop.py"
+    script.write_text(
+        textwrap.dedent(
+            """\
+            import numpy as np
+            import tippe_bif as tb
+            print("ready", flush=True)
+            for L in np.tile(np.linspace(1.0, 4.0, 31), 1000):
+                tb.lambda_continuation("viscous", L=float(L))
+            """
+        )
+    )
+    rc, seconds, err = _interrupt_after([sys.executable, str(script)], 4.0, tmp_path)
+    assert rc in (-signal.SIGINT, 130, 1), err
+    assert "KeyboardInterrupt" in err
+    assert seconds < PROMPT_S, f"stopped {seconds:.1f} s after SIGINT"

@@ -191,19 +191,36 @@ def _store(cache_dir: Path | None, key: str, result: Any, seconds: float) -> Non
     if cache_dir is None:
         return
     data = pickle.dumps({"result": result, "seconds": seconds}, protocol=pickle.HIGHEST_PROTOCOL)
-    fd, tmp = tempfile.mkstemp(prefix=f".{key}.tmp-", dir=cache_dir)
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{key}{_PARTIAL}", dir=cache_dir)
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, _cache_path(cache_dir, key))
     except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
+        if tmp is not None:
+            _unlink(Path(tmp))
         raise
+
+
+_PARTIAL = ".tmp-"  # the infix of a cache file being written
+
+
+def _unlink(path: Path) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def _sweep_partial(cache_dir: Path | None) -> None:
+    """Remove cache files left half-written (a Ctrl-C can land between creating a temporary and the try that
+    cleans it up): the cache then holds finished units only."""
+    if cache_dir is not None:
+        for path in cache_dir.glob(f".*{_PARTIAL}*"):
+            _unlink(path)
 
 
 def clear_cache(cache_dir: str | os.PathLike) -> None:
@@ -267,14 +284,18 @@ def run_units(
     if progress is not None and cached:
         progress(UnitProgress(len(results), total, len(cached), 0.0, "stored results"))
     executor = settings.describe()
-    if settings.scheduler:
-        _run_dask(pending, settings.scheduler, finished)
-    elif settings.resolved_workers() == 1 or len(pending) <= 1:
-        if len(pending) <= 1 and settings.resolved_workers() > 1:
-            executor = "in-process (a single unit to compute)"
-        _run_serial(pending, finished)
-    else:
-        _run_processes(pending, min(settings.resolved_workers(), len(pending)), finished)
+    try:
+        if settings.scheduler:
+            _run_dask(pending, settings.scheduler, finished)
+        elif settings.resolved_workers() == 1 or len(pending) <= 1:
+            if len(pending) <= 1 and settings.resolved_workers() > 1:
+                executor = "in-process (a single unit to compute)"
+            _run_serial(pending, finished)
+        else:
+            _run_processes(pending, min(settings.resolved_workers(), len(pending)), finished)
+    except BaseException:
+        _sweep_partial(folder)
+        raise
     return UnitsReport(
         [results[k] for k in keys],
         [seconds[k] if first[k] == i else 0.0 for i, k in enumerate(keys)],

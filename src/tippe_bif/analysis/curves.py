@@ -27,6 +27,7 @@ Built on the generic continuation core (tippe_bif.continuation) with the slow fu
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -343,17 +344,8 @@ def lambda_continuation(
     lo, hi = _lam_range(lam_range, alpha, mu, rho)
     params = {"alpha": alpha, "mu": mu, "rho": rho, "L": float(L)}
     sf = slow_functions(law.name, lam=None, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
-    vc = vertical_chart_functions(alpha)
-    y = ca.SX.sym("y", 3)
-    F = ca.Function("F", [y], [ca.vertcat(vc["rolling"](y), vc["L"](y) - L)])
     nutation_known = "slip" not in law.discontinuous_at
-    tests = {}
-    if nutation_known:
-        # the nutation growth rate as a function of y = (W, cos Theta, lam); a CasADi Function, evaluated in place
-        # by the core (a Python callable would cost a DM conversion per point)
-        yh = ca.SX.sym("y", 3)
-        theta_of_y = ca.acos(ca.fmin(ca.fmax(yh[1], -1.0), 1.0))
-        tests["HB"] = ca.Function("HB_y", [yh], [sf["growth"](ca.vertcat(yh[0], theta_of_y, yh[2]))])
+    F, tests = _rolling_family_functions(law.name, alpha, mu, rho, amplitude)
     problem = ContinuationProblem(
         F,
         tests,
@@ -361,6 +353,7 @@ def lambda_continuation(
         detect_bp=True,
         bounds=([-W_max, -1.0, lo], [W_max, 1.0, hi]),
         scale=[1.0, 0.2, 0.2],
+        parameters=[float(L)],
     )
     seeds = [
         np.array([W, np.cos(t), lam])
@@ -415,6 +408,25 @@ def lambda_continuation(
             )
         )
     return branches
+
+
+@functools.lru_cache(maxsize=32)
+def _rolling_family_functions(law_name, alpha, mu, rho, amplitude):
+    """F(y, L0) = (rolling, L - L0) in y = (W, cos Theta, lam) and the HB test, built once per law and top.
+
+    L0 is F's parameter input: every family of a sweep in L shares these Functions, and so the continuation
+    core's compiled kernels (`ContinuationProblem`, parameters=[L0])."""
+    sf = slow_functions(law_name, lam=None, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
+    vc = vertical_chart_functions(alpha)
+    y, L0 = ca.SX.sym("y", 3), ca.SX.sym("L0")
+    F = ca.Function("rolling_family", [y, L0], [ca.vertcat(vc["rolling"](y), vc["L"](y) - L0)])
+    tests = {}
+    if "slip" not in get_friction_law(law_name).discontinuous_at:
+        # the nutation growth rate as a function of y = (W, cos Theta, lam); a CasADi Function, evaluated in place
+        # by the core (a Python callable would cost a DM conversion per point)
+        theta_of_y = ca.acos(ca.fmin(ca.fmax(y[1], -1.0), 1.0))
+        tests["HB"] = ca.Function("HB_y", [y], [sf["growth"](ca.vertcat(y[0], theta_of_y, y[2]))])
+    return F, tests
 
 
 def _trace_new_branches(

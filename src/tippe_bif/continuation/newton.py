@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import small_linalg
+from .small_linalg import null_vector
 
 CONVERGED = "converged"
 DOMAIN = "domain"  # F or J non-finite, or domain predicate false
@@ -24,6 +24,8 @@ DIVERGED = "diverged"  # Newton steps stopped contracting
 MAX_ITER = "max_iterations"
 TOO_FAR = "too_far"  # the iterate wandered beyond the allowed distance
 STAGNATED = "stagnated"  # steps at roundoff level but |F| > ftol: ftol unreachable here
+
+__all__ = ["NewtonResult", "bordered_newton", "min_norm_newton", "null_vector"]
 
 
 @dataclass
@@ -55,25 +57,21 @@ def bordered_newton(problem, u0, c, c_value, *, ftol, xtol, max_iter, max_distan
     neighbourhood of the curve, so |F| <= ftol alone does not pin the point
     accurately enough for a good tangent there.
 
-    This is the innermost loop of every continuation: the bordered matrix and right-hand side live in
-    preallocated arrays and each test is one reduction (the arithmetic is that of the textbook form)."""
+    This is the innermost loop of every continuation: each iteration is one call of the problem's fused kernel
+    (`ContinuationProblem.newton_step`: F, J, the step and both norms)."""
     u = np.array(u0, dtype=float)
     c = np.asarray(c, dtype=float)
-    n = len(u) - 1
-    M = np.empty((n + 1, n + 1))
-    M[n] = c
-    r = np.empty(n + 1)
+    zeros = np.zeros(len(u))
     check_distance = max_distance != np.inf
     last_step = np.inf
     small_fails = 0
     good_at = 0  # iteration at which |F| first met ftol (set together with `good`)
     good: NewtonResult | None = None
     for k in range(max_iter + polish + 1):
-        ev = problem.eval_FJ(u)
+        ev = problem.newton_step(u, c, c_value)
         if ev is None:
             return good or NewtonResult(DOMAIN, k)
-        F, J = ev
-        fnorm = float(np.abs(F).max())
+        F, J, du, fnorm, step = ev
         if good is None and last_step <= xtol and fnorm > ftol:
             # Roundoff-sized steps that do not reduce |F| below ftol.
             small_fails += 1
@@ -82,35 +80,32 @@ def bordered_newton(problem, u0, c, c_value, *, ftol, xtol, max_iter, max_distan
         if good is not None:
             if fnorm > ftol:
                 return good
-            good = NewtonResult(CONVERGED, k, u, F, J)
+            good = NewtonResult(CONVERGED, k, u, F.copy(), J.copy())
             if k >= good_at + polish:
                 return good
         elif fnorm <= ftol and last_step <= xtol:
-            good = NewtonResult(CONVERGED, k, u, F, J)
+            good = NewtonResult(CONVERGED, k, u, F.copy(), J.copy())
             good_at = k
             if polish == 0:
                 return good
         if k == max_iter and good is None:
             return NewtonResult(MAX_ITER, k)
-        M[:n] = J
-        r[:n] = F
-        r[n] = c @ u - c_value
-        du = small_linalg.solve(M, -r)  # non-finite where M is singular
-        if not np.isfinite(du).all():
+        if math.isnan(du @ zeros):  # a NaN or an infinity: the bordered matrix is singular
             # Exactly singular (e.g. a trial point sitting on a branch point of a
             # one-equation problem, where J = 0): the least-squares step is still
             # meaningful and is zero when the point already solves the system.
-            du = np.linalg.lstsq(M, -r, rcond=None)[0]
+            M = np.vstack([J, c[None, :]])
+            du = np.linalg.lstsq(M, -np.append(F, c @ u - c_value), rcond=None)[0]
             if not np.isfinite(du).all():
                 return good or NewtonResult(SINGULAR, k)
-        step = float(np.abs(du).max())
+            step = float(np.abs(du).max())
         if good is not None and (step >= last_step or step == 0.0):
             return good
         # A Newton step larger than the previous one (above roundoff level) means
         # we are outside the basin; better to shrink the continuation step.
         if k >= 1 and step > 10.0 * xtol and step > last_step:
             return NewtonResult(DIVERGED, k + 1)
-        u = u + du
+        u = u + du  # a new array: du, a view of the kernel's buffer, is not kept
         if check_distance:
             d = u - u0
             if math.sqrt(d @ d) > max_distance:
@@ -145,16 +140,6 @@ def min_norm_newton(problem, u0, *, ftol, xtol, max_iter) -> NewtonResult:
         step = float(np.max(np.abs(du)))
         if k >= 1 and step > 10.0 * xtol and step > last_step:
             return NewtonResult(DIVERGED, k + 1)
-        u = u + du
+        u = u + du  # a new array: du, a view of the kernel's buffer, is not kept
         last_step = step
     return NewtonResult(MAX_ITER, max_iter)
-
-
-def null_vector(J: np.ndarray, rank_tol: float) -> tuple[np.ndarray, bool]:
-    """Unit vector spanning ker J (J is n x (n+1)) and whether J is numerically
-    rank deficient (then the kernel is at least 2-D and the vector arbitrary)."""
-    s, vt = small_linalg.svd_full(J)
-    t = vt[-1].copy()
-    smax = s[0] if s.size else 0.0
-    singular = bool(s.size == 0 or s[-1] <= rank_tol * max(1.0, smax))
-    return t, singular

@@ -9,7 +9,9 @@ coordinate; callers only ever see original coordinates x (tangents are mapped ba
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
@@ -74,10 +76,16 @@ class InPlaceFunction:
             self._buf.set_res(i, memoryview(r.T))  # type: ignore[arg-type, call-arg]
 
     def __call__(self, u: np.ndarray) -> list[np.ndarray]:
-        """The outputs at u, as views of the internal arrays (overwritten by the next call: copy to keep)."""
-        self.arg[:] = u
+        """The outputs at u, as views of the internal arrays (overwritten by the next call: copy to keep).
+
+        u fills the leading entries of the input; any further entries keep what was written there before."""
+        self.arg[: u.shape[0]] = u
         self._run()
         return self.res
+
+    def run(self) -> None:
+        """Evaluate at the current contents of ``arg`` (callers that fill the input in pieces)."""
+        self._run()
 
     def __getstate__(self) -> dict:
         return {"fn": self.fn}
@@ -85,6 +93,117 @@ class InPlaceFunction:
     def __setstate__(self, state: dict) -> None:
         self.fn = state["fn"]
         self._setup()
+
+
+_COFACTOR_MAX_DIM = 6  # the point kernel's cofactor expansion grows like dim!: beyond this the SVD path is used
+
+
+def pivoted_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+    """A^-1 b for a small square SX matrix by Gaussian elimination with partial pivoting, as an expression.
+
+    The pivot of column j is brought up by compare-and-swap (`if_else`) over the rows below, so the pivot
+    order is that of LAPACK's getrf (the first largest |entry|) and so is the accuracy; the expression grows
+    like m^3.  A singular A gives non-finite entries (division by a zero pivot)."""
+    m = A.shape[0]
+    rows = [[A[i, k] for k in range(m)] + [b[i]] for i in range(m)]
+    for j in range(m):
+        for i in range(j + 1, m):
+            swap = ca.fabs(rows[i][j]) > ca.fabs(rows[j][j])
+            rows[j], rows[i] = (
+                [ca.if_else(swap, rows[i][k], rows[j][k]) for k in range(m + 1)],
+                [ca.if_else(swap, rows[j][k], rows[i][k]) for k in range(m + 1)],
+            )
+        for i in range(j + 1, m):
+            factor = rows[i][j] / rows[j][j]
+            rows[i] = [rows[i][k] - factor * rows[j][k] if k > j else ca.SX(0) for k in range(m + 1)]
+    x: list = [None] * m
+    for i in reversed(range(m)):
+        acc = rows[i][m]
+        for k in range(i + 1, m):
+            acc = acc - rows[i][k] * x[k]
+        x[i] = acc / rows[i][i]
+    return ca.vertcat(*x)
+
+
+@dataclass(frozen=True)
+class _Kernels:
+    """The CasADi Functions behind a ContinuationProblem; every input is one vector ending in the parameters p.
+
+    * fj, input [u; p]: F and J = dF/du in scaled coordinates (SX with common subexpressions merged).
+    * G, input [u; p]: the CasADi test functions (None without any).
+    * step, input [u; c; c_value; p]: F, J, the Newton step du of the bordered system [J; c^T] du =
+      -[F; c.u - c_value], max|F| and max|du|: one call per Newton iteration.  The solve is Gaussian elimination
+      with partial pivoting written out symbolically (`pivoted_solve`), as accurate as LAPACK's; CasADi's own
+      symbolic solve (QR without pivoting) loses accuracy as the matrix approaches singularity next to a branch
+      point.
+    * point, input [u; p]: the kernel vector k of J by cofactors (k_i = (-1)^(n+i) det J with column i removed,
+      so J k = 0 in exact arithmetic and det [J; t^T] = t.k), |k|, ||J||_F and G: one call per accepted point.
+      With t = +-k/|k| oriented along a reference, det [J; t^T] = +-|k| is the product of the singular values of
+      J, so the rank test needs an SVD only when that product is small.
+
+    Calling CasADi, checking the result and assembling the bordered system from Python costs far more than the
+    arithmetic of a small problem (issue 10): the corrector and the tracer make one call where they made several.
+    step and point exist where F and G expand to SX (every closed form does) and dim <= _COFACTOR_MAX_DIM;
+    otherwise they are None and the generic path (separate F/J evaluation, the SVD tangent) is used.
+    """
+
+    fj: ca.Function
+    G: ca.Function | None
+    step: ca.Function | None
+    point: ca.Function | None
+
+
+_KERNEL_CACHE: OrderedDict[tuple, tuple[ca.Function, tuple[ca.Function, ...], _Kernels]] = OrderedDict()
+_KERNEL_CACHE_SIZE = 64
+
+
+def _kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.ndarray) -> _Kernels:
+    """The kernels of F with these CasADi test functions and scale, built once per process (see ContinuationProblem).
+
+    Keyed by the identity of the Function objects; the cache holds them, so an identity cannot be reused while
+    its entry lives."""
+    key = (id(F), tuple(id(g) for g in tests), scale.tobytes())
+    hit = _KERNEL_CACHE.get(key)
+    if hit is not None:
+        _KERNEL_CACHE.move_to_end(key)
+        return hit[2]
+    built = _build_kernels(F, tests, scale)
+    _KERNEL_CACHE[key] = (F, tests, built)
+    if len(_KERNEL_CACHE) > _KERNEL_CACHE_SIZE:
+        _KERNEL_CACHE.popitem(last=False)
+    return built
+
+
+def _build_kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.ndarray) -> _Kernels:
+    dim, n = _numel_in(F), _numel_out(F)
+    n_par = int(F.size1_in(1) * F.size2_in(1)) if F.n_in() == 2 else 0
+    u = ca.MX.sym("u", dim)
+    q = ca.MX.sym("p", n_par)
+    x = u * ca.DM(scale)
+    args = [ca.reshape(x, F.size1_in(0), F.size2_in(0))]
+    if n_par:
+        args.append(ca.reshape(q, F.size1_in(1), F.size2_in(1)))
+    y = ca.reshape(F(*args), n, 1)
+    uq = ca.vertcat(u, q)
+    fj = lean_function(ca.Function("FJ_scaled", [uq], [ca.densify(y), ca.densify(ca.jacobian(y, u))]))
+    G = None
+    if tests:
+        outs = [ca.reshape(g(ca.reshape(x, g.size1_in(0), g.size2_in(0))), 1, 1) for g in tests]
+        G = lean_function(ca.Function("G_scaled", [uq], [ca.densify(ca.vertcat(*outs))]))
+    if not fj.is_a("SXFunction") or (G is not None and not G.is_a("SXFunction")) or dim > _COFACTOR_MAX_DIM:
+        return _Kernels(fj, G, None, None)
+    us, c, c_value, qs = ca.SX.sym("u", dim), ca.SX.sym("c", dim), ca.SX.sym("c_value"), ca.SX.sym("p", n_par)
+    Fs, Js = fj(ca.vertcat(us, qs))
+    du = pivoted_solve(ca.vertcat(Js, c.T), -ca.vertcat(Fs, ca.dot(c, us) - c_value))
+    step = ca.Function(
+        "newton_step", [ca.vertcat(us, c, c_value, qs)], [Fs, Js, du, ca.mmax(ca.fabs(Fs)), ca.mmax(ca.fabs(du))]
+    )
+    k = ca.vertcat(*[(-1.0) ** (n + i) * ca.det(ca.horzcat(Js[:, :i], Js[:, i + 1 :])) for i in range(dim)])
+    outs = [k, ca.norm_2(k), ca.norm_fro(Js)]
+    if G is not None:
+        outs.append(G(ca.vertcat(us, qs)))
+    point = ca.Function("point", [ca.vertcat(us, qs)], outs)
+    return _Kernels(fj, G, lean_function(step), lean_function(point))
 
 
 def bordered_det(J: np.ndarray, t: np.ndarray) -> float:
@@ -102,7 +221,7 @@ class ContinuationProblem:
     Parameters
     ----------
     F : casadi.Function
-        One input (n+1 entries), one output (n entries).
+        One input x (n+1 entries), one output (n entries); or two inputs (x, p) with p the fixed parameters.
     test_functions : mapping label -> g, or sequence of (label, g)
         Each g: R^(n+1) -> R, a CasADi Function (plain Python callables returning
         a float are accepted too). A sign change between two consecutive points
@@ -118,6 +237,9 @@ class ContinuationProblem:
         Extra domain predicate; a False value is treated like F = NaN.
     scale : array of n+1 positive numbers, or None
         Internal coordinates are u = x / scale (arclength is measured in u).
+    parameters : the values of p where F takes them
+        A family of problems that differ only in p (e.g. a constant of motion) shares one set of kernels: they
+        are built once per F, its test functions and scale, and reused by every problem made from the same F.
     """
 
     def __init__(
@@ -130,15 +252,21 @@ class ContinuationProblem:
         bounds: tuple[Sequence[float], Sequence[float]] | None = None,
         domain: Callable[[np.ndarray], bool] | None = None,
         scale: Sequence[float] | np.ndarray | None = None,
+        parameters: Sequence[float] | np.ndarray | None = None,
     ) -> None:
         if not isinstance(F, ca.Function):
             raise TypeError("F must be a casadi.Function")
-        if F.n_in() != 1 or F.n_out() != 1:
-            raise ValueError(f"F must have exactly one input and one output, got {F.n_in()} and {F.n_out()}")
+        if F.n_in() not in (1, 2) or F.n_out() != 1:
+            raise ValueError(f"F must have one input (or two: x, p) and one output, got {F.n_in()} and {F.n_out()}")
         dim = _numel_in(F)
         n = _numel_out(F)
         if n < 1 or dim != n + 1:
             raise ValueError(f"F must map R^(n+1) -> R^n, got R^{dim} -> R^{n}")
+        n_par = int(F.size1_in(1) * F.size2_in(1)) if F.n_in() == 2 else 0
+        q = np.asarray([] if parameters is None else parameters, dtype=float).reshape(-1)
+        if q.shape != (n_par,) or not np.all(np.isfinite(q)):
+            raise ValueError(f"F takes {n_par} parameter value(s): pass them as `parameters` (finite numbers)")
+        self.parameters = q
         self.F = F
         self.n = n
         self.dim = dim
@@ -170,29 +298,39 @@ class ContinuationProblem:
         self.upper_u = upper / self.scale
         self.domain = domain
 
-        u = ca.MX.sym("u", dim)
-        x = u * ca.DM(self.scale)
-        y = F(ca.reshape(x, F.size1_in(0), F.size2_in(0)))
-        y = ca.reshape(y, n, 1)
-        fj = lean_function(ca.Function("FJ_scaled", [u], [ca.densify(y), ca.densify(ca.jacobian(y, u))]))
-        self._fj = InPlaceFunction(fj)
-        self._zeros_u = np.zeros(dim)
-        self._zeros_fj = np.zeros(self._fj.flat.size)
-
         self._user_labels, self._user_funcs = self._parse_test_functions(test_functions)
         ca_funcs = [(k, g) for k, g in enumerate(self._user_funcs) if isinstance(g, ca.Function)]
         self._py_funcs = [(k, g) for k, g in enumerate(self._user_funcs) if not isinstance(g, ca.Function)]
         self._ca_index = [k for k, _ in ca_funcs]
-        if ca_funcs:
-            outs = []
-            for _, g in ca_funcs:
-                if g.n_in() != 1 or _numel_in(g) != dim or _numel_out(g) != 1:
-                    raise ValueError("each CasADi test function must map R^(n+1) -> R")
-                outs.append(ca.reshape(g(ca.reshape(x, g.size1_in(0), g.size2_in(0))), 1, 1))
-            G = ca.Function("G_scaled", [u], [ca.densify(ca.vertcat(*outs))])
-            self._G: InPlaceFunction | None = InPlaceFunction(G)
-        else:
-            self._G = None
+        for _, g in ca_funcs:
+            if g.n_in() != 1 or _numel_in(g) != dim or _numel_out(g) != 1:
+                raise ValueError("each CasADi test function must map R^(n+1) -> R")
+
+        kernels = _kernels(F, tuple(g for _, g in ca_funcs), self.scale)
+        q = self.parameters
+
+        def bound(fn: ca.Function | None, leading: int) -> InPlaceFunction | None:
+            """An in-place evaluator of a kernel with the parameter values written once behind its leading inputs."""
+            if fn is None:
+                return None
+            evaluator = InPlaceFunction(fn)
+            evaluator.arg[leading:] = q
+            return evaluator
+
+        self._fj = bound(kernels.fj, dim)
+        assert self._fj is not None
+        self._G: InPlaceFunction | None = bound(kernels.G, dim)
+        self._step_kernel = bound(kernels.step, 2 * dim + 1)
+        self._point_kernel = bound(kernels.point, dim)
+        self._zeros_u = np.zeros(dim)
+        self._zeros_fj = np.zeros(self._fj.flat.size)
+        if self._step_kernel is not None:
+            res, flat = self._step_kernel.res, self._step_kernel.flat
+            self._step_fj = flat[: n + n * dim]  # F and J, for the finiteness check
+            self._zeros_step_fj = np.zeros(n + n * dim)
+            self._step_views = (res[0].reshape(-1), res[1], res[2].reshape(-1), flat[-2:])
+        if self._point_kernel is not None:
+            self._zeros_point = np.zeros(self._point_kernel.flat.size)
 
         labels = []
         oriented = []
@@ -266,15 +404,79 @@ class ContinuationProblem:
             return None
         return Fo.reshape(-1).copy(), np.ascontiguousarray(Jo)
 
+    # -- fused kernels: one CasADi call per Newton iteration and per accepted point ----------------
+    def newton_step(
+        self, u: np.ndarray, c: np.ndarray, c_value: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float] | None:
+        """(F, J, du, max|F|, max|du|) at u: du is the Newton step of the bordered system [J; c^T] du =
+        -[F; c.u - c_value] (non-finite where that matrix is singular); None outside the domain (as `eval_FJ`).
+
+        The arrays are views of the kernel's buffers, overwritten by the next call: copy what is kept."""
+        if math.isnan(u @ self._zeros_u):
+            return None
+        if self.domain is not None and not self.domain(self.to_external(u)):
+            return None
+        kernel = self._step_kernel
+        if kernel is None:
+            ev = self.eval_FJ(u)
+            if ev is None:
+                return None
+            F, J = ev
+            du = small_linalg.solve(np.vstack([J, c[None, :]]), -np.append(F, c @ u - c_value))
+            return F, J, du, float(np.abs(F).max()), float(np.abs(du).max())
+        arg, dim = kernel.arg, self.dim
+        arg[:dim] = u
+        arg[dim : 2 * dim] = c
+        arg[2 * dim] = c_value
+        kernel.run()
+        if math.isnan(self._step_fj @ self._zeros_step_fj):
+            return None
+        F, J, du, norms = self._step_views
+        return F, J, du, float(norms[0]), float(norms[1])
+
+    def oriented_tangent(
+        self, u: np.ndarray, J: np.ndarray, t_ref: np.ndarray, rank_tol: float
+    ) -> tuple[np.ndarray, float, np.ndarray, bool]:
+        """(t, det [J; t^T], test values, singular) at a point u of the curve with Jacobian J there.
+
+        t is the unit kernel vector of J oriented along t_ref (t.t_ref >= 0); singular says that J is
+        numerically rank deficient (smallest singular value <= rank_tol * max(1, largest)), and then t is
+        arbitrary within the kernel.  The same test as `newton.null_vector`, without an SVD where the product of
+        the singular values already rules rank deficiency out."""
+        kernel = self._point_kernel
+        if kernel is not None:
+            out = kernel(u)
+            if not math.isnan(kernel.flat @ self._zeros_point):
+                k, knorm, jnorm = out[0].reshape(-1), float(out[1][0, 0]), float(out[2][0, 0])
+                # s_min >= prod(s) / s_max^(n-1) >= |k| / ||J||_F^(n-1) > rank_tol * max(1, ||J||_F) >= the bound
+                if knorm > self._rank_bound(jnorm, rank_tol):
+                    sign = 1.0 if k @ t_ref >= 0 else -1.0
+                    t = (sign / knorm) * k
+                    det = sign * knorm
+                    user = out[3].reshape(-1) if len(out) > 3 else None
+                    return t, det, self.test_values(u, J, t, det, user), False
+        t, singular = small_linalg.null_vector(J, rank_tol)
+        if t @ t_ref < 0:
+            t = -t
+        det = bordered_det(J, t)
+        return t, det, self.test_values(u, J, t, det), singular
+
+    def _rank_bound(self, jnorm: float, rank_tol: float) -> float:
+        return rank_tol * max(1.0, jnorm) * jnorm ** (self.n - 1)
+
     def residual(self, x: Sequence[float]) -> float:
         """max |F(x)| in original coordinates (NaN/inf propagate)."""
         xv = np.asarray(x, dtype=float).reshape(-1)
-        return float(np.max(np.abs(np.asarray(self.F(xv)).reshape(-1))))
+        args = [xv, self.parameters] if self.F.n_in() == 2 else [xv]
+        return float(np.max(np.abs(np.asarray(self.F(*args)).reshape(-1))))
 
-    def test_values(self, u: np.ndarray, J: np.ndarray, t: np.ndarray, det: float | None = None) -> np.ndarray:
+    def test_values(
+        self, u: np.ndarray, J: np.ndarray, t: np.ndarray, det: float | None = None, user_ca: np.ndarray | None = None
+    ) -> np.ndarray:
         """All test-function values at a point, in the order of ``self.labels``.
 
-        det: det [J; t^T] if the caller has it already (the BP test value)."""
+        det: det [J; t^T] if the caller has it already (the BP test value); user_ca: the values of the CasADi
+        test functions at u, likewise."""
         vals = np.empty(len(self.labels))
         k = 0
         if self.parameter_index is not None:
@@ -286,7 +488,7 @@ class ContinuationProblem:
         if self._user_funcs:
             user = vals[k:]
             if self._G is not None:
-                user[self._ca_index] = self._G(u)[0].reshape(-1)
+                user[self._ca_index] = (self._G(u)[0] if user_ca is None else user_ca).reshape(-1)
             if self._py_funcs:
                 x = self.to_external(u)
                 for i, g in self._py_funcs:

@@ -48,3 +48,11 @@ def det(M: np.ndarray) -> float:
     if not _FAST:  # pragma: no cover
         return float(np.linalg.det(M))
     return float(_det(M, signature="d->d"))
+
+
+def null_vector(J: np.ndarray, rank_tol: float) -> tuple[np.ndarray, bool]:
+    """Unit vector spanning ker J (J is n x (n+1)) and whether J is numerically rank deficient (smallest singular
+    value <= rank_tol * max(1, largest); then the kernel is at least 2-D and the vector arbitrary)."""
+    s, vt = svd_full(J)
+    smax = s[0] if s.size else 0.0
+    return vt[-1].copy(), bool(s.size == 0 or s[-1] <= rank_tol * max(1.0, smax))

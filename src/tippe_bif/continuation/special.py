@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .newton import bordered_newton, null_vector
+from .newton import bordered_newton
 
 
 @dataclass
@@ -82,14 +82,13 @@ class _ChordPiece:
         res = self._correct(sigma, src_sigma, src.u, src_t)
         if res is None:
             return None
-        t, singular = null_vector(res.J, s.rank_tol)
+        t, _det, g, singular = self.p.oriented_tangent(res.u, res.J, src_t, s.rank_tol)
         if singular:
             # On a branch point the kernel is 2-D and the SVD vector arbitrary; the
             # branch's own tangent there is the limit of its neighbours'.
             t = src_t.copy()
-        if t @ src_t < 0:
-            t = -t
-        pt = TracePoint(res.u, t, self.p.test_values(res.u, res.J, t), res.iterations, 0.0)
+            g = self.p.test_values(res.u, res.J, t)
+        pt = TracePoint(res.u, t, g, res.iterations, 0.0)
         delta = abs(sigma - src_sigma)
         # From very close by the prediction is so accurate that a jump could only
         # land within roundoff of a branch point, where the tangent is itself

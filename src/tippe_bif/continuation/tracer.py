@@ -3,7 +3,7 @@
 Algorithm (Keller's pseudo-arclength method in the predictor-corrector form of
 Allgower & Georg, "Numerical Continuation Methods", ch. 2-3):
 
-* tangent t = unit kernel vector of J = dF/dx (SVD), oriented so that t.t_prev > 0;
+* tangent t = unit kernel vector of J = dF/dx (cofactors, or SVD), oriented so that t.t_prev > 0;
 * predictor u + h t, corrector = Newton on [F(u) = 0, t.(u - u_pred) = 0];
 * a step is rejected (h halved, retried) when Newton fails for any reason,
   the corrected point has a rank-deficient J, or the tangent turned by more
@@ -107,13 +107,10 @@ class _Tracer:
     # -- one predictor-corrector step ---------------------------------------
     def _point_at(self, res: nw.NewtonResult, t_ref: np.ndarray, step: float) -> TracePoint | str:
         u, _F, J = res.solution()
-        t, singular = nw.null_vector(J, self.s.rank_tol)
+        t, det, g, singular = self.p.oriented_tangent(u, J, t_ref, self.s.rank_tol)
         if singular:
             return nw.SINGULAR
-        if t @ t_ref < 0:
-            t = -t
-        det = bordered_det(J, t)
-        return TracePoint(u, t, self.p.test_values(u, J, t, det), res.iterations, step, det)
+        return TracePoint(u, t, g, res.iterations, step, det)
 
     def _correct(self, guess, normal, value, max_distance):
         """Bordered Newton from `guess` onto the curve within the plane normal . u = value, with the tracer's
