@@ -188,18 +188,17 @@ def _build_kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.nda
     fj = lean_function(ca.Function("FJ_scaled", [uq], [ca.densify(y), ca.densify(ca.jacobian(y, u))]))
     G = None
     if tests:
-        outs = [ca.reshape(g(ca.reshape(x, g.size1_in(0), g.size2_in(0))), 1, 1) for g in tests]
-        G = lean_function(ca.Function("G_scaled", [uq], [ca.densify(ca.vertcat(*outs))]))
+        values = [ca.reshape(g(ca.reshape(x, g.size1_in(0), g.size2_in(0))), 1, 1) for g in tests]
+        G = lean_function(ca.Function("G_scaled", [uq], [ca.densify(ca.vertcat(*values))]))
     if not fj.is_a("SXFunction") or (G is not None and not G.is_a("SXFunction")) or dim > _COFACTOR_MAX_DIM:
         return _Kernels(fj, G, None, None)
     us, c, c_value, qs = ca.SX.sym("u", dim), ca.SX.sym("c", dim), ca.SX.sym("c_value"), ca.SX.sym("p", n_par)
     Fs, Js = fj(ca.vertcat(us, qs))
     du = pivoted_solve(ca.vertcat(Js, c.T), -ca.vertcat(Fs, ca.dot(c, us) - c_value))
-    step = ca.Function(
-        "newton_step", [ca.vertcat(us, c, c_value, qs)], [Fs, Js, du, ca.mmax(ca.fabs(Fs)), ca.mmax(ca.fabs(du))]
-    )
+    step_outs: list[Any] = [Fs, Js, du, ca.mmax(ca.fabs(Fs)), ca.mmax(ca.fabs(du))]
+    step = ca.Function("newton_step", [ca.vertcat(us, c, c_value, qs)], step_outs)
     k = ca.vertcat(*[(-1.0) ** (n + i) * ca.det(ca.horzcat(Js[:, :i], Js[:, i + 1 :])) for i in range(dim)])
-    outs = [k, ca.norm_2(k), ca.norm_fro(Js)]
+    outs: list[Any] = [k, ca.norm_2(k), ca.norm_fro(Js)]
     if G is not None:
         outs.append(G(ca.vertcat(us, qs)))
     point = ca.Function("point", [ca.vertcat(us, qs)], outs)
@@ -309,19 +308,16 @@ class ContinuationProblem:
         kernels = _kernels(F, tuple(g for _, g in ca_funcs), self.scale)
         q = self.parameters
 
-        def bound(fn: ca.Function | None, leading: int) -> InPlaceFunction | None:
+        def bound(fn: ca.Function, leading: int) -> InPlaceFunction:
             """An in-place evaluator of a kernel with the parameter values written once behind its leading inputs."""
-            if fn is None:
-                return None
             evaluator = InPlaceFunction(fn)
             evaluator.arg[leading:] = q
             return evaluator
 
         self._fj = bound(kernels.fj, dim)
-        assert self._fj is not None
-        self._G: InPlaceFunction | None = bound(kernels.G, dim)
-        self._step_kernel = bound(kernels.step, 2 * dim + 1)
-        self._point_kernel = bound(kernels.point, dim)
+        self._G = None if kernels.G is None else bound(kernels.G, dim)
+        self._step_kernel = None if kernels.step is None else bound(kernels.step, 2 * dim + 1)
+        self._point_kernel = None if kernels.point is None else bound(kernels.point, dim)
         self._zeros_u = np.zeros(dim)
         self._zeros_fj = np.zeros(self._fj.flat.size)
         if self._step_kernel is not None:
