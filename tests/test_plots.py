@@ -355,3 +355,87 @@ def test_boundary_topology(tmp_path):
     assert_png(fig, tmp_path / "topology.png")
     empty = boundary_topology({"model": "dry", "lam_range": (0.6, 1.5), "tip_curves": [], "transitions": []}, {})
     assert len(empty.axes) == 1 and "no transition" in " ".join(t.get_text() for t in empty.axes[0].texts)
+
+
+# ------------------------------------------------------------------------------------------ fixed layouts
+def drawn_tick_labels(axis):
+    """The tick labels matplotlib draws: the locator's ticks inside the view limits."""
+    lo, hi = sorted(axis.get_view_interval())
+    span = hi - lo
+    locs, labels = axis.get_majorticklocs(), axis.get_majorticklabels()
+    return [t for x, t in zip(locs, labels) if lo - 1e-9 * span <= x <= hi + 1e-9 * span]
+
+
+def margin_boxes(fig, renderer):
+    """Window extents of what sits outside the axes: tick labels, axis labels, titles, texts placed outside
+    (row labels), the suptitle, and the legends; as (name, Bbox) pairs."""
+    boxes = []
+    for k, ax in enumerate(fig.axes):
+        parts = [*drawn_tick_labels(ax.xaxis), *drawn_tick_labels(ax.yaxis), ax.xaxis.label, ax.yaxis.label, ax.title]
+        parts += [t for t in ax.texts if t.get_transform() == ax.transAxes and not 0 <= t.get_position()[0] <= 1]
+        for t in parts:
+            if t.get_visible() and t.get_text():
+                boxes.append((f"axes {k}: {t.get_text()!r}", t.get_window_extent(renderer)))
+        if ax.get_legend() is not None:
+            boxes.append((f"axes {k}: legend", ax.get_legend().get_window_extent(renderer)))
+    boxes += [(f"figure: {t.get_text()!r}", t.get_window_extent(renderer)) for t in fig.texts if t.get_text()]
+    boxes += [("figure legend", leg.get_window_extent(renderer)) for leg in fig.legends]
+    return boxes
+
+
+def assert_nothing_clipped_or_covered(fig, dpi):
+    """Everything outside the axes lies inside the figure and covers no axes and nothing else outside them."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    assert fig.get_layout_engine() is None  # the fixed layout is the one drawn
+    fig.set_dpi(dpi)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    page = fig.bbox.padded(-0.5)  # half a pixel of rounding
+    boxes = margin_boxes(fig, renderer)
+    assert len(boxes) > 5
+    for name, box in boxes:
+        assert page.x0 <= box.x0 and box.x1 <= page.x1 + 1 and page.y0 <= box.y0 and box.y1 <= page.y1 + 1, (
+            f"{name} clipped at {dpi} dpi: {box.extents} outside {fig.bbox.extents}"
+        )
+        for ax in fig.axes:
+            inner = ax.bbox.padded(-0.5)
+            assert not box.overlaps(inner), f"{name} covers an axes at {dpi} dpi"
+    for i, (name, box) in enumerate(boxes):
+        for other, obox in boxes[i + 1 :]:
+            assert not box.padded(-0.5).overlaps(obox.padded(-0.5)), f"{name} overlaps {other} at {dpi} dpi"
+
+
+LONG_TITLES = {"viscous": "viscous", "dry": "dry (Coulomb)", "contensou": "Contensou-Zhuravlev, exact pivot"}
+
+
+@pytest.mark.parametrize("dpi", [40, 150])
+def test_fixed_layouts_clip_nothing_and_cover_nothing(dpi):
+    every_point = closed_form_rolling(0.9)
+    every_point[0].special_points.append(FakeSpecialPoint("UZ", 1.0, 1.0))
+    every_point[0].special_points.append(FakeSpecialPoint("BP", 1.1, 1.2))
+    portrait = plots.phase_portrait(
+        None,
+        "viscous",
+        lam=0.9,
+        window=WINDOW,
+        equilibria=every_point,
+        boundaries=fake_boundary(),
+        **field_inputs("viscous", 0.9, grid=(40, 32)),
+    )
+    assert len(portrait.axes[0].get_legend().get_texts()) >= 9  # every kind of legend entry: the widest legend
+    overlay = plots.overlay_models(
+        0.9,
+        {m: {"equilibria": closed_form_rolling(0.9), "boundaries": fake_boundary()} for m in LONG_TITLES},
+        alpha=0.2,
+        mu=2.25,
+        rho=0.07,
+        titles=LONG_TITLES,
+    )
+    models, lams = ["viscous", "dry", "contensou"], [0.6, 1.5]
+    data = {(m, lam): dict(**field_inputs(m, lam, grid=(30, 24)), flow="auto") for m in models for lam in lams}
+    data[("viscous", 0.6)]["equilibria"] = every_point
+    grid = plots.comparison_grid(data, models, lams)
+    for fig in (portrait, overlay, grid):
+        assert_nothing_clipped_or_covered(fig, dpi)

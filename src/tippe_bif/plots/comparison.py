@@ -26,6 +26,7 @@ from tippe_bif.plots._common import (
     _model_title,
     _params_text,
 )
+from tippe_bif.plots._layout import fit_grid, fit_single_axes, text_size
 from tippe_bif.plots.portraits import phase_portrait, portrait_arguments
 from tippe_bif.stored import ProductFolder, curves_from_data
 
@@ -40,10 +41,11 @@ def comparison_grid(
     """
     models, lams = list(models), list(lams)
     nr, nc = len(lams), len(models)
-    fig = Figure(figsize=figsize or (3.2 * nc, 2.6 * nr + 0.7), layout="constrained")
+    fig = Figure(figsize=figsize or (3.2 * nc, 2.6 * nr + 0.7))  # laid out at the end (`fit_grid`)
     axes = fig.subplots(nr, nc, sharex=True, sharey=True, squeeze=False)
     handles: dict[str, object] = {}
     top: dict[str, Any] = {}
+    row_labels: list[Any] = []
     for i, lam in enumerate(lams):
         for j, model in enumerate(models):
             ax = axes[i, j]
@@ -62,15 +64,17 @@ def comparison_grid(
             kw.update(legend=False, title=_model_title(model, kw.get("model_title")) if i == 0 else False)
             phase_portrait(ax, model, **kw)
             if j == nc - 1:
-                ax.text(
-                    1.04,
-                    0.5,
-                    f"λ = {kw['lam']:g}",
-                    transform=ax.transAxes,
-                    rotation=-90,
-                    ha="left",
-                    va="center",
-                    fontsize=9,
+                row_labels.append(
+                    ax.text(
+                        1.04,
+                        0.5,
+                        f"λ = {kw['lam']:g}",
+                        transform=ax.transAxes,
+                        rotation=-90,
+                        ha="left",
+                        va="center",
+                        fontsize=9,
+                    )
                 )
             ax.xaxis.label.set_fontsize(8)
             ax.yaxis.label.set_fontsize(8)
@@ -82,8 +86,8 @@ def comparison_grid(
         ax.label_outer()  # shared axes: only the outer labels carry text
     if suptitle is None and "params" in top:
         suptitle = f"slow dynamics of the tippe top ({_params_text(**top['params'])})"
-    if suptitle:
-        fig.suptitle(suptitle, fontsize=10)
+    title = fig.suptitle(suptitle, fontsize=10) if suptitle else None
+    legend, ncol = None, 1
     if handles:
         order = [
             "c grows",
@@ -99,13 +103,21 @@ def comparison_grid(
         ]
         ranked = sorted(handles, key=lambda lb: order.index(lb) if lb in order else len(order))
         handles = {lb: handles[lb] for lb in ranked}
-        fig.legend(
-            handles=list(handles.values()),
-            loc="outside lower center",
-            ncol=min(len(handles), 4),
-            fontsize=8,
-            frameon=False,
+        ncol = min(len(handles), 4)
+        legend = fig.legend(
+            handles=list(handles.values()), loc="lower center", ncol=ncol, fontsize=8, frameon=False, borderaxespad=0.0
         )
+    # the row labels are turned by 90 degrees: their height is their thickness
+    row_label_thickness = max((text_size(t.get_text(), t.get_fontproperties())[1] for t in row_labels), default=0.0)
+    fit_grid(
+        fig,
+        axes,
+        right_text=row_label_thickness,
+        right_text_anchor_x=1.04,
+        suptitle=title,
+        legend=legend,
+        legend_ncol=ncol,
+    )
     return fig
 
 
@@ -132,8 +144,9 @@ def overlay_models(
     data[model] = {"equilibria": [branches], "boundaries": [branches]} (either may be missing); titles[model]
     names the law in the legend (default: the model name).
     """
+    own_figure = ax is None
     if ax is None:
-        fig = Figure(figsize=figsize, layout="constrained")
+        fig = Figure(figsize=figsize)  # laid out at the end (`fit_single_axes`): no layout engine
         ax = fig.add_subplot()
     fig = ax.figure
     ax.set_xlim(window[0], window[1])
@@ -183,9 +196,9 @@ def overlay_models(
     ax.set_ylabel(THETA_LABEL)
     extra = _params_text(alpha, mu, rho)
     ax.set_title(f"friction models compared, λ = {lam:g}" + (f"\n({extra})" if extra else ""), fontsize=9)
-    # one legend (a second one added with add_artist escapes constrained layout and gets clipped)
+    # one legend: laws, then line styles after a blank row
     spacer = Line2D([], [], ls="none", label=" ")
-    ax.legend(
+    legend = ax.legend(
         handles=model_handles + [spacer] + style_handles,
         loc="upper left",
         bbox_to_anchor=(1.02, 1.0),
@@ -193,6 +206,8 @@ def overlay_models(
         frameon=False,
         borderaxespad=0.0,
     )
+    if own_figure:
+        fit_single_axes(fig, ax, legend=legend, legend_anchor_x=1.02)
     return fig
 
 

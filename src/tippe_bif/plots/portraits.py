@@ -36,6 +36,7 @@ from tippe_bif.plots._common import (
     _unit_axes_direction,
     special_point_handles,
 )
+from tippe_bif.plots._layout import fit_single_axes
 from tippe_bif.stored import ProductFolder, curves_from_data
 
 FIELD_KEYS = ("W", "theta", "c", "L", "U", "dW", "dtheta")
@@ -102,8 +103,9 @@ def phase_portrait(
             f"Jellett's integral is not conserved under {model!r} friction: its level curves are not "
             "orbits; use flow='arrows'"
         )
+    own_figure = ax is None
     if ax is None:
-        fig = Figure(figsize=figsize, layout="constrained")
+        fig = Figure(figsize=figsize)  # laid out at the end (`fit_single_axes`): no layout engine
         ax = fig.add_subplot()
     fig = ax.figure
     missing = [k for k in FIELD_KEYS if k not in field]
@@ -247,11 +249,14 @@ def phase_portrait(
     elif title:
         ax.set_title(str(title), fontsize=9)
     ax._tippe_handles = handles  # picked up by comparison_grid for a single shared legend
+    legend_box = None
     if legend:
         # outside the axes: the interesting structure fills the whole window
-        ax.legend(
+        legend_box = ax.legend(
             handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, frameon=False, borderaxespad=0.0
         )
+    if own_figure:
+        fit_single_axes(fig, ax, legend=legend_box, legend_anchor_x=1.02)
     return fig
 
 

@@ -1,0 +1,170 @@
+"""Fixed figure layouts: axes rectangles computed from the sizes of the texts in the margins, no layout engine.
+
+Why: a constrained layout finds the margins by laying out every artist of the figure twice more (about two
+invisible draws), and a figure that has a layout engine gets one more invisible draw in every ``savefig``.  The
+figures placed here have a known structure -- a grid of axes with tick labels, axis labels and titles, a legend on
+one side, a few texts of known place -- so their margins follow from measuring those few texts (unhinted font
+metrics, the same for every dpi and backend) plus fixed paddings.  tests/test_plots.py checks on the drawn figures
+that nothing is clipped and that the legends overlap no axes.
+
+Private to `tippe_bif.plots`.  Lengths are in inches unless named otherwise.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import matplotlib as mpl
+import numpy as np
+from matplotlib import cbook
+from matplotlib.font_manager import FontProperties
+from matplotlib.textpath import TextToPath
+
+POINT = 1.0 / 72.0
+EDGE_PAD = 0.06  # between the outermost text and the figure's edge (constrained layout: 3 pt)
+LINE_SPACING = 1.2  # Text's default linespacing
+# unhinted metrics are within a few per cent of the hinted ones Agg draws at low dpi: keep that much spare room
+SPARE = 1.04
+
+_TEXT_TO_PATH = TextToPath()
+
+
+def text_size(text: str, prop: FontProperties) -> tuple[float, float]:
+    """(width, height) in inches of a text as Text draws it, lines split at newlines (mathtext understood)."""
+    lines = str(text).split("\n") if text else []
+    if not lines:
+        return 0.0, 0.0
+    width = 0.0
+    for line in lines:
+        if line:
+            w, _h, _d = _TEXT_TO_PATH.get_text_width_height_descent(line, prop, ismath=cbook.is_math_text(line))
+            width = max(width, w)
+    # as Text lays lines out: each line as tall as "lp" (ascent + descent of the font), the next baseline
+    # linespacing x the ascent lower
+    _w, line_height, descent = _TEXT_TO_PATH.get_text_width_height_descent("lp", prop, ismath=False)
+    height = line_height + (len(lines) - 1) * LINE_SPACING * (line_height - descent)
+    return SPARE * width * POINT, SPARE * height * POINT
+
+
+def _texts_extent(texts: Iterable, axis: int) -> float:
+    """The largest width (axis 0) or height (axis 1) of visible, non-empty matplotlib Text objects."""
+    best = 0.0
+    for t in texts:
+        if t.get_visible() and t.get_text():
+            best = max(best, text_size(t.get_text(), t.get_fontproperties())[axis])
+    return best
+
+
+def drawn_tick_labels(axis) -> list:
+    """The major tick labels of an Axis for its current limits, as drawn (the locator's ticks inside the view)."""
+    lo, hi = sorted(axis.get_view_interval())
+    slack = 1e-9 * (hi - lo)
+    return [t for x, t in zip(axis.get_majorticklocs(), axis.get_majorticklabels()) if lo - slack <= x <= hi + slack]
+
+
+def tick_label_extent(ax, which: str) -> float:
+    """Width of the y tick labels (which="y") or height of the x tick labels ("x") plus ticks and pads, or 0 if
+    the labels are hidden (shared axes)."""
+    axis = ax.yaxis if which == "y" else ax.xaxis
+    extent = _texts_extent(drawn_tick_labels(axis), 0 if which == "y" else 1)
+    if extent == 0.0:
+        return axis.get_major_ticks()[0].get_tick_padding() * POINT if axis.get_major_ticks() else 0.0
+    tick = axis.get_major_ticks()[0]
+    return extent + (tick.get_tick_padding() + tick.get_pad()) * POINT
+
+
+def axis_label_extent(ax, which: str) -> float:
+    """Thickness of the x label (its height) or y label (its rotated width) plus the label pad, 0 if none."""
+    axis = ax.yaxis if which == "y" else ax.xaxis
+    label = axis.label
+    if not (label.get_visible() and label.get_text()):
+        return 0.0
+    return text_size(label.get_text(), label.get_fontproperties())[1] + axis.labelpad * POINT
+
+
+def title_extent(ax) -> float:
+    """Height of the axes title (centre title) plus its pad, 0 if none."""
+    title = ax.title
+    if not (title.get_visible() and title.get_text()):
+        return 0.0
+    return text_size(title.get_text(), title.get_fontproperties())[1] + mpl.rcParams["axes.titlepad"] * POINT
+
+
+def legend_size(legend, ncol: int = 1) -> tuple[float, float]:
+    """(width, height) of a legend laid out in ncol columns, from its texts and its own paddings."""
+    texts = [t for t in legend.get_texts()]
+    if not texts:
+        return 0.0, 0.0
+    fontsize = texts[0].get_fontsize() * POINT
+    sizes = [text_size(t.get_text(), t.get_fontproperties()) for t in texts]
+    nrows = -(-len(sizes) // ncol)
+    # matplotlib fills a multi-column legend column by column
+    columns = [sizes[c * nrows : (c + 1) * nrows] for c in range(ncol)]
+    columns = [c for c in columns if c]
+    handle = (legend.handlelength + legend.handletextpad) * fontsize
+    width = sum(handle + max(w for w, _h in col) for col in columns)
+    width += (len(columns) - 1) * legend.columnspacing * fontsize + 2 * legend.borderpad * fontsize
+    row = max(max(h for _w, h in sizes), legend.handleheight * fontsize)
+    height = nrows * row + (nrows - 1) * legend.labelspacing * fontsize + 2 * legend.borderpad * fontsize
+    return width, height
+
+
+def fit_single_axes(fig, ax, *, legend=None, legend_anchor_x: float = 1.02) -> None:
+    """Place the only axes of fig so that its tick labels, axis labels and title fit, and a legend put at
+    ``loc="upper left", bbox_to_anchor=(legend_anchor_x, 1), borderaxespad=0`` (axes fractions) fits to its right."""
+    fw, fh = (float(v) for v in fig.get_size_inches())
+    left = EDGE_PAD + axis_label_extent(ax, "y") + tick_label_extent(ax, "y")
+    bottom = EDGE_PAD + axis_label_extent(ax, "x") + tick_label_extent(ax, "x")
+    top = EDGE_PAD + max(title_extent(ax), 0.5 * _texts_extent(drawn_tick_labels(ax.yaxis), 1))
+    legend_width = legend_size(legend)[0] if legend is not None else 0.0
+    # the axes width w solves left + legend_anchor_x * w + legend_width + EDGE_PAD = figure width
+    width = (fw - left - EDGE_PAD - legend_width) / (legend_anchor_x if legend is not None else 1.0)
+    if legend is None:
+        # the last x tick label may stick out by half its width
+        width -= 0.5 * _texts_extent(drawn_tick_labels(ax.xaxis), 0)
+    if width <= 0.2 * fw or fh - top - bottom <= 0.2 * fh:
+        raise ValueError(f"figure of {fw:g} x {fh:g} in too small for its labels and legend")
+    fig.subplots_adjust(left=left / fw, right=(left + width) / fw, bottom=bottom / fh, top=1.0 - top / fh)
+
+
+def fit_grid(
+    fig,
+    axes: np.ndarray,
+    *,
+    wgap: float = 0.12,
+    hgap: float = 0.12,
+    right_text: float = 0.0,
+    right_text_anchor_x: float = 1.0,
+    suptitle=None,
+    legend=None,
+    legend_ncol: int = 1,
+) -> None:
+    """Place a 2-D array of subplots (one gridspec) with the given gaps between inner axes (inches): room for the
+    labels of the outer axes (call `label_outer` first), column titles on the top row, a text of thickness
+    right_text at ``x = right_text_anchor_x`` (axes fraction) right of the last column, a suptitle (made with
+    ``va="top"``, moved to the top edge) and a figure legend (``loc="lower center"``, moved to the bottom edge)."""
+    fw, fh = (float(v) for v in fig.get_size_inches())
+    nrows, ncols = axes.shape
+    left = EDGE_PAD + max(axis_label_extent(a, "y") + tick_label_extent(a, "y") for a in axes[:, 0])
+    bottom = EDGE_PAD + max(axis_label_extent(a, "x") + tick_label_extent(a, "x") for a in axes[-1, :])
+    top = EDGE_PAD + max(title_extent(a) for a in axes[0, :])
+    if suptitle is not None and suptitle.get_text():
+        suptitle.set_y(1.0 - EDGE_PAD / fh)
+        top += text_size(suptitle.get_text(), suptitle.get_fontproperties())[1] + EDGE_PAD
+    if legend is not None:
+        legend.set_bbox_to_anchor((0.5, EDGE_PAD / fh), transform=fig.transFigure)
+        bottom += legend_size(legend, legend_ncol)[1] + EDGE_PAD
+    # the axes width w solves left + ncols w + (ncols - 1) wgap + (anchor - 1) w + right_text + EDGE_PAD = width
+    width = (fw - left - (ncols - 1) * wgap - right_text - EDGE_PAD) / (ncols + right_text_anchor_x - 1.0)
+    height = (fh - top - bottom - (nrows - 1) * hgap) / nrows
+    if width <= 0.1 or height <= 0.1:
+        raise ValueError(f"figure of {fw:g} x {fh:g} in too small for {nrows} x {ncols} axes and their labels")
+    right = left + ncols * width + (ncols - 1) * wgap
+    fig.subplots_adjust(
+        left=left / fw,
+        right=right / fw,
+        bottom=bottom / fh,
+        top=1.0 - top / fh,
+        wspace=wgap / width,
+        hspace=hgap / height,
+    )
