@@ -162,3 +162,32 @@ def test_no_import_circle_in_study():
     for node in graph:
         if node not in state:
             visit(node, [])
+
+
+@pytest.mark.parametrize("transparent", [False, True])
+def test_png_bytes_are_the_picture_matplotlib_draws(transparent):
+    """The PNG encoded by figure_bytes decodes to the pixels of matplotlib's own PNG of the same figure (opaque:
+    stored as RGB; a transparent background keeps its alpha), at a size that is not a whole number of pixels."""
+    import io
+
+    import numpy as np
+    from matplotlib.figure import Figure
+    from PIL import Image
+
+    from tippe_bif.study.render import figure_bytes
+
+    fig = Figure(figsize=(3.3, 2.3))  # 2.3 in x 50 dpi: 115 pixels, although 2.3 * 50 < 115 in floating point
+    if transparent:
+        fig.patch.set_alpha(0.0)
+    ax = fig.add_subplot()
+    ax.plot([0, 1, 2], [0, 1, 0], "o-")
+    ax.set_title("λ = 1.1, Θ (rad)")
+    ours = figure_bytes(fig, "png", 50)
+    theirs = io.BytesIO()
+    fig.savefig(theirs, format="png", dpi=50)
+    a, b = Image.open(io.BytesIO(ours)), Image.open(theirs)
+    assert a.size == b.size == (165, 115)
+    assert a.mode == ("RGBA" if transparent else "RGB") and b.mode == "RGBA"
+    assert np.array_equal(np.asarray(a.convert("RGBA")), np.asarray(b))
+    assert a.info["dpi"] == b.info["dpi"]
+    assert figure_bytes(fig, "png", 50) == ours  # deterministic

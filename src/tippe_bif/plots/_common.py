@@ -16,6 +16,10 @@ LAMBDA_LABEL = "λ = C/A"
 L_LABEL = "Jellett constant L (dimensionless)"
 TIME_LABEL = "time τ (dimensionless)"
 
+# titles placed at the top of their axes (plus the usual pad): given explicitly, matplotlib skips measuring the
+# axes' tick labels at every draw to see whether the title must move up (needed only for tick labels on top)
+TITLE_Y = 1.0
+
 DEFAULT_WINDOW = (-5.0, 5.0, 0.05, np.pi - 0.05)
 
 # Okabe-Ito: distinguishable under the common colour-vision deficiencies and in greyscale print.

@@ -17,6 +17,7 @@ from matplotlib.patches import Patch
 from tippe_bif.plots._common import (
     DEFAULT_WINDOW,
     THETA_LABEL,
+    TITLE_Y,
     W_LABEL,
     _draw_branches,
     _draw_special_points,
@@ -195,7 +196,7 @@ def overlay_models(
     ax.set_xlabel(W_LABEL)
     ax.set_ylabel(THETA_LABEL)
     extra = _params_text(alpha, mu, rho)
-    ax.set_title(f"friction models compared, λ = {lam:g}" + (f"\n({extra})" if extra else ""), fontsize=9)
+    ax.set_title(f"friction models compared, λ = {lam:g}" + (f"\n({extra})" if extra else ""), fontsize=9, y=TITLE_Y)
     # one legend: laws, then line styles after a blank row
     spacer = Line2D([], [], ls="none", label=" ")
     legend = ax.legend(

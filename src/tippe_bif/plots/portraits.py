@@ -22,6 +22,7 @@ from tippe_bif.plots._common import (
     _GROW_FACE,
     _GROW_HATCH,
     THETA_LABEL,
+    TITLE_Y,
     W_LABEL,
     _arrow_points_along,
     _contour_lines,
@@ -244,10 +245,12 @@ def phase_portrait(
     ax.tick_params(labelsize=8)
     if title is True:
         ax.set_title(
-            f"{_model_title(model, model_title)} friction, λ = {lam:g}\n({_params_text(alpha, mu, rho)})", fontsize=9
+            f"{_model_title(model, model_title)} friction, λ = {lam:g}\n({_params_text(alpha, mu, rho)})",
+            fontsize=9,
+            y=TITLE_Y,
         )
     elif title:
-        ax.set_title(str(title), fontsize=9)
+        ax.set_title(str(title), fontsize=9, y=TITLE_Y)
     ax._tippe_handles = handles  # picked up by comparison_grid for a single shared legend
     legend_box = None
     if legend:

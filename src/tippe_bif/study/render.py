@@ -51,11 +51,20 @@ def draw_figure(run_folder: str, renderer: str, args: Mapping[str, Any], formats
             out[fmt] = figure_bytes(fig, fmt, dpi)
             if k == 0:
                 # the layout found for the first format is kept for the others (a constrained layout costs
-                # about as much as drawing): every format of a figure has the same layout
-                fig.set_layout_engine("none")
+                # about as much as drawing): every format of a figure has the same layout.  The engine is
+                # dropped, not only switched off: savefig draws a figure with any engine once more, invisibly
+                _drop_layout_engine(fig)
     finally:
         _close(fig)
     return out
+
+
+def _drop_layout_engine(fig: Any) -> None:
+    import matplotlib as mpl
+
+    # set_layout_engine(None) falls back to the rcParams' engine: keep those off while dropping it
+    with mpl.rc_context({"figure.autolayout": False, "figure.constrained_layout.use": False}):
+        fig.set_layout_engine(None)
 
 
 def render_figures(
@@ -117,13 +126,45 @@ def render_figures(
     return written
 
 
+# zlib level of the PNGs: 3 is about as small as the default 6 on these line drawings, and half as slow
+PNG_COMPRESS_LEVEL = 3
+
+
 def figure_bytes(fig: Any, fmt: str, dpi: int) -> bytes:
-    """A Figure as file bytes, deterministic (no timestamps or software tags)."""
+    """A Figure as file bytes, deterministic (no timestamps or software tags).
+
+    A PNG is drawn by Agg as savefig draws it and encoded here: as RGB when every pixel is opaque (the
+    figures have an opaque background; the same picture, a quarter fewer bytes to compress), at
+    PNG_COMPRESS_LEVEL.
+    """
     import io
 
-    metadata = {"pdf": {"CreationDate": None, "ModDate": None}, "png": {"Software": None}}.get(fmt)
+    if fmt == "png":
+        return _png_bytes(fig, dpi)
+    metadata = {"pdf": {"CreationDate": None, "ModDate": None}}.get(fmt)
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
+    return buf.getvalue()
+
+
+def _png_bytes(fig: Any, dpi: int) -> bytes:
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    raw = io.BytesIO()
+    fig.savefig(raw, format="rgba", dpi=dpi)
+    # the canvas size savefig drew: the figure's size at that dpi, truncated as FigureCanvasBase.get_width_height
+    # does (with its 1e-8 pixel tolerance: 4.6 in at 50 dpi are 230 pixels, although 4.6 * 50 < 230)
+    width, height = (int(v * dpi + 1e-8) for v in fig.get_size_inches())
+    pixels = np.frombuffer(raw.getbuffer(), dtype=np.uint8)
+    if pixels.size != 4 * width * height:
+        raise RuntimeError(f"unexpected canvas size: {pixels.size} bytes for {width} x {height} pixels")
+    pixels = pixels.reshape(height, width, 4)
+    image = Image.fromarray(pixels[:, :, :3] if pixels[:, :, 3].min() == 255 else pixels)
+    buf = io.BytesIO()
+    image.save(buf, format="png", dpi=(dpi, dpi), compress_level=PNG_COMPRESS_LEVEL)
     return buf.getvalue()
 
 
