@@ -13,6 +13,10 @@ in λ), ``outcome_map`` (where the full top ends over a parameter plane).  Each 
   folder and call a figure function.  The study's figure list (``products/figures.json``) names them as
   ``"<module>:<function>"`` with their JSON arguments; `renderer` resolves such a name.
 
+The phase portraits, the overlays and the comparison grid have a fixed layout computed when they are drawn
+(`tippe_bif.plots._layout`: cheaper than a layout engine); a caller who changes their limits or texts afterwards
+gives the Figure a layout engine again (see there).
+
 Note: ``tippe_bif.plots.stability_chart`` is the figure function; import the module of the same name with
 ``importlib.import_module("tippe_bif.plots.stability_chart")`` (or ``from tippe_bif.plots.stability_chart import
 ...``).  Nothing here imports the physics (`tippe_bif.model`, `tippe_bif.analysis`) or writes files.

@@ -240,11 +240,13 @@ def _arrow_points_along(segs, window, spacing):
     if not pts:
         return np.empty((0, 2)), np.empty((0, 2))
     # level curves crowd where they meet (W = 0, cos Θ = α): keep arrows at least `spacing`/2 apart
+    # (greedy in curve order; each candidate tested against all kept ones at once)
+    candidates = np.array(pts)
     keep: list[int] = []
-    for i, p in enumerate(pts):
-        if all(np.hypot(*(p - pts[k])) >= 0.5 * spacing for k in keep):
+    for i, p in enumerate(candidates):
+        if not keep or np.hypot(*(candidates[keep] - p).T).min() >= 0.5 * spacing:
             keep.append(i)
-    pts, tans = np.array(pts)[keep], np.array(tans)[keep]
+    pts, tans = candidates[keep], np.array(tans)[keep]
     return np.column_stack((window[0] + pts[:, 0] * sx, window[2] + pts[:, 1] * sy)), tans
 
 

@@ -7,6 +7,11 @@ one side, a few texts of known place -- so their margins follow from measuring t
 metrics, the same for every dpi and backend) plus fixed paddings.  tests/test_plots.py checks on the drawn figures
 that nothing is clipped and that the legends overlap no axes.
 
+The layout is fixed for the limits and texts the figure has when it is placed: the ticks are pinned to those the
+locator draws inside the limits, the axis labels to their places.  A caller who changes limits or texts of a
+returned Figure afterwards gives it a layout engine (``fig.set_layout_engine("constrained")``, then sets the
+locators back with ``ax.xaxis.set_major_locator(AutoLocator())`` if the limits changed).
+
 Private to `tippe_bif.plots`.  Lengths are in inches unless named otherwise.
 """
 
@@ -19,6 +24,7 @@ import numpy as np
 from matplotlib import cbook
 from matplotlib.font_manager import FontProperties
 from matplotlib.textpath import TextToPath
+from matplotlib.ticker import FixedLocator
 
 POINT = 1.0 / 72.0
 EDGE_PAD = 0.06  # between the outermost text and the figure's edge (constrained layout: 3 pt)
@@ -55,11 +61,18 @@ def _texts_extent(texts: Iterable, axis: int) -> float:
     return best
 
 
-def drawn_tick_labels(axis) -> list:
-    """The major tick labels of an Axis for its current limits, as drawn (the locator's ticks inside the view)."""
+def _in_view(axis, locs) -> list[bool]:
+    """Which tick locations matplotlib draws: those inside the view limits (to rounding)."""
     lo, hi = sorted(axis.get_view_interval())
     slack = 1e-9 * (hi - lo)
-    return [t for x, t in zip(axis.get_majorticklocs(), axis.get_majorticklabels()) if lo - slack <= x <= hi + slack]
+    return [bool(lo - slack <= x <= hi + slack) for x in locs]
+
+
+def drawn_tick_labels(axis) -> list:
+    """The major tick labels of an Axis for its current limits, as drawn (the locator's ticks inside the view)."""
+    axis.get_majorticklabels()  # sets the labels' texts
+    locs = axis.get_majorticklocs()
+    return [t.label1 for t, shown in zip(axis.get_major_ticks(len(locs)), _in_view(axis, locs)) if shown]
 
 
 def tick_label_extent(ax, which: str) -> float:
@@ -109,10 +122,29 @@ def legend_size(legend, ncol: int = 1) -> tuple[float, float]:
     return width, height
 
 
+def pin_ticks(ax) -> None:
+    """Fix the major ticks at those the locator puts inside the current limits: the same ticks and labels, but
+    the locator's ticks beyond the limits (made and updated at every draw, never drawn) are not made."""
+    for axis in (ax.xaxis, ax.yaxis):
+        locs = axis.get_majorticklocs()
+        axis.set_major_locator(FixedLocator([float(x) for x, shown in zip(locs, _in_view(axis, locs)) if shown]))
+
+
+def pin_axis_labels(ax) -> None:
+    """Fix the axis labels where matplotlib would put them (beyond the tick labels by the label pad), in axes
+    fractions: matplotlib otherwise measures every tick label at every draw to find that place."""
+    fw, fh = (float(v) for v in ax.figure.get_size_inches())
+    box = ax.get_position()
+    width, height = box.width * fw, box.height * fh
+    ax.xaxis.set_label_coords(0.5, -(tick_label_extent(ax, "x") + ax.xaxis.labelpad * POINT) / height)
+    ax.yaxis.set_label_coords(-(tick_label_extent(ax, "y") + ax.yaxis.labelpad * POINT) / width, 0.5)
+
+
 def fit_single_axes(fig, ax, *, legend=None, legend_anchor_x: float = 1.02) -> None:
     """Place the only axes of fig so that its tick labels, axis labels and title fit, and a legend put at
     ``loc="upper left", bbox_to_anchor=(legend_anchor_x, 1), borderaxespad=0`` (axes fractions) fits to its right."""
     fw, fh = (float(v) for v in fig.get_size_inches())
+    pin_ticks(ax)  # first: the ticks beyond the limits are then never made
     left = EDGE_PAD + axis_label_extent(ax, "y") + tick_label_extent(ax, "y")
     bottom = EDGE_PAD + axis_label_extent(ax, "x") + tick_label_extent(ax, "x")
     top = EDGE_PAD + max(title_extent(ax), 0.5 * _texts_extent(drawn_tick_labels(ax.yaxis), 1))
@@ -125,6 +157,7 @@ def fit_single_axes(fig, ax, *, legend=None, legend_anchor_x: float = 1.02) -> N
     if width <= 0.2 * fw or fh - top - bottom <= 0.2 * fh:
         raise ValueError(f"figure of {fw:g} x {fh:g} in too small for its labels and legend")
     fig.subplots_adjust(left=left / fw, right=(left + width) / fw, bottom=bottom / fh, top=1.0 - top / fh)
+    pin_axis_labels(ax)
 
 
 def fit_grid(
@@ -145,6 +178,8 @@ def fit_grid(
     ``va="top"``, moved to the top edge) and a figure legend (``loc="lower center"``, moved to the bottom edge)."""
     fw, fh = (float(v) for v in fig.get_size_inches())
     nrows, ncols = axes.shape
+    for ax in axes.flat:
+        pin_ticks(ax)  # first: the ticks beyond the limits are then never made
     left = EDGE_PAD + max(axis_label_extent(a, "y") + tick_label_extent(a, "y") for a in axes[:, 0])
     bottom = EDGE_PAD + max(axis_label_extent(a, "x") + tick_label_extent(a, "x") for a in axes[-1, :])
     top = EDGE_PAD + max(title_extent(a) for a in axes[0, :])
@@ -168,3 +203,5 @@ def fit_grid(
         wspace=wgap / width,
         hspace=hgap / height,
     )
+    for ax in axes.flat:
+        pin_axis_labels(ax)
