@@ -17,6 +17,7 @@ Private to `tippe_bif.plots`.  Lengths are in inches unless named otherwise.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 
 import matplotlib as mpl
@@ -37,9 +38,15 @@ _TEXT_TO_PATH = TextToPath()
 
 def text_size(text: str, prop: FontProperties) -> tuple[float, float]:
     """(width, height) in inches of a text as Text draws it, lines split at newlines (mathtext understood)."""
-    lines = str(text).split("\n") if text else []
-    if not lines:
+    if not text:
         return 0.0, 0.0
+    # a copy as the key: FontProperties hash by value, and the caller's may change later
+    return _text_size(str(text), prop.copy())
+
+
+@functools.lru_cache(maxsize=1024)  # the same tick labels, titles and legend entries recur in every figure
+def _text_size(text: str, prop: FontProperties) -> tuple[float, float]:
+    lines = text.split("\n")
     width = 0.0
     for line in lines:
         if line:

@@ -150,7 +150,6 @@ def figure_bytes(fig: Any, fmt: str, dpi: int) -> bytes:
 def _png_bytes(fig: Any, dpi: int) -> bytes:
     import io
 
-    import numpy as np
     from PIL import Image
 
     raw = io.BytesIO()
@@ -158,11 +157,11 @@ def _png_bytes(fig: Any, dpi: int) -> bytes:
     # the canvas size savefig drew: the figure's size at that dpi, truncated as FigureCanvasBase.get_width_height
     # does (with its 1e-8 pixel tolerance: 4.6 in at 50 dpi are 230 pixels, although 4.6 * 50 < 230)
     width, height = (int(v * dpi + 1e-8) for v in fig.get_size_inches())
-    pixels = np.frombuffer(raw.getbuffer(), dtype=np.uint8)
-    if pixels.size != 4 * width * height:
-        raise RuntimeError(f"unexpected canvas size: {pixels.size} bytes for {width} x {height} pixels")
-    pixels = pixels.reshape(height, width, 4)
-    image = Image.fromarray(pixels[:, :, :3] if pixels[:, :, 3].min() == 255 else pixels)
+    if raw.getbuffer().nbytes != 4 * width * height:
+        raise RuntimeError(f"unexpected canvas size: {raw.getbuffer().nbytes} bytes for {width} x {height} pixels")
+    image = Image.frombuffer("RGBA", (width, height), raw.getbuffer(), "raw", "RGBA", 0, 1)
+    if image.getchannel("A").getextrema()[0] == 255:
+        image = image.convert("RGB")
     buf = io.BytesIO()
     image.save(buf, format="png", dpi=(dpi, dpi), compress_level=PNG_COMPRESS_LEVEL)
     return buf.getvalue()
