@@ -157,9 +157,10 @@ def _png_bytes(fig: Any, dpi: int) -> bytes:
     # the canvas size savefig drew: the figure's size at that dpi, truncated as FigureCanvasBase.get_width_height
     # does (with its 1e-8 pixel tolerance: 4.6 in at 50 dpi are 230 pixels, although 4.6 * 50 < 230)
     width, height = (int(v * dpi + 1e-8) for v in fig.get_size_inches())
-    if raw.getbuffer().nbytes != 4 * width * height:
-        raise RuntimeError(f"unexpected canvas size: {raw.getbuffer().nbytes} bytes for {width} x {height} pixels")
-    image = Image.frombuffer("RGBA", (width, height), raw.getbuffer(), "raw", "RGBA", 0, 1)
+    pixels = raw.getvalue()
+    if len(pixels) != 4 * width * height:
+        raise RuntimeError(f"unexpected canvas size: {len(pixels)} bytes for {width} x {height} pixels")
+    image = Image.frombuffer("RGBA", (width, height), pixels, "raw", "RGBA", 0, 1)
     if image.getchannel("A").getextrema()[0] == 255:
         image = image.convert("RGB")
     buf = io.BytesIO()
