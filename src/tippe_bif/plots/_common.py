@@ -75,6 +75,16 @@ def _get(obj, name, default=None):
     return getattr(obj, name, default)
 
 
+def _keep_window(ax, window) -> None:
+    """Set the limits to the window, only where they differ: on the shared axes of a grid every set_xlim is
+    repeated on all the others.  Autoscaling off, as set_xlim would leave it."""
+    ax.set_autoscale_on(False)
+    if ax.get_xlim() != (window[0], window[1]):
+        ax.set_xlim(window[0], window[1])
+    if ax.get_ylim() != (window[2], window[3]):
+        ax.set_ylim(window[2], window[3])
+
+
 def _finite_point(x, y):
     """(float(x), float(y)) if both are finite numbers, else None: a point that cannot be drawn is skipped."""
     try:

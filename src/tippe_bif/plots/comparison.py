@@ -23,6 +23,7 @@ from tippe_bif.plots._common import (
     _draw_special_points,
     _finite_runs,
     _get,
+    _keep_window,
     _model_color,
     _model_title,
     _params_text,
@@ -150,8 +151,7 @@ def overlay_models(
         fig = Figure(figsize=figsize)  # laid out at the end (`fit_single_axes`): no layout engine
         ax = fig.add_subplot()
     fig = ax.figure
-    ax.set_xlim(window[0], window[1])
-    ax.set_ylim(window[2], window[3])
+    _keep_window(ax, window)
     model_handles = []
     boundary_handles = []
     eq_models = [m for m, d in data.items() if list(_get(d, "equilibria", ()) or ())]
@@ -191,8 +191,7 @@ def overlay_models(
         Line2D([], [], color="0.2", lw=1.8, ls=(0, (4.0, 2.5)), label="equilibria, unstable"),
         *boundary_handles,
     ]
-    ax.set_xlim(window[0], window[1])
-    ax.set_ylim(window[2], window[3])
+    _keep_window(ax, window)
     ax.set_xlabel(W_LABEL)
     ax.set_ylabel(THETA_LABEL)
     extra = _params_text(alpha, mu, rho)

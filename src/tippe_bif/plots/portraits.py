@@ -30,6 +30,7 @@ from tippe_bif.plots._common import (
     _draw_special_points,
     _finite_runs,
     _get,
+    _keep_window,
     _model_title,
     _params_text,
     _quiver_unit,
@@ -119,8 +120,7 @@ def phase_portrait(
     if window is None:
         window = (W[0], W[-1], T[0], T[-1])
     window = tuple(float(v) for v in window)
-    ax.set_xlim(window[0], window[1])
-    ax.set_ylim(window[2], window[3])
+    _keep_window(ax, window)
     singular = _straddles_singularity(WW)
     handles: list[Any] = []
 
@@ -238,8 +238,7 @@ def phase_portrait(
     )
     handles += special_point_handles(equilibria, "black")
 
-    ax.set_xlim(window[0], window[1])
-    ax.set_ylim(window[2], window[3])
+    _keep_window(ax, window)
     ax.set_xlabel(W_LABEL)
     ax.set_ylabel(THETA_LABEL)
     ax.tick_params(labelsize=8)
