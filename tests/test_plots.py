@@ -410,7 +410,7 @@ def assert_nothing_clipped_or_covered(fig, dpi):
 LONG_TITLES = {"viscous": "viscous", "dry": "dry (Coulomb)", "contensou": "Contensou-Zhuravlev, exact pivot"}
 
 
-@pytest.mark.parametrize("dpi", [40, 150])
+@pytest.mark.parametrize("dpi", [40, 72, 150])  # 72: the PDF's resolution
 def test_fixed_layouts_clip_nothing_and_cover_nothing(dpi):
     every_point = closed_form_rolling(0.9)
     every_point[0].special_points.append(FakeSpecialPoint("UZ", 1.0, 1.0))
