@@ -109,7 +109,9 @@ def _series(products: ProductFolder, name: str) -> tuple[dict[str, Any], list[di
 def render_overlay(products: ProductFolder, *, product: str) -> Figure:
     """The full motions projected on (W, Θ) over the phase portrait, with the averaged solutions."""
     meta, series = _series(products, product)
-    fig = phase_portrait(None, meta["model"], **portrait_arguments(products, meta["portrait"]))
+    # no legend of the portrait's own: the figure's fixed layout then leaves no room for one beside the axes, and
+    # the legend of the runs goes inside
+    fig = phase_portrait(None, meta["model"], **portrait_arguments(products, meta["portrait"]), legend=False)
     ax = fig.axes[0]
     runs = (  # suffix of the series, colour, width, dashes, legend label
         ("full", "#D55E00", 1.2, "-", f"full equations (ε = {meta['eps']:g})"),
