@@ -437,5 +437,8 @@ def test_fixed_layouts_clip_nothing_and_cover_nothing(dpi):
     data = {(m, lam): dict(**field_inputs(m, lam, grid=(30, 24)), flow="auto") for m in models for lam in lams}
     data[("viscous", 0.6)]["equilibria"] = every_point
     grid = plots.comparison_grid(data, models, lams)
-    for fig in (portrait, overlay, grid):
+    # without its legend (the validation overlay puts its own inside) the axes take the figure's width
+    bare = plots.phase_portrait(None, "dry", lam=0.9, legend=False, **field_inputs("dry", 0.9, grid=(30, 24)))
+    assert bare.axes[0].get_position().x1 > 0.93
+    for fig in (portrait, overlay, grid, bare):
         assert_nothing_clipped_or_covered(fig, dpi)
