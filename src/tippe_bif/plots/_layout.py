@@ -23,15 +23,16 @@ from collections.abc import Iterable
 import matplotlib as mpl
 import numpy as np
 from matplotlib import cbook
-from matplotlib.font_manager import FontProperties
+from matplotlib.font_manager import FontProperties, findfont, get_font
 from matplotlib.textpath import TextToPath
 from matplotlib.ticker import FixedLocator
 
 POINT = 1.0 / 72.0
 EDGE_PAD = 0.06  # between the outermost text and the figure's edge (constrained layout: 3 pt)
-LINE_SPACING = 1.2  # Text's default linespacing
-# unhinted metrics are within a few per cent of the hinted ones Agg draws at low dpi: keep that much spare room
+# unhinted metrics (those of the PDF) are within a few per cent of the hinted ones Agg draws: keep that much spare
+# room; heights more, as hinting rounds them up to whole pixels (+7 % at 72 dpi)
 SPARE = 1.04
+HEIGHT_SPARE = 1.1
 
 _TEXT_TO_PATH = TextToPath()
 
@@ -46,17 +47,37 @@ def text_size(text: str, prop: FontProperties) -> tuple[float, float]:
 
 @functools.lru_cache(maxsize=1024)  # the same tick labels, titles and legend entries recur in every figure
 def _text_size(text: str, prop: FontProperties) -> tuple[float, float]:
+    # as Text._get_layout (linespacing "normal") stacks lines: each at least as high and deep as the font's
+    # ascender and descender, plus half the font's line gap above and below when there are several lines
+    min_ascent, min_descent, line_gap = _font_height_metrics(prop)
     lines = text.split("\n")
-    width = 0.0
+    if len(lines) == 1:
+        line_gap = 0.0
+    width = height = 0.0
     for line in lines:
-        if line:
-            w, _h, _d = _TEXT_TO_PATH.get_text_width_height_descent(line, prop, ismath=cbook.is_math_text(line))
-            width = max(width, w)
-    # as Text lays lines out: each line as tall as "lp" (ascent + descent of the font), the next baseline
-    # linespacing x the ascent lower
-    _w, line_height, descent = _TEXT_TO_PATH.get_text_width_height_descent("lp", prop, ismath=False)
-    height = line_height + (len(lines) - 1) * LINE_SPACING * (line_height - descent)
-    return SPARE * width * POINT, SPARE * height * POINT
+        w, h, d = (
+            _TEXT_TO_PATH.get_text_width_height_descent(line, prop, ismath=cbook.is_math_text(line))
+            if line
+            else (0.0, 0.0, 0.0)
+        )
+        width = max(width, w)
+        height += max(h - d, min_ascent) + max(d, min_descent) + line_gap
+    return SPARE * width * POINT, HEIGHT_SPARE * height * POINT
+
+
+def _font_height_metrics(prop: FontProperties) -> tuple[float, float, float]:
+    """(ascender, descender, line gap) in points of the font Text uses for prop (its OS/2 or hhea table)."""
+    font = get_font(findfont(prop))
+    head = font.get_sfnt_table("head")
+    os2, hhea = font.get_sfnt_table("OS/2"), font.get_sfnt_table("hhea")
+    if head is not None:
+        scale = prop.get_size_in_points() / head["unitsPerEm"]
+        if os2 is not None:
+            return os2["sTypoAscender"] * scale, -os2["sTypoDescender"] * scale, os2["sTypoLineGap"] * scale
+        if hhea is not None:
+            return hhea["ascent"] * scale, -hhea["descent"] * scale, hhea["lineGap"] * scale
+    _w, h, d = _TEXT_TO_PATH.get_text_width_height_descent("lp", prop, ismath=False)
+    return h - d, d, 0.0
 
 
 def _texts_extent(texts: Iterable, axis: int) -> float:
@@ -117,10 +138,10 @@ def legend_size(legend, ncol: int = 1) -> tuple[float, float]:
         return 0.0, 0.0
     fontsize = texts[0].get_fontsize() * POINT
     sizes = [text_size(t.get_text(), t.get_fontproperties()) for t in texts]
-    nrows = -(-len(sizes) // ncol)
-    # matplotlib fills a multi-column legend column by column
-    columns = [sizes[c * nrows : (c + 1) * nrows] for c in range(ncol)]
-    columns = [c for c in columns if c]
+    # columns as Legend makes them: the entries in order, split by np.array_split into ncol nearly equal runs
+    bounds = np.cumsum([0] + [len(chunk) for chunk in np.array_split(np.arange(len(sizes)), ncol)])
+    columns = [sizes[a:b] for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+    nrows = max(len(col) for col in columns)
     handle = (legend.handlelength + legend.handletextpad) * fontsize
     width = sum(handle + max(w for w, _h in col) for col in columns)
     width += (len(columns) - 1) * legend.columnspacing * fontsize + 2 * legend.borderpad * fontsize
@@ -195,7 +216,10 @@ def fit_grid(
         top += text_size(suptitle.get_text(), suptitle.get_fontproperties())[1] + EDGE_PAD
     if legend is not None:
         legend.set_bbox_to_anchor((0.5, EDGE_PAD / fh), transform=fig.transFigure)
-        bottom += legend_size(legend, legend_ncol)[1] + EDGE_PAD
+        legend_width, legend_height = legend_size(legend, legend_ncol)
+        if legend_width > fw - 2 * EDGE_PAD:
+            raise ValueError(f"figure of {fw:g} in too narrow for its legend of {legend_width:.2f} in")
+        bottom += legend_height + EDGE_PAD
     # the axes width w solves left + ncols w + (ncols - 1) wgap + (anchor - 1) w + right_text + EDGE_PAD = width
     width = (fw - left - (ncols - 1) * wgap - right_text - EDGE_PAD) / (ncols + right_text_anchor_x - 1.0)
     height = (fh - top - bottom - (nrows - 1) * hgap) / nrows
