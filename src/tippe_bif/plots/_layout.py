@@ -47,22 +47,30 @@ def text_size(text: str, prop: FontProperties) -> tuple[float, float]:
 
 @functools.lru_cache(maxsize=1024)  # the same tick labels, titles and legend entries recur in every figure
 def _text_size(text: str, prop: FontProperties) -> tuple[float, float]:
-    # as Text._get_layout (linespacing "normal") stacks lines: each at least as high and deep as the font's
-    # ascender and descender, plus half the font's line gap above and below when there are several lines
-    min_ascent, min_descent, line_gap = _font_height_metrics(prop)
     lines = text.split("\n")
-    if len(lines) == 1:
-        line_gap = 0.0
-    width = height = 0.0
-    for line in lines:
-        w, h, d = (
-            _TEXT_TO_PATH.get_text_width_height_descent(line, prop, ismath=cbook.is_math_text(line))
-            if line
-            else (0.0, 0.0, 0.0)
-        )
-        width = max(width, w)
-        height += max(h - d, min_ascent) + max(d, min_descent) + line_gap
-    return SPARE * width * POINT, HEIGHT_SPARE * height * POINT
+    sizes = [
+        _TEXT_TO_PATH.get_text_width_height_descent(line, prop, ismath=cbook.is_math_text(line))
+        if line
+        else (0.0, 0.0, 0.0)
+        for line in lines
+    ]
+    width = max(w for w, _h, _d in sizes)
+    # the height as Text._get_layout stacks lines, the larger of its two ways:
+    # - matplotlib >= 3.11 (linespacing "normal"): each line at least as high and deep as the font's ascender and
+    #   descender, plus half the font's line gap above and below when there are several lines;
+    min_ascent, min_descent, line_gap = _font_height_metrics(prop)
+    gap = line_gap if len(lines) > 1 else 0.0
+    normal = sum(max(h - d, min_ascent) + max(d, min_descent) + gap for _w, h, d in sizes)
+    # - before (linespacing 1.2): each line at least as tall and deep as "lp", the next baseline lower by the
+    #   previous descent plus 1.2 x its ascent
+    _w, lp_height, lp_descent = _TEXT_TO_PATH.get_text_width_height_descent("lp", prop, ismath=False)
+    fixed = descent = 0.0
+    for i, (_w, h, d) in enumerate(sizes):
+        ascent = max(h, lp_height) - max(d, lp_descent)
+        fixed += ascent if i == 0 else descent + 1.2 * max(ascent, lp_height - lp_descent)
+        descent = max(d, lp_descent)
+    fixed += descent
+    return SPARE * width * POINT, HEIGHT_SPARE * max(normal, fixed) * POINT
 
 
 def _font_height_metrics(prop: FontProperties) -> tuple[float, float, float]:
