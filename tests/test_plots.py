@@ -440,5 +440,9 @@ def test_fixed_layouts_clip_nothing_and_cover_nothing(dpi):
     # without its legend (the validation overlay puts its own inside) the axes take the figure's width
     bare = plots.phase_portrait(None, "dry", lam=0.9, legend=False, **field_inputs("dry", 0.9, grid=(30, 24)))
     assert bare.axes[0].get_position().x1 > 0.93
-    for fig in (portrait, overlay, grid, bare):
+    # two laws, one λ, many kinds of entries: a figure narrower than a 4-column legend, which takes fewer columns
+    cells = {k: data[k] for k in (("viscous", 0.6), ("contensou", 0.6))}
+    narrow = plots.comparison_grid(cells, ["viscous", "contensou"], [0.6])
+    assert narrow.get_figwidth() < 7 and narrow.legends[0]._ncols < 4
+    for fig in (portrait, overlay, grid, bare, narrow):
         assert_nothing_clipped_or_covered(fig, dpi)

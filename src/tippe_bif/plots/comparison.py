@@ -28,7 +28,7 @@ from tippe_bif.plots._common import (
     _model_title,
     _params_text,
 )
-from tippe_bif.plots._layout import fit_grid, fit_single_axes, text_size
+from tippe_bif.plots._layout import EDGE_PAD, fit_grid, fit_single_axes, legend_size, text_size
 from tippe_bif.plots.portraits import phase_portrait, portrait_arguments
 from tippe_bif.stored import ProductFolder, curves_from_data
 
@@ -105,10 +105,19 @@ def comparison_grid(
         ]
         ranked = sorted(handles, key=lambda lb: order.index(lb) if lb in order else len(order))
         handles = {lb: handles[lb] for lb in ranked}
-        ncol = min(len(handles), 4)
-        legend = fig.legend(
-            handles=list(handles.values()), loc="lower center", ncol=ncol, fontsize=8, frameon=False, borderaxespad=0.0
-        )
+        # up to 4 columns, as many as fit in the figure's width (a grid of two laws is narrower than 4 entries)
+        for ncol in range(min(len(handles), 4), 0, -1):
+            legend = fig.legend(
+                handles=list(handles.values()),
+                loc="lower center",
+                ncol=ncol,
+                fontsize=8,
+                frameon=False,
+                borderaxespad=0.0,
+            )
+            if ncol == 1 or legend_size(legend, ncol)[0] <= fig.get_figwidth() - 2 * EDGE_PAD:
+                break
+            legend.remove()
     # the row labels are turned by 90 degrees: their height is their thickness
     row_label_thickness = max((text_size(t.get_text(), t.get_fontproperties())[1] for t in row_labels), default=0.0)
     fit_grid(
