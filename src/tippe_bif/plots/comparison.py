@@ -39,7 +39,8 @@ def comparison_grid(
     """Phase portraits in a grid: a column per model, a row per λ, shared axes and one legend.
 
     portrait_data[(model, lam)] holds the keyword arguments of `phase_portrait` for that cell (lam may be
-    left out; alpha, mu, rho, window, equilibria, boundaries, grid, ...).  A missing cell is left blank.
+    left out; alpha, mu, rho, window, equilibria, boundaries, grid, ...).  A missing cell is left blank.  The
+    figure has a fixed layout (`tippe_bif.plots._layout`); the legend takes up to 4 columns, as many as fit.
     """
     models, lams = list(models), list(lams)
     nr, nc = len(lams), len(models)
@@ -153,7 +154,8 @@ def overlay_models(
     """The models' nutation boundaries (thin) and equilibria (thick; stable solid, unstable dashed) on one axes.
 
     data[model] = {"equilibria": [branches], "boundaries": [branches]} (either may be missing); titles[model]
-    names the law in the legend (default: the model name).
+    names the law in the legend (default: the model name).  A figure made here (ax=None) gets a fixed layout
+    (`tippe_bif.plots._layout`), with the legend beside the axes.
     """
     own_figure = ax is None
     if ax is None:

@@ -94,7 +94,8 @@ def phase_portrait(
                  "no-slip curve" are given
     jellett_levels number of level curves (int, placed at quantiles of L in the window) or explicit levels
 
-    Shading marks where the nutation grows, (1/c) dc/dτ > 0.  Returns the Figure.
+    Shading marks where the nutation grows, (1/c) dc/dτ > 0.  Returns the Figure; one made here (ax=None) gets
+    a fixed layout for its final limits and texts (`tippe_bif.plots._layout`), with the legend beside the axes.
     """
     if flow == "auto":
         flow = "jellett" if conserves_jellett else "arrows"
