@@ -30,7 +30,8 @@ from matplotlib.ticker import FixedLocator
 POINT = 1.0 / 72.0
 EDGE_PAD = 0.06  # between the outermost text and the figure's edge (constrained layout: 3 pt)
 # unhinted metrics (those of the PDF) are within a few per cent of the hinted ones Agg draws: keep that much spare
-# room; heights more, as hinting rounds them up to whole pixels (+7 % at 72 dpi)
+# room; heights more, as hinting rounds them up to whole pixels (measured: up to 13 % taller at 72 dpi, 3 % at
+# 150; the rest of such a difference falls in the pads)
 SPARE = 1.04
 HEIGHT_SPARE = 1.1
 
@@ -184,7 +185,9 @@ def fit_single_axes(fig, ax, *, legend=None, legend_anchor_x: float = 1.02) -> N
     left = EDGE_PAD + axis_label_extent(ax, "y") + tick_label_extent(ax, "y")
     bottom = EDGE_PAD + axis_label_extent(ax, "x") + tick_label_extent(ax, "x")
     top = EDGE_PAD + max(title_extent(ax), 0.5 * _texts_extent(drawn_tick_labels(ax.yaxis), 1))
-    legend_width = legend_size(legend)[0] if legend is not None else 0.0
+    legend_width, legend_height = legend_size(legend) if legend is not None else (0.0, 0.0)
+    if legend_height > fh - top - EDGE_PAD:  # hangs from the axes' top edge
+        raise ValueError(f"figure of {fh:g} in too low for its legend of {legend_height:.2f} in")
     # the axes width w solves left + legend_anchor_x * w + legend_width + EDGE_PAD = figure width
     width = (fw - left - EDGE_PAD - legend_width) / (legend_anchor_x if legend is not None else 1.0)
     if legend is None:
