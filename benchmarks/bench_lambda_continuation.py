@@ -18,11 +18,14 @@ precession (docs/theory.md)
 Same step control as the package (initial 0.01, max 0.05 in the scaled unknowns y / (1, 0.2, 0.2)), seeds from
 a (lam, Theta) scan, ends pinned exactly on the window (x = +-1 is a BP), folds located by Illinois iteration on
 the chord.  tippe_bif's `lambda_continuation` does more per point (the HB test function, and the stability
-indicators sigma and growth on every point): it is timed as a user calls it.  The script checks that both find
+indicators sigma and growth on every point): it is timed as a user calls it, after a first call in the process
+that builds the continuation core's kernels (CasADi Functions shared by every L; its time is printed too).  The script checks that both find
 the same LP and BP (lam, W, cos Theta) to 1e-12 and prints times and the ratio tippe_bif / baseline.
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 
@@ -225,7 +228,9 @@ def special_points_package(branches):
 
 
 def main():
-    package_family(FAMILIES[0])  # build the CasADi Functions once (cached per process, as in a study)
+    t0 = time.perf_counter()
+    package_family(FAMILIES[0])  # builds the CasADi kernels, once per process (a sweep in L shares them)
+    t_first = time.perf_counter() - t0
     worst = 0.0
     for L0 in FAMILIES:
         ours, theirs = special_points_package(package_family(L0)), special_points_numpy(numpy_family(L0))
@@ -242,6 +247,7 @@ def main():
         f"lambda-continuation at L = {', '.join(map(str, FAMILIES))}: tippe_bif {t_pkg * 1e3:.1f} ms, "
         f"numpy closed forms {t_np * 1e3:.1f} ms, ratio tippe_bif / numpy = {t_pkg / t_np:.2f}"
     )
+    print(f"(the first family in a process also builds the kernels: {t_first * 1e3:.0f} ms, once)")
 
 
 if __name__ == "__main__":

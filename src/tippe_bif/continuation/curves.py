@@ -1,8 +1,9 @@
 """Discovery of all components of an implicit curve f(x, y) = 0 in a 2-D window.
 
 f is sampled on a coarse grid; every grid edge with a strict sign change between
-finite values is a candidate. A candidate is refined by Brent's method along its
-edge and accepted only if the refined value is tiny compared with the end values
+finite values is a candidate. All candidates are refined together along their
+edges (Illinois iterations, one mapped evaluation of f per iteration for all of
+them) and one is accepted only if the refined value is tiny compared with the end values
 (a pole or jump keeps |f| large however far it is bisected) and the corrector,
 with the edge's fixed coordinate pinned, certifies |f| <= ftol there. Seeds are
 processed in grid order: the first seed not yet covered is traced in both
@@ -27,7 +28,7 @@ from tippe_bif.interrupt import check_interrupt
 
 from . import newton as nw
 from .branch import Branch
-from .problem import ContinuationProblem, InPlaceFunction, TestFunctionSpec, lean_function
+from .problem import ContinuationProblem, TestFunctionSpec, lean_function
 from .tracer import ContinuationSettings, continue_branch
 
 DEFAULT_CURVE_SETTINGS = ContinuationSettings(
@@ -36,10 +37,6 @@ DEFAULT_CURVE_SETTINGS = ContinuationSettings(
     min_step=1e-7,
     max_points=200_000,
 )
-
-
-class _NonFinite(Exception):
-    pass
 
 
 def _planar_function(f: ca.Function, params: Sequence[float] | None) -> ca.Function:
@@ -88,30 +85,95 @@ def _sample(f2: ca.Function, window, grid):
     return xs, ys, V
 
 
-def _refine_edge(problem, settings, f_at: InPlaceFunction, pa, pb, va, vb, axis):
-    """Point of f = 0 on the grid edge pa-pb (sign change va*vb < 0), or None
-    for a pole, a jump or anything the corrector cannot certify."""
-    check_interrupt()
+class _Edges:
+    """Candidate edges p_a -> p_b with opposite signs of f at their ends; `axis` is the coordinate that varies."""
 
-    def phi(s):
-        v = float(f_at(pa + s * (pb - pa))[0][0, 0])
-        if not np.isfinite(v):
-            raise _NonFinite
-        return v
+    def __init__(self) -> None:
+        self.pa: list[np.ndarray] = []
+        self.pb: list[np.ndarray] = []
+        self.va: list[np.ndarray] = []
+        self.vb: list[np.ndarray] = []
+        self.axis: list[np.ndarray] = []
 
-    from scipy.optimize import brentq  # here, not at import: scipy.optimize costs ~0.8 s of every CLI start
+    def add(self, pa: np.ndarray, pb: np.ndarray, va: np.ndarray, vb: np.ndarray, axis: int) -> None:
+        self.pa.append(pa)
+        self.pb.append(pb)
+        self.va.append(va)
+        self.vb.append(vb)
+        self.axis.append(np.full(len(va), axis))
 
-    try:
-        s_root = brentq(phi, 0.0, 1.0, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
-        v_root = phi(s_root)
-    except (_NonFinite, ValueError, RuntimeError):
-        check_interrupt()  # an interrupt inside CasADi arrives as RuntimeError
-        return None
-    # A genuine simple zero makes |f| collapse to roundoff; a pole or jump keeps it
-    # comparable to (or larger than) the bracket values.
-    if abs(v_root) > max(settings.ftol, 1e-6 * max(abs(va), abs(vb))):
-        return None
-    x = pa + s_root * (pb - pa)
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        if not self.va:
+            return (np.zeros((0, 2)),) * 2 + (np.zeros(0),) * 2 + (np.zeros(0, dtype=int),)
+        cat = np.concatenate
+        return cat(self.pa), cat(self.pb), cat(self.va), cat(self.vb), cat(self.axis)
+
+
+def _edge_roots(f2: ca.Function, pa, pb, va, vb, max_iter: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """Zeros of f along every edge at once: Illinois (modified regula falsi) on s in [0, 1], x = pa + s (pb - pa).
+
+    Each iteration evaluates f at the trial points of all unfinished edges in one mapped call.  An edge is
+    finished when its bracket has shrunk to rounding level (as brentq's xtol = 1e-15, rtol = 4 eps) or f is
+    exactly zero; one where f is not finite at a trial point gets NaN.  Returns (s, f at s) per edge, at the
+    trial point with the smallest |f|: where f is only known to within rounding noise (next to the vertical
+    states) that is the best start for the corrector, which must bring |f| below ftol.
+    """
+    m = len(va)
+    a, b = np.zeros(m), np.ones(m)
+    fa, fb = np.array(va, dtype=float), np.array(vb, dtype=float)
+    s_best, f_best = np.where(np.abs(fa) <= np.abs(fb), a, b), np.where(np.abs(fa) <= np.abs(fb), fa, fb)
+    todo = np.arange(m)
+    maps: dict[int, ca.Function] = {}
+    for _ in range(max_iter):
+        if not todo.size:
+            break
+        check_interrupt()
+        A, B, FA, FB = a[todo], b[todo], fa[todo], fb[todo]
+        c = B - FB * (B - A) / (FB - FA)
+        pts = pa[todo] + c[:, None] * (pb[todo] - pa[todo])
+        k = len(todo)
+        if k not in maps:
+            maps[k] = f2.map(k)
+        with np.errstate(all="ignore"):
+            fc = np.asarray(maps[k](pts.T)).ravel()
+        bad = ~np.isfinite(fc)
+        better = np.abs(fc) < np.abs(f_best[todo])
+        s_best[todo[better]], f_best[todo[better]] = c[better], fc[better]
+        flip = fc * FB < 0  # the root lies between c and b: b becomes the retained end
+        a[todo] = np.where(flip, B, A)
+        fa[todo] = np.where(flip, FB, 0.5 * FA)  # Illinois: halve the retained end's value when it is kept
+        b[todo], fb[todo] = c, fc
+        f_best[todo[bad]] = np.nan
+        width = np.abs(c - np.where(flip, B, A))
+        done = bad | (fc == 0.0) | (width <= 1e-15 + 4 * np.finfo(float).eps * np.abs(c)) | (c == A) | (c == B)
+        todo = todo[~done]
+    if todo.size:
+        f_best[todo] = np.nan  # no convergence: not a certified zero
+    return s_best, f_best
+
+
+def _certified_seeds(problem, settings, f2: ca.Function, edges: _Edges) -> list[np.ndarray | None]:
+    """Per candidate edge, its point of f = 0 or None for a pole, a jump or anything the corrector cannot certify.
+
+    The edge's root (`_edge_roots`) is accepted only if |f| there collapsed to roundoff (a pole or jump keeps it
+    comparable to the end values however far it is bisected); the corrector, with the edge's fixed coordinate
+    pinned, then certifies |f| <= ftol exactly on the grid line."""
+    pa, pb, va, vb, axes = edges.arrays()
+    if not len(va):
+        return []
+    s_root, v_root = _edge_roots(f2, pa, pb, va, vb)
+    out: list[np.ndarray | None] = []
+    for k in range(len(va)):
+        check_interrupt()
+        if not np.isfinite(v_root[k]) or abs(v_root[k]) > max(settings.ftol, 1e-6 * max(abs(va[k]), abs(vb[k]))):
+            out.append(None)
+            continue
+        out.append(_pin_on_line(problem, settings, pa[k] + s_root[k] * (pb[k] - pa[k]), int(axes[k])))
+    return out
+
+
+def _pin_on_line(problem, settings, x: np.ndarray, axis: int) -> np.ndarray | None:
+    """x corrected onto f = 0 along the grid line through it (the coordinate other than `axis` held), or None."""
     u = problem.to_internal(x)
     fixed = 1 - axis  # a horizontal edge (axis 0) has y fixed
     c = np.zeros(2)
@@ -145,36 +207,43 @@ def find_curve_seeds(
     edge_refinement: int = 1,
 ) -> np.ndarray:
     """Certified points of f = 0 on grid edges (and exact zeros at nodes), in grid order, then the zeros on
-    the window's sides sampled `edge_refinement` times finer."""
+    the window's sides sampled `edge_refinement` times finer.
+
+    Grid order: nodes by rows of increasing y, then increasing x; at a node, its exact zero, else the zeros on
+    its edge to the right, then on its edge upwards.  All candidate edges are refined together (`_edge_roots`)."""
     if not f2.is_a("SXFunction"):
         f2 = lean_function(f2)
     xs, ys, V = _sample(f2, window, grid)
-    f_at = InPlaceFunction(f2)  # one in-place evaluator for every edge refinement
-    ny, nx = V.shape
-    finite = np.isfinite(V)
-    seeds = []
-    for j in range(ny):
-        for i in range(nx):
-            if not finite[j, i]:
-                continue
-            p = np.array([xs[i], ys[j]])
-            if V[j, i] == 0.0:
-                seeds.append(p)
-                continue
-            for axis, (jj, ii) in enumerate(((j, i + 1), (j + 1, i))):
-                if ii >= nx or jj >= ny or not finite[jj, ii] or V[jj, ii] == 0.0:
-                    continue
-                if V[j, i] * V[jj, ii] < 0:
-                    q = np.array([xs[ii], ys[jj]])
-                    x = _refine_edge(problem, settings, f_at, p, q, V[j, i], V[jj, ii], axis)
-                    if x is not None:
-                        seeds.append(x)
-    seeds.extend(_boundary_seeds(problem, f2, f_at, xs, ys, settings, edge_refinement))
+    X, Y = np.meshgrid(xs, ys)
+    nodes = np.stack([X, Y], axis=-1)  # (ny, nx, 2)
+    nonzero = np.isfinite(V) & (V != 0.0)
+    with np.errstate(invalid="ignore"):
+        right = nonzero[:, :-1] & nonzero[:, 1:] & (V[:, :-1] * V[:, 1:] < 0)
+        up = nonzero[:-1, :] & nonzero[1:, :] & (V[:-1, :] * V[1:, :] < 0)
+    # one sort key per candidate: (row, column, 0 node zero | 1 edge right | 2 edge up)
+    zj, zi = np.nonzero(np.isfinite(V) & (V == 0.0))
+    rj, ri = np.nonzero(right)
+    uj, ui = np.nonzero(up)
+    edges = _Edges()
+    edges.add(nodes[rj, ri], nodes[rj, ri + 1], V[rj, ri], V[rj, ri + 1], 0)
+    edges.add(nodes[uj, ui], nodes[uj + 1, ui], V[uj, ui], V[uj + 1, ui], 1)
+    n_grid_edges = len(rj) + len(uj)
+    boundary = _boundary_edges(f2, xs, ys, edge_refinement)
+    for e in boundary:
+        edges.add(*e)
+    found = _certified_seeds(problem, settings, f2, edges)
+    keys = np.concatenate(
+        [zj * 3 * V.shape[1] + zi * 3, rj * 3 * V.shape[1] + ri * 3 + 1, uj * 3 * V.shape[1] + ui * 3 + 2]
+    )
+    candidates = [nodes[j, i].copy() for j, i in zip(zj, zi)] + found[:n_grid_edges]
+    seeds = [candidates[k] for k in np.argsort(keys, kind="stable") if candidates[k] is not None]
+    seeds += [x for x in found[n_grid_edges:] if x is not None]
     return np.array(seeds).reshape(-1, 2)
 
 
-def _boundary_seeds(problem, f2, f_at, xs, ys, settings, refinement):
-    """Zeros on the window's four sides, sampled `refinement` times finer than the grid.
+def _boundary_edges(f2, xs, ys, refinement):
+    """Candidate edges on the window's four sides, sampled `refinement` times finer than the grid: (pa, pb, va,
+    vb, axis) per side, in the order bottom, top, left, right and along each side.
 
     A component that dips into the window and out again between two grid nodes crosses no grid edge
     inside, but it does cross the window's side twice: sampling the sides finely catches it.
@@ -189,12 +258,8 @@ def _boundary_seeds(problem, f2, f_at, xs, ys, settings, refinement):
     for pts, axis in sides:
         with np.errstate(all="ignore"):
             vals = np.asarray(f2.map(len(pts))(pts.T).full()).ravel()
-        for k in range(len(pts) - 1):
-            va, vb = vals[k], vals[k + 1]
-            if np.isfinite(va) and np.isfinite(vb) and va * vb < 0:
-                x = _refine_edge(problem, settings, f_at, pts[k], pts[k + 1], va, vb, axis)
-                if x is not None:
-                    out.append(x)
+            k = np.flatnonzero(np.isfinite(vals[:-1]) & np.isfinite(vals[1:]) & (vals[:-1] * vals[1:] < 0))
+        out.append((pts[k], pts[k + 1], vals[k], vals[k + 1], axis))
     return out
 
 

@@ -186,23 +186,42 @@ def _build_kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.nda
     y = ca.reshape(F(*args), n, 1)
     uq = ca.vertcat(u, q)
     fj = lean_function(ca.Function("FJ_scaled", [uq], [ca.densify(y), ca.densify(ca.jacobian(y, u))]))
-    G = None
-    if tests:
-        values = [ca.reshape(g(ca.reshape(x, g.size1_in(0), g.size2_in(0))), 1, 1) for g in tests]
-        G = lean_function(ca.Function("G_scaled", [uq], [ca.densify(ca.vertcat(*values))]))
-    if not fj.is_a("SXFunction") or (G is not None and not G.is_a("SXFunction")) or dim > _COFACTOR_MAX_DIM:
+    expanded = [_as_sx(g) for g in tests]
+    tests_sx = [g for g in expanded if g is not None]
+    if not fj.is_a("SXFunction") or len(tests_sx) < len(tests) or dim > _COFACTOR_MAX_DIM:
+        G = None
+        if tests:
+            values = [ca.reshape(g(ca.reshape(x, g.size1_in(0), g.size2_in(0))), 1, 1) for g in tests]
+            G = ca.Function("G_scaled", [uq], [ca.densify(ca.vertcat(*values))])
         return _Kernels(fj, G, None, None)
     us, c, c_value, qs = ca.SX.sym("u", dim), ca.SX.sym("c", dim), ca.SX.sym("c_value"), ca.SX.sym("p", n_par)
-    Fs, Js = fj(ca.vertcat(us, qs))
+    uqs = ca.vertcat(us, qs)
+    Fs, Js = fj(uqs)
     du = pivoted_solve(ca.vertcat(Js, c.T), -ca.vertcat(Fs, ca.dot(c, us) - c_value))
     step_outs: list[Any] = [Fs, Js, du, ca.mmax(ca.fabs(Fs)), ca.mmax(ca.fabs(du))]
-    step = ca.Function("newton_step", [ca.vertcat(us, c, c_value, qs)], step_outs)
+    step = lean_function(ca.Function("newton_step", [ca.vertcat(us, c, c_value, qs)], step_outs))
+    # The test functions come lean already (or not): merging their subexpressions again costs more than it saves.
+    xs = us * ca.DM(scale)
+    G = None
+    if tests_sx:
+        values_sx = [ca.reshape(g(ca.reshape(xs, g.size1_in(0), g.size2_in(0))), 1, 1) for g in tests_sx]
+        G = ca.Function("G_scaled", [uqs], [ca.densify(ca.vertcat(*values_sx))])
     k = ca.vertcat(*[(-1.0) ** (n + i) * ca.det(ca.horzcat(Js[:, :i], Js[:, i + 1 :])) for i in range(dim)])
     outs: list[Any] = [k, ca.norm_2(k), ca.norm_fro(Js)]
     if G is not None:
-        outs.append(G(ca.vertcat(us, qs)))
-    point = ca.Function("point", [ca.vertcat(us, qs)], outs)
-    return _Kernels(fj, G, lean_function(step), lean_function(point))
+        outs.append(G(uqs))
+    point = ca.Function("point", [uqs], outs)
+    return _Kernels(fj, G, step, point)
+
+
+def _as_sx(fn: ca.Function) -> ca.Function | None:
+    """fn as an SX Function (itself, or expanded), or None where it does not expand."""
+    if fn.is_a("SXFunction"):
+        return fn
+    try:
+        return fn.expand()
+    except Exception:  # noqa: BLE001 - any expansion failure means "not SX"
+        return None
 
 
 def bordered_det(J: np.ndarray, t: np.ndarray) -> float:

@@ -194,24 +194,25 @@ def find_sign_changes(values: np.ndarray, noise_floor: float, closed: bool) -> l
     values break the sequence. On a closed loop (last point == first point) a zero
     exactly at the start is checked across the seam."""
     out: list[tuple[str, int, int]] = []
-    m = len(values)
+    vals: list[float] = np.asarray(values, dtype=float).tolist()  # Python floats: a scalar test on them is ~10x cheaper
+    m = len(vals)
     last = None  # index of the last finite nonzero value
     for i in range(m):
-        v = values[i]
-        if not np.isfinite(v):
+        v = vals[i]
+        if not math.isfinite(v):
             last = None
             continue
         if v == 0.0:
             continue
-        if last is not None and (v > 0) != (values[last] > 0):
-            if max(abs(v), abs(values[last])) > noise_floor:
+        if last is not None and (v > 0) != (vals[last] > 0):
+            if max(abs(v), abs(vals[last])) > noise_floor:
                 if last == i - 1:
                     out.append(("bracket", last, i))
                 else:
                     out.append(("exact", last + 1, last + 1))
         last = i
-    if closed and m >= 3 and values[0] == 0.0:
-        nz = [i for i in range(1, m - 1) if np.isfinite(values[i]) and values[i] != 0.0]
-        if nz and (values[nz[0]] > 0) != (values[nz[-1]] > 0):
+    if closed and m >= 3 and vals[0] == 0.0:
+        nz = [i for i in range(1, m - 1) if math.isfinite(vals[i]) and vals[i] != 0.0]
+        if nz and (vals[nz[0]] > 0) != (vals[nz[-1]] > 0):
             out.append(("exact", 0, 0))
     return out
