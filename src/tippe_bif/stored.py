@@ -141,6 +141,8 @@ def _plain(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [_plain(v) for v in value]
     if isinstance(value, np.ndarray):
+        if value.dtype.kind == "f" and value.ndim == 1:  # the common case: a column of floats
+            return [v if math.isfinite(v) else None for v in value.tolist()]
         return [_plain(v) for v in value.tolist()]
     if isinstance(value, (bool, np.bool_)):
         return bool(value)

@@ -199,7 +199,7 @@ def _build_kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.nda
     Fs, Js = fj(uqs)
     du = pivoted_solve(ca.vertcat(Js, c.T), -ca.vertcat(Fs, ca.dot(c, us) - c_value))
     step_outs: list[Any] = [Fs, Js, du, ca.mmax(ca.fabs(Fs)), ca.mmax(ca.fabs(du))]
-    step = lean_function(ca.Function("newton_step", [ca.vertcat(us, c, c_value, qs)], step_outs))
+    step = ca.Function("newton_step", [ca.vertcat(us, c, c_value, qs)], step_outs)  # fj is lean already
     # The test functions come lean already (or not): merging their subexpressions again costs more than it saves.
     xs = us * ca.DM(scale)
     G = None

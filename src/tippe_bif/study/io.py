@@ -27,6 +27,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from tippe_bif.study.loader import OutputFolderError
 
 
@@ -80,17 +82,13 @@ def write_text_atomic(path: str | os.PathLike, text: str, encoding: str = "utf-8
 
 def _cell(value: Any) -> str:
     """One CSV cell, deterministic: floats by repr, bools as true/false, None/NaN as empty."""
+    kind = type(value)
+    if kind is float:  # the common case first: a table is mostly floats
+        return "nan" if math.isnan(value) else repr(value)
     if value is None:
         return ""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    try:  # numpy scalars
-        import numpy as np
-
-        if isinstance(value, np.generic):
-            value = value.item()
-    except ImportError:  # pragma: no cover
-        pass
+    if isinstance(value, np.generic):  # numpy scalars
+        value = value.item()
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
