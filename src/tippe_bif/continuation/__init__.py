@@ -2,7 +2,8 @@
 CasADi Functions, with special-point location (LP, BP, user labels, EP) and discovery
 of all components of an implicit curve f(x, y) = 0 in a 2-D window.
 
-Knows nothing about tops; depends only on casadi and numpy (and scipy for brentq).
+Knows nothing about tops; depends only on casadi and numpy. The hot loops make one in-place CasADi call per Newton
+iteration and per point (`problem.ContinuationProblem`), with kernels shared by problems that differ in a parameter.
 """
 
 from .branch import STOP_REASONS, Branch, BranchPoints, SpecialPoint, StopReason
