@@ -243,6 +243,7 @@ def main():
         [lambda: [package_family(L0) for L0 in FAMILIES], lambda: [numpy_family(L0) for L0 in FAMILIES]], repeats=15
     )
     print(f"largest difference of the LP/BP points (W, cos Theta, lam) between the two: {worst:.1e}")
+    assert worst <= 1e-12, "the two continuations disagree: the timing would compare different work"
     print(
         f"lambda-continuation at L = {', '.join(map(str, FAMILIES))}: tippe_bif {t_pkg * 1e3:.1f} ms, "
         f"numpy closed forms {t_np * 1e3:.1f} ms, ratio tippe_bif / numpy = {t_pkg / t_np:.2f}"

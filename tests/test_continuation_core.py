@@ -212,6 +212,20 @@ def test_window_exit_ends_on_the_boundary():
     assert np.all(br.x[:, 0] <= 0.5)
 
 
+def test_a_zero_at_the_branch_end_labels_the_end_point_without_a_copy():
+    """A test function vanishing within roundoff of where the branch leaves the window: the located zero is the end
+    point itself, so the end point carries the label and no duplicate point is inserted next to it."""
+    line = fun(L - X)
+    g = fun(X - (0.5 - 1e-14))
+    p = ContinuationProblem(line, [("UZ", g)], bounds=([-2.0, -2.0], [0.5, 2.0]))
+    br = continue_branch(p, [0.0, 0.0], direction=[1.0, 1.0])
+    assert_consistent(br, line)
+    assert br.x[-1, 0] == 0.5
+    assert np.min(np.linalg.norm(np.diff(br.x, axis=0), axis=1)) > 1e-9
+    (uz,) = br.special("UZ")
+    assert uz.index == len(br) - 1
+
+
 def test_reached_target():
     br = continue_branch(ContinuationProblem(CIRCLE, parameter_index=1), [1.0, 0.0], target=(1, 0.5))
     assert br.stop_reasons == [StopReason.REACHED_TARGET]

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-PROMPT_S = 5.0  # a couple of seconds, with slack for a 2-core CI machine that runs two tests at once
+PROMPT_S = 8.0  # 1-2 s alone, up to ~5 s measured on a 2-core machine running two tests at once: slack for CI
 
 STUDY = textwrap.dedent(
     """\

@@ -415,6 +415,12 @@ def _assemble(
                     end = i if abs(pts[i].g[k]) <= abs(pts[j].g[k]) else j
                     exact.append((end, k, "location did not converge; nearer bracket end reported"))
                     continue
+                on_point = [e for e in (i, j) if np.linalg.norm(pts[e].u - loc.point.u) <= 10 * s.locate_tol]
+                if on_point:
+                    # The zero is a point of the branch already (e.g. where it ends on a bound): label that point
+                    # rather than insert a copy of it.
+                    exact.append((on_point[0], k, "located"))
+                    continue
                 hit = (k, float(loc.point.g[k]), "located")
                 group = inserts.setdefault(i, [])
                 for entry in group:
