@@ -111,7 +111,12 @@ def _evaluate(sf, name, X):
 
 def _stable_flags(sigma, growth):
     """sigma < 0 and growth < 0 per point; where either is undefined (NaN: at the vertical states) the flag is
-    the limit along the branch, i.e. that of the nearest point where both are defined."""
+    the limit along the branch, i.e. that of the nearest point where both are defined.
+
+    A value within rounding of zero (|v| <= 1e-12 max(1, max |v| on the branch)) counts as zero, so not stable:
+    at a located LP or HB the indicator is zero to ~1e-16 with either sign, and the flag there would otherwise
+    depend on that rounding (and differ between the mirror branches W -> -W)."""
+    sigma, growth = _snap_to_zero(sigma), _snap_to_zero(growth)
     defined = ~np.isnan(sigma) & ~np.isnan(growth)
     flags = (sigma < 0) & (growth < 0)
     if defined.all() or not defined.any():
@@ -121,6 +126,15 @@ def _stable_flags(sigma, growth):
     left = idx[np.clip(np.searchsorted(idx, np.arange(len(flags))) - 1, 0, len(idx) - 1)]
     pick = np.where(np.abs(left - np.arange(len(flags))) < np.abs(nearest - np.arange(len(flags))), left, nearest)
     return np.where(defined, flags, flags[pick])
+
+
+def _snap_to_zero(values):
+    values = np.asarray(values, dtype=float)
+    finite = np.isfinite(values)
+    if not finite.any():
+        return values
+    floor = 1e-12 * max(1.0, float(np.max(np.abs(values[finite]))))
+    return np.where(np.abs(values) <= floor, 0.0, values)
 
 
 def _stability_change(stable, index) -> str:
