@@ -147,3 +147,22 @@ def test_a_problem_beyond_the_cofactor_kernels_is_traced_by_the_generic_path():
     assert np.abs(br.x[:, 2:] - br.x[:, :1] * np.arange(1, 6)).max() <= 1e-12
     folds = sorted(sp.x[1] for sp in br.special_points if sp.label == "LP")  # where d x1/ds = 0: x1 = +-1
     assert np.allclose(folds, [-1.0, 1.0], atol=1e-10)
+
+
+def test_problems_from_one_function_traced_in_threads_agree_with_serial():
+    """The kernels are shared; each problem has its own buffers: threads (a threaded Dask worker) trace the same
+    curves as one thread does."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    F = _circle()
+    settings = ContinuationSettings(max_step=0.05)
+    radii = [0.5, 1.0, 1.5, 2.0, 2.5, 3.0]
+
+    def trace(radius):
+        return continue_branch(ContinuationProblem(F, parameter_index=0, parameters=[radius]), [radius, 0.0], settings)
+
+    serial = [trace(r) for r in radii]
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        threaded = list(pool.map(trace, radii))
+    for a, b in zip(serial, threaded):
+        assert np.array_equal(a.x, b.x)

@@ -9,6 +9,7 @@ coordinate; callers only ever see original coordinates x (tangents are mapped ba
 from __future__ import annotations
 
 import math
+import threading
 from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -155,6 +156,7 @@ class _Kernels:
 
 _KERNEL_CACHE: OrderedDict[tuple, tuple[ca.Function, tuple[ca.Function, ...], _Kernels]] = OrderedDict()
 _KERNEL_CACHE_SIZE = 64
+_KERNEL_CACHE_LOCK = threading.Lock()
 
 
 def _kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.ndarray) -> _Kernels:
@@ -163,14 +165,16 @@ def _kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.ndarray) 
     Keyed by the identity of the Function objects; the cache holds them, so an identity cannot be reused while
     its entry lives."""
     key = (id(F), tuple(id(g) for g in tests), scale.tobytes())
-    hit = _KERNEL_CACHE.get(key)
-    if hit is not None:
-        _KERNEL_CACHE.move_to_end(key)
-        return hit[2]
+    with _KERNEL_CACHE_LOCK:  # threads of one process (a threaded Dask worker) may build problems at once
+        hit = _KERNEL_CACHE.get(key)
+        if hit is not None:
+            _KERNEL_CACHE.move_to_end(key)
+            return hit[2]
     built = _build_kernels(F, tests, scale)
-    _KERNEL_CACHE[key] = (F, tests, built)
-    if len(_KERNEL_CACHE) > _KERNEL_CACHE_SIZE:
-        _KERNEL_CACHE.popitem(last=False)
+    with _KERNEL_CACHE_LOCK:
+        _KERNEL_CACHE[key] = (F, tests, built)
+        if len(_KERNEL_CACHE) > _KERNEL_CACHE_SIZE:
+            _KERNEL_CACHE.popitem(last=False)
     return built
 
 
