@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from tippe_bif.analysis.slow_functions import slow_functions, vertical_chart_functions
+from tippe_bif.analysis.slow_functions import SlowFunctions, slow_functions, vertical_chart_functions
 from tippe_bif.continuation import (
     DEFAULT_CURVE_SETTINGS,
     ContinuationProblem,
@@ -185,7 +185,7 @@ def equilibrium_branches(
     top, params = _top(lam, alpha, mu, rho)
     if law.has_pivot_torque:
         return []
-    sf = slow_functions(law.name, lam=top.lam, alpha=top.alpha, mu=top.mu, rho=top.rho, amplitude=amplitude)
+    sf = slow_functions(law.name, lam=None, alpha=top.alpha, mu=top.mu, rho=top.rho, amplitude=amplitude)
     nutation_known = "slip" not in law.discontinuous_at
     tests = {"FOLD_L": sf["fold"]}
     if nutation_known:
@@ -194,6 +194,7 @@ def equilibrium_branches(
         sf["rolling"],
         w,
         grid,
+        params=[top.lam],
         settings=with_step_control(DEFAULT_CURVE_SETTINGS, continuation),
         test_functions=tests,
         parameter_index=None,
@@ -202,8 +203,9 @@ def equilibrium_branches(
     out = []
     for br in raw:
         X = br.x
-        sigma = _evaluate(sf, "sigma", X)
-        growth = _evaluate(sf, "growth", X) if nutation_known else np.full(len(X), -np.inf)
+        XL = _with_lam(X, top.lam)
+        sigma = _evaluate(sf, "sigma", XL)
+        growth = _evaluate(sf, "growth", XL) if nutation_known else np.full(len(X), -np.inf)
         stable = _stable_flags(sigma, growth)
         out.append(
             CurveBranch(
@@ -232,28 +234,23 @@ def nutation_boundaries(
     law = get_friction_law(model)
     w = _window(window)
     top, params = _top(lam, alpha, mu, rho)
-    sf = slow_functions(law.name, lam=top.lam, alpha=top.alpha, mu=top.mu, rho=top.rho, amplitude=amplitude)
+    plane = _plane_functions(law.name, top.alpha, top.mu, top.rho, amplitude)
     crossing_label = "UZ" if law.has_pivot_torque else "HB"
-    # U W vanishes with U but, unlike U, does not change sign through the pole of U at W = 0
-    z2 = ca.SX.sym("z", 2)
-    slip_times_W = ca.Function("UW", [z2], [sf["U"](z2) * z2[0]])
     raw = find_curve_components(
-        sf["growth_scaled"],
+        plane.sf["growth_scaled"],
         w,
         grid,
+        params=[top.lam],
         settings=with_step_control(DEFAULT_CURVE_SETTINGS, continuation),
-        test_functions={crossing_label: slip_times_W},
+        test_functions={crossing_label: plane.slip_times_W},
         parameter_index=None,
         detect_bp=True,
-    )
-    z = ca.SX.sym("z", 2)
-    into_decay = ca.Function(
-        "into_decay", [z], [ca.dot(ca.gradient(sf["growth"](z), z), ca.vertcat(sf["dW"](z), sf["dtheta"](z)))]
     )
     out = []
     for br in raw:
         X = br.x
-        flux = np.array(into_decay.map(len(X))(X.T)).ravel()
+        XL = _with_lam(X, top.lam)
+        flux = np.array(plane.into_decay.map(len(X))(XL.T)).ravel()
         out.append(
             CurveBranch(
                 "nutation boundary",
@@ -272,11 +269,44 @@ def nutation_boundaries(
     return out
 
 
-def _crossing_towards_smaller_slip(sf, X):
-    """grad(U) . (dW, dTheta) < 0 along the curve: the slow flow crosses it towards decreasing U."""
-    z = ca.SX.sym("z", 2)
-    flux = ca.Function("flux", [z], [ca.dot(ca.gradient(sf["U"](z), z), ca.vertcat(sf["dW"](z), sf["dtheta"](z)))])
-    return np.array(flux.map(len(X))(X.T)).ravel() < 0
+def _with_lam(X, lam):
+    """Rows (W, Theta) with lam appended: the arguments of the slow functions of free lam."""
+    return np.column_stack([X, np.full(len(X), float(lam))])
+
+
+@dataclass(frozen=True)
+class _PlaneFunctions:
+    """The slow functions of free lam (z = (W, Theta, lam)) and those derived from them for the plane curves."""
+
+    sf: SlowFunctions
+    slip_times_W: ca.Function  # U W: vanishes with U but, unlike U, does not change sign through U's pole at W = 0
+    into_decay: ca.Function  # grad(growth) . (dW, dTheta): < 0 where the flow enters the region of decay
+    towards_less_slip: ca.Function  # grad(U) . (dW, dTheta): < 0 where the flow crosses towards decreasing U
+
+
+@functools.lru_cache(maxsize=32)
+def _plane_functions(law_name, alpha, mu, rho, amplitude) -> _PlaneFunctions:
+    """Built once per law and top, for every lam: the plane curves at different lam then share the continuation
+    core's kernels (lam is the curves' parameter input)."""
+    sf = slow_functions(law_name, lam=None, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
+    z = ca.SX.sym("z", 3)
+    flow = ca.vertcat(sf["dW"](z), sf["dtheta"](z))
+
+    def flux(name):
+        return ca.dot(ca.gradient(sf[name](z), z)[:2], flow)
+
+    return _PlaneFunctions(
+        sf,
+        ca.Function("UW", [z], [sf["U"](z) * z[0]]),
+        ca.Function("into_decay", [z], [flux("growth")]),
+        ca.Function("towards_less_slip", [z], [flux("U")]),
+    )
+
+
+def _crossing_towards_smaller_slip(plane, XL):
+    """grad(U) . (dW, dTheta) < 0 along the curve (rows W, Theta, lam): the slow flow crosses it towards
+    decreasing U."""
+    return np.array(plane.towards_less_slip.map(len(XL))(XL.T)).ravel() < 0
 
 
 def organising_curves(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, continuation=None):
@@ -288,13 +318,18 @@ def organising_curves(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, 
     law = get_friction_law(model)
     w = _window(window)
     top, params = _top(lam, alpha, mu, rho)
-    sf = slow_functions(law.name, lam=top.lam, alpha=top.alpha, mu=top.mu, rho=top.rho)
+    plane = _plane_functions(law.name, top.alpha, top.mu, top.rho, "paper")
     out = []
     for kind, name in (("no-slip curve", "rolling"), ("nullcline dW=0", "dW"), ("nullcline dTheta=0", "dtheta")):
         settings = with_step_control(DEFAULT_CURVE_SETTINGS, continuation)
-        for br in find_curve_components(sf[name], w, grid, settings=settings, detect_bp=False):
+        curves = find_curve_components(plane.sf[name], w, grid, params=[top.lam], settings=settings, detect_bp=False)
+        for br in curves:
             X = br.x
-            flags = _crossing_towards_smaller_slip(sf, X) if name == "rolling" else np.zeros(len(X), bool)
+            flags = (
+                _crossing_towards_smaller_slip(plane, _with_lam(X, top.lam))
+                if name == "rolling"
+                else np.zeros(len(X), bool)
+            )
             out.append(
                 CurveBranch(
                     kind,

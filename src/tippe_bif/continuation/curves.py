@@ -19,6 +19,7 @@ ratio of the window.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Sequence
 
 import casadi as ca
@@ -52,6 +53,32 @@ def _planar_function(f: ca.Function, params: Sequence[float] | None) -> ca.Funct
     arg = ca.vertcat(z, ca.DM(p)) if p.size else z
     out = f(ca.reshape(arg, f.size1_in(0), f.size2_in(0)))
     return ca.Function("f_xy", [z], [ca.reshape(out, 1, 1)])
+
+
+_PARAMETRISED: OrderedDict[int, tuple[ca.Function, ca.Function]] = OrderedDict()
+
+
+def _with_parameter_input(f: ca.Function) -> ca.Function:
+    """F(z, p) = f([z; p]) for f of 2 + p entries, one per f (kept while f is): the curves of one f at different
+    parameters then share the continuation core's kernels (`ContinuationProblem`)."""
+    hit = _PARAMETRISED.get(id(f))
+    if hit is not None and hit[0] is f:
+        return hit[1]
+    n_par = int(f.size1_in(0) * f.size2_in(0)) - 2
+    z, q = ca.MX.sym("z", 2), ca.MX.sym("p", n_par)
+    F = ca.Function("f_xy_p", [z, q], [ca.reshape(f(ca.reshape(ca.vertcat(z, q), f.size1_in(0), f.size2_in(0))), 1, 1)])
+    _PARAMETRISED[id(f)] = (f, F)
+    if len(_PARAMETRISED) > 64:
+        _PARAMETRISED.popitem(last=False)
+    return F
+
+
+def _expanded(f2: ca.Function) -> ca.Function:
+    """f2 as SX for the grid and edge evaluations (f is lean already: no second merge of subexpressions)."""
+    try:
+        return f2.expand()
+    except Exception:  # noqa: BLE001 - any expansion failure: evaluate the MX Function
+        return f2
 
 
 def _distance_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
@@ -282,7 +309,9 @@ def find_curve_components(
         trailing p inputs fixed to ``params`` (the curve lives in the first two).
     grid : (nx, ny) sample nodes per axis, including the window edges.
     settings : continuation settings in cell units (default DEFAULT_CURVE_SETTINGS).
-    test_functions, parameter_index, detect_bp : as for ContinuationProblem, in (x, y).
+    test_functions, parameter_index, detect_bp : as for ContinuationProblem, in (x, y) (a CasADi test function
+        of 2 + p entries gets (x, y) followed by ``params``).  With params, the curves of one f at different
+        parameters share the core's kernels: they are built once.
     cover_radius : seeds closer than this many cells to a traced branch are covered.
     edge_refinement : the window's sides are also searched for zeros on a grid this many times finer, so
         that components dipping into the window between two grid nodes are found too.
@@ -297,17 +326,19 @@ def find_curve_components(
     if not (x1 > x0 and y1 > y0) or nx < 2 or ny < 2:
         raise ValueError("need x_max > x_min, y_max > y_min and at least 2 x 2 grid nodes")
     s = settings or DEFAULT_CURVE_SETTINGS
-    f2 = lean_function(_planar_function(f, params))
+    f2 = _planar_function(f, params)  # checks f and params
+    p = np.zeros(0) if params is None else np.asarray(params, dtype=float).reshape(-1)
     cell = np.array([(x1 - x0) / (nx - 1), (y1 - y0) / (ny - 1)])
     problem = ContinuationProblem(
-        f2,
+        _with_parameter_input(f) if p.size else lean_function(f2),
         test_functions,
         parameter_index=parameter_index,
         detect_bp=detect_bp,
         bounds=([x0, y0], [x1, y1]),
         scale=cell,
+        parameters=p if p.size else None,
     )
-    seeds = find_curve_seeds(problem, f2, (x0, x1, y0, y1), (nx, ny), s, edge_refinement)
+    seeds = find_curve_seeds(problem, _expanded(f2), (x0, x1, y0, y1), (nx, ny), s, edge_refinement)
     seeds_u = seeds / cell if len(seeds) else seeds
     covered = np.zeros(len(seeds), dtype=bool)
     branches: list[Branch] = []

@@ -195,7 +195,7 @@ def _build_kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.nda
     if not fj.is_a("SXFunction") or len(tests_sx) < len(tests) or dim > _COFACTOR_MAX_DIM:
         G = None
         if tests:
-            values = [ca.reshape(g(ca.reshape(x, g.size1_in(0), g.size2_in(0))), 1, 1) for g in tests]
+            values = [ca.reshape(g(ca.reshape(_with_p(x, q, g), g.size1_in(0), g.size2_in(0))), 1, 1) for g in tests]
             G = ca.Function("G_scaled", [uq], [ca.densify(ca.vertcat(*values))])
         return _Kernels(fj, G, None, None)
     us, c, c_value, qs = ca.SX.sym("u", dim), ca.SX.sym("c", dim), ca.SX.sym("c_value"), ca.SX.sym("p", n_par)
@@ -208,7 +208,9 @@ def _build_kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.nda
     xs = us * ca.DM(scale)
     G = None
     if tests_sx:
-        values_sx = [ca.reshape(g(ca.reshape(xs, g.size1_in(0), g.size2_in(0))), 1, 1) for g in tests_sx]
+        values_sx = [
+            ca.reshape(g(ca.reshape(_with_p(xs, qs, g), g.size1_in(0), g.size2_in(0))), 1, 1) for g in tests_sx
+        ]
         G = ca.Function("G_scaled", [uqs], [ca.densify(ca.vertcat(*values_sx))])
     k = ca.vertcat(*[(-1.0) ** (n + i) * ca.det(ca.horzcat(Js[:, :i], Js[:, i + 1 :])) for i in range(dim)])
     outs: list[Any] = [k, ca.norm_2(k), ca.norm_fro(Js)]
@@ -216,6 +218,11 @@ def _build_kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.nda
         outs.append(G(uqs))
     point = ca.Function("point", [uqs], outs)
     return _Kernels(fj, G, step, point)
+
+
+def _with_p(x: Any, q: Any, g: ca.Function) -> Any:
+    """The argument of a test function: x, or [x; p] for one that also takes the parameters."""
+    return ca.vertcat(x, q) if _numel_in(g) > x.numel() else x
 
 
 def _as_sx(fn: ca.Function) -> ca.Function | None:
@@ -246,7 +253,7 @@ class ContinuationProblem:
         One input x (n+1 entries), one output (n entries); or two inputs (x, p) with p the fixed parameters.
     test_functions : mapping label -> g, or sequence of (label, g)
         Each g: R^(n+1) -> R, a CasADi Function (plain Python callables returning
-        a float are accepted too). A sign change between two consecutive points
+        a float are accepted too); a CasADi g of n+1+p entries gets x followed by the parameters. A sign change between two consecutive points
         yields a special point with that label. "LP", "BP", "EP" are reserved.
     parameter_index : int or None
         Coordinate for the built-in fold test LP (the tangent component t[i]).
@@ -325,8 +332,8 @@ class ContinuationProblem:
         self._py_funcs = [(k, g) for k, g in enumerate(self._user_funcs) if not isinstance(g, ca.Function)]
         self._ca_index = [k for k, _ in ca_funcs]
         for _, g in ca_funcs:
-            if g.n_in() != 1 or _numel_in(g) != dim or _numel_out(g) != 1:
-                raise ValueError("each CasADi test function must map R^(n+1) -> R")
+            if g.n_in() != 1 or _numel_in(g) not in (dim, dim + n_par) or _numel_out(g) != 1:
+                raise ValueError("each CasADi test function must map R^(n+1) -> R (or R^(n+1+p) -> R: x, then p)")
 
         kernels = _kernels(F, tuple(g for _, g in ca_funcs), self.scale)
         q = self.parameters
