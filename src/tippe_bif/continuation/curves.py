@@ -19,7 +19,6 @@ ratio of the window.
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from collections.abc import Sequence
 
 import casadi as ca
@@ -29,7 +28,7 @@ from tippe_bif.interrupt import check_interrupt
 
 from . import newton as nw
 from .branch import Branch
-from .problem import ContinuationProblem, TestFunctionSpec, lean_function
+from .problem import ContinuationProblem, IdentityCache, TestFunctionSpec, as_sx, lean_function
 from .tracer import ContinuationSettings, continue_branch
 
 DEFAULT_CURVE_SETTINGS = ContinuationSettings(
@@ -55,30 +54,20 @@ def _planar_function(f: ca.Function, params: Sequence[float] | None) -> ca.Funct
     return ca.Function("f_xy", [z], [ca.reshape(out, 1, 1)])
 
 
-_PARAMETRISED: OrderedDict[int, tuple[ca.Function, ca.Function]] = OrderedDict()
+_PARAMETRISED = IdentityCache()
 
 
 def _with_parameter_input(f: ca.Function) -> ca.Function:
-    """F(z, p) = f([z; p]) for f of 2 + p entries, one per f (kept while f is): the curves of one f at different
-    parameters then share the continuation core's kernels (`ContinuationProblem`)."""
-    hit = _PARAMETRISED.get(id(f))
-    if hit is not None and hit[0] is f:
-        return hit[1]
-    n_par = int(f.size1_in(0) * f.size2_in(0)) - 2
-    z, q = ca.MX.sym("z", 2), ca.MX.sym("p", n_par)
-    F = ca.Function("f_xy_p", [z, q], [ca.reshape(f(ca.reshape(ca.vertcat(z, q), f.size1_in(0), f.size2_in(0))), 1, 1)])
-    _PARAMETRISED[id(f)] = (f, F)
-    if len(_PARAMETRISED) > 64:
-        _PARAMETRISED.popitem(last=False)
-    return F
+    """F(z, p) = f([z; p]) for f of 2 + p entries, one per f: the curves of one f at different parameters then
+    share the continuation core's kernels (`ContinuationProblem`)."""
 
+    def build() -> ca.Function:
+        n_par = int(f.size1_in(0) * f.size2_in(0)) - 2
+        z, q = ca.MX.sym("z", 2), ca.MX.sym("p", n_par)
+        out = f(ca.reshape(ca.vertcat(z, q), f.size1_in(0), f.size2_in(0)))
+        return ca.Function("f_xy_p", [z, q], [ca.reshape(out, 1, 1)])
 
-def _expanded(f2: ca.Function) -> ca.Function:
-    """f2 as SX for the grid and edge evaluations (f is lean already: no second merge of subexpressions)."""
-    try:
-        return f2.expand()
-    except Exception:  # noqa: BLE001 - any expansion failure: evaluate the MX Function
-        return f2
+    return _PARAMETRISED.get((f,), None, build)
 
 
 def _distance_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
@@ -338,7 +327,8 @@ def find_curve_components(
         scale=cell,
         parameters=p if p.size else None,
     )
-    seeds = find_curve_seeds(problem, _expanded(f2), (x0, x1, y0, y1), (nx, ny), s, edge_refinement)
+    # f2 expanded, not merged again (f is lean already), for the grid and edge evaluations
+    seeds = find_curve_seeds(problem, as_sx(f2) or f2, (x0, x1, y0, y1), (nx, ny), s, edge_refinement)
     seeds_u = seeds / cell if len(seeds) else seeds
     covered = np.zeros(len(seeds), dtype=bool)
     branches: list[Branch] = []

@@ -140,6 +140,6 @@ def min_norm_newton(problem, u0, *, ftol, xtol, max_iter) -> NewtonResult:
         step = float(np.max(np.abs(du)))
         if k >= 1 and step > 10.0 * xtol and step > last_step:
             return NewtonResult(DIVERGED, k + 1)
-        u = u + du  # a new array: du, a view of the kernel's buffer, is not kept
+        u = u + du
         last_step = step
     return NewtonResult(MAX_ITER, max_iter)

@@ -32,6 +32,11 @@ def _numel_out(f: ca.Function) -> int:
     return int(f.size1_out(0) * f.size2_out(0))
 
 
+def _numel_param(F: ca.Function) -> int:
+    """Entries of F's parameter input p (F(x, p)); 0 for F(x)."""
+    return int(F.size1_in(1) * F.size2_in(1)) if F.n_in() == 2 else 0
+
+
 def lean_function(fn: ca.Function) -> ca.Function:
     """The same Function as SX with common subexpressions merged, where it expands (not every MX graph does).
 
@@ -154,33 +159,44 @@ class _Kernels:
     point: ca.Function | None
 
 
-_KERNEL_CACHE: OrderedDict[tuple, tuple[ca.Function, tuple[ca.Function, ...], _Kernels]] = OrderedDict()
-_KERNEL_CACHE_SIZE = 64
-_KERNEL_CACHE_LOCK = threading.Lock()
+class IdentityCache:
+    """Values derived from CasADi Functions, keyed by the identity of those Functions (plus hashable extras).
+
+    A CasADi Function has no value hash worth computing on a hot path; its identity is enough as long as the
+    object lives, and the cache holds it, so an identity cannot be reused while its entry lives.  Least recently
+    used entries beyond `size` are dropped.  Safe to share between threads of one process."""
+
+    def __init__(self, size: int = 64) -> None:
+        self._size = size
+        self._entries: OrderedDict[tuple, tuple[tuple[ca.Function, ...], Any]] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, functions: tuple[ca.Function, ...], extra: Any, build: Callable[[], Any]) -> Any:
+        key = (tuple(id(f) for f in functions), extra)
+        with self._lock:
+            hit = self._entries.get(key)
+            if hit is not None:
+                self._entries.move_to_end(key)
+                return hit[1]
+        value = build()  # outside the lock: building takes milliseconds; a race only builds twice
+        with self._lock:
+            self._entries[key] = (functions, value)
+            if len(self._entries) > self._size:
+                self._entries.popitem(last=False)
+        return value
+
+
+_KERNEL_CACHE = IdentityCache()
 
 
 def _kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.ndarray) -> _Kernels:
-    """The kernels of F with these CasADi test functions and scale, built once per process (see ContinuationProblem).
-
-    Keyed by the identity of the Function objects; the cache holds them, so an identity cannot be reused while
-    its entry lives."""
-    key = (id(F), tuple(id(g) for g in tests), scale.tobytes())
-    with _KERNEL_CACHE_LOCK:  # threads of one process (a threaded Dask worker) may build problems at once
-        hit = _KERNEL_CACHE.get(key)
-        if hit is not None:
-            _KERNEL_CACHE.move_to_end(key)
-            return hit[2]
-    built = _build_kernels(F, tests, scale)
-    with _KERNEL_CACHE_LOCK:
-        _KERNEL_CACHE[key] = (F, tests, built)
-        if len(_KERNEL_CACHE) > _KERNEL_CACHE_SIZE:
-            _KERNEL_CACHE.popitem(last=False)
-    return built
+    """The kernels of F with these CasADi test functions and scale, built once per process (see ContinuationProblem)."""
+    return _KERNEL_CACHE.get((F, *tests), scale.tobytes(), lambda: _build_kernels(F, tests, scale))
 
 
 def _build_kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.ndarray) -> _Kernels:
     dim, n = _numel_in(F), _numel_out(F)
-    n_par = int(F.size1_in(1) * F.size2_in(1)) if F.n_in() == 2 else 0
+    n_par = _numel_param(F)
     u = ca.MX.sym("u", dim)
     q = ca.MX.sym("p", n_par)
     x = u * ca.DM(scale)
@@ -190,13 +206,14 @@ def _build_kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.nda
     y = ca.reshape(F(*args), n, 1)
     uq = ca.vertcat(u, q)
     fj = lean_function(ca.Function("FJ_scaled", [uq], [ca.densify(y), ca.densify(ca.jacobian(y, u))]))
-    expanded = [_as_sx(g) for g in tests]
-    tests_sx = [g for g in expanded if g is not None]
-    if not fj.is_a("SXFunction") or len(tests_sx) < len(tests) or dim > _COFACTOR_MAX_DIM:
-        G = None
-        if tests:
-            values = [ca.reshape(g(ca.reshape(_with_p(x, q, g), g.size1_in(0), g.size2_in(0))), 1, 1) for g in tests]
-            G = ca.Function("G_scaled", [uq], [ca.densify(ca.vertcat(*values))])
+    G = None
+    if tests:
+        values = [ca.reshape(g(ca.reshape(_with_p(x, q, g), g.size1_in(0), g.size2_in(0))), 1, 1) for g in tests]
+        G = ca.Function("G_scaled", [uq], [ca.densify(ca.vertcat(*values))])
+        # expanded, not merged again: the test functions come lean already (or not), and a second merge of
+        # their subexpressions costs more than it saves
+        G = as_sx(G) or G
+    if not fj.is_a("SXFunction") or (G is not None and not G.is_a("SXFunction")) or dim > _COFACTOR_MAX_DIM:
         return _Kernels(fj, G, None, None)
     us, c, c_value, qs = ca.SX.sym("u", dim), ca.SX.sym("c", dim), ca.SX.sym("c_value"), ca.SX.sym("p", n_par)
     uqs = ca.vertcat(us, qs)
@@ -204,14 +221,6 @@ def _build_kernels(F: ca.Function, tests: tuple[ca.Function, ...], scale: np.nda
     du = pivoted_solve(ca.vertcat(Js, c.T), -ca.vertcat(Fs, ca.dot(c, us) - c_value))
     step_outs: list[Any] = [Fs, Js, du, ca.mmax(ca.fabs(Fs)), ca.mmax(ca.fabs(du))]
     step = ca.Function("newton_step", [ca.vertcat(us, c, c_value, qs)], step_outs)  # fj is lean already
-    # The test functions come lean already (or not): merging their subexpressions again costs more than it saves.
-    xs = us * ca.DM(scale)
-    G = None
-    if tests_sx:
-        values_sx = [
-            ca.reshape(g(ca.reshape(_with_p(xs, qs, g), g.size1_in(0), g.size2_in(0))), 1, 1) for g in tests_sx
-        ]
-        G = ca.Function("G_scaled", [uqs], [ca.densify(ca.vertcat(*values_sx))])
     k = ca.vertcat(*[(-1.0) ** (n + i) * ca.det(ca.horzcat(Js[:, :i], Js[:, i + 1 :])) for i in range(dim)])
     outs: list[Any] = [k, ca.norm_2(k), ca.norm_fro(Js)]
     if G is not None:
@@ -225,7 +234,7 @@ def _with_p(x: Any, q: Any, g: ca.Function) -> Any:
     return ca.vertcat(x, q) if _numel_in(g) > x.numel() else x
 
 
-def _as_sx(fn: ca.Function) -> ca.Function | None:
+def as_sx(fn: ca.Function) -> ca.Function | None:
     """fn as an SX Function (itself, or expanded), or None where it does not expand."""
     if fn.is_a("SXFunction"):
         return fn
@@ -253,8 +262,9 @@ class ContinuationProblem:
         One input x (n+1 entries), one output (n entries); or two inputs (x, p) with p the fixed parameters.
     test_functions : mapping label -> g, or sequence of (label, g)
         Each g: R^(n+1) -> R, a CasADi Function (plain Python callables returning
-        a float are accepted too); a CasADi g of n+1+p entries gets x followed by the parameters. A sign change between two consecutive points
-        yields a special point with that label. "LP", "BP", "EP" are reserved.
+        a float are accepted too); a CasADi g of n+1+p entries gets x followed by the
+        parameters. A sign change between two consecutive points yields a special
+        point with that label. "LP", "BP", "EP" are reserved.
     parameter_index : int or None
         Coordinate for the built-in fold test LP (the tangent component t[i]).
         None switches LP off.
@@ -291,7 +301,7 @@ class ContinuationProblem:
         n = _numel_out(F)
         if n < 1 or dim != n + 1:
             raise ValueError(f"F must map R^(n+1) -> R^n, got R^{dim} -> R^{n}")
-        n_par = int(F.size1_in(1) * F.size2_in(1)) if F.n_in() == 2 else 0
+        n_par = _numel_param(F)
         q = np.asarray([] if parameters is None else parameters, dtype=float).reshape(-1)
         if q.shape != (n_par,) or not np.all(np.isfinite(q)):
             raise ValueError(f"F takes {n_par} parameter value(s): pass them as `parameters` (finite numbers)")
