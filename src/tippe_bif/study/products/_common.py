@@ -65,9 +65,16 @@ def curve_unit(function: str, study: Study, model: str, lam: float, *, amplitude
     }
     if amplitude:
         kwargs["amplitude"] = study.numerics.amplitude
-    if study.numerics.step_control():  # only when set, so that default runs keep their unit keys
-        kwargs["continuation"] = study.numerics.step_control()
-    return Unit(traced_curves, kwargs, label=f"{function} ({model}, lam={lam:g})")
+    return Unit(traced_curves, with_continuation(kwargs, study), label=f"{function} ({model}, lam={lam:g})")
+
+
+def with_continuation(kwargs: dict[str, Any], study: Study) -> dict[str, Any]:
+    """kwargs with the study's continuation step control added, only when set, so that default runs keep their
+    unit keys."""
+    control = study.numerics.step_control()
+    if control:
+        kwargs["continuation"] = control
+    return kwargs
 
 
 # ------------------------------------------------------------------------------------------ tidy rows

@@ -20,6 +20,7 @@ from tippe_bif.study.products._common import (
     slug_number,
     top_keywords,
     traced_curves,
+    with_continuation,
 )
 from tippe_bif.study.schema import Study
 from tippe_bif.study.units import result
@@ -38,9 +39,7 @@ def _unit(study: Study, model: str, L: float) -> Unit:
         **top_keywords(study),
         "amplitude": study.numerics.amplitude,
     }
-    if study.numerics.step_control():
-        kwargs["continuation"] = study.numerics.step_control()
-    return Unit(traced_curves, kwargs, label=f"lambda_continuation ({model}, L={L:g})")
+    return Unit(traced_curves, with_continuation(kwargs, study), label=f"lambda_continuation ({model}, L={L:g})")
 
 
 def _jellett_values(study: Study) -> list[float]:

@@ -23,6 +23,7 @@ from tippe_bif.study.products._common import (
     has_pivot_torque,
     model_title,
     top_keywords,
+    with_continuation,
 )
 from tippe_bif.study.products.portraits import boundaries_of, boundaries_unit
 from tippe_bif.study.schema import Study
@@ -82,9 +83,7 @@ def _loci_unit(study: Study, model: str) -> Unit:
         **top_keywords(study),
         "amplitude": study.numerics.amplitude,
     }
-    if study.numerics.step_control():
-        kwargs["continuation"] = study.numerics.step_control()
-    return Unit(chart_loci, kwargs, label=f"stability chart loci ({model})")
+    return Unit(chart_loci, with_continuation(kwargs, study), label=f"stability chart loci ({model})")
 
 
 def _family_lams(study: Study) -> list[float]:
