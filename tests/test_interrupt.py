@@ -15,6 +15,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from pathlib import Path
 
@@ -48,25 +49,53 @@ def _tree_digest(folder: Path) -> str:
     return h.hexdigest()
 
 
-def _interrupt_after(cmd: list[str], delay: float, cwd: Path, started: Path | None = None) -> tuple[int, float, str]:
-    """Run cmd, wait until it has started computing (a `.<name>.partial-*` folder in `started`, if given),
-    then `delay` seconds more, and send SIGINT; (exit status, seconds from SIGINT to exit, stderr)."""
+def _interrupt_after(
+    cmd: list[str], delay: float, cwd: Path, started: Path | None = None, ready_line: str | None = None
+) -> tuple[int, float, str]:
+    """Run cmd, wait until it has started computing (a `.<name>.partial-*` folder in `started`, or a line
+    `ready_line` on its stdout, if given), then `delay` seconds more, and send SIGINT; (exit status, seconds from
+    SIGINT to exit, stderr)."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    ready = threading.Event()
+    err_lines: list[str] = []
+
+    def read_stdout():
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            if ready_line is not None and line.strip() == ready_line:
+                ready.set()
+
+    def read_stderr():
+        assert proc.stderr is not None
+        err_lines.extend(proc.stderr)
+
+    readers = [threading.Thread(target=f, daemon=True) for f in (read_stdout, read_stderr)]
+    for r in readers:
+        r.start()
     t_wait = time.monotonic()
-    while started is not None and not any(p.name.startswith(".busy.partial") for p in started.iterdir()):
-        assert proc.poll() is None and time.monotonic() - t_wait < 120, "the run did not start"
+
+    def has_started() -> bool:
+        if ready_line is not None:
+            return ready.is_set()
+        return started is None or any(p.name.startswith(".busy.partial") for p in started.iterdir())
+
+    while not has_started():
+        assert proc.poll() is None and time.monotonic() - t_wait < 120, "the run did not start: " + "".join(err_lines)
         time.sleep(0.05)
     time.sleep(delay)
     assert proc.poll() is None, "the run ended before the interrupt: make the stage longer"
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
     try:
-        _out, err = proc.communicate(timeout=30)
+        proc.wait(timeout=30)
     except subprocess.TimeoutExpired:
         proc.kill()
         pytest.fail("the run ignored SIGINT for 30 s")
-    return proc.returncode, time.monotonic() - t0, err
+    seconds = time.monotonic() - t0
+    for r in readers:
+        r.join(timeout=10)
+    return proc.returncode, seconds, "".join(err_lines)
 
 
 @pytest.mark.slow
@@ -114,7 +143,7 @@ def test_api_threshold_loop_stops_promptly(tmp_path):
             """
         )
     )
-    rc, seconds, err = _interrupt_after([sys.executable, str(script)], 6.0, tmp_path)
+    rc, seconds, err = _interrupt_after([sys.executable, str(script)], 2.0, tmp_path, ready_line="ready")
     assert rc in (-signal.SIGINT, 130, 1), err
     assert "KeyboardInterrupt" in err
     assert seconds < PROMPT_S, f"stopped {seconds:.1f} s after SIGINT"
@@ -131,7 +160,18 @@ def _swallowing_call():
         raise SystemError("<function DM.__array__> returned a result with an exception set") from None
 
 
-def test_runner_turns_a_swallowed_interrupt_into_keyboard_interrupt(tmp_path):
+@pytest.fixture
+def sigint_handler():
+    """Put SIGINT's handler back as it was after a test that installs one (the test process is shared)."""
+    previous = signal.getsignal(signal.SIGINT)
+    yield
+    signal.signal(signal.SIGINT, previous)
+    from tippe_bif.interrupt import clear
+
+    clear()
+
+
+def test_runner_turns_a_swallowed_interrupt_into_keyboard_interrupt(tmp_path, sigint_handler):
     from tippe_bif.interrupt import install
     from tippe_bif.study import TaskSpec, load_study_text, run_study
 
@@ -151,7 +191,7 @@ def test_runner_turns_a_swallowed_interrupt_into_keyboard_interrupt(tmp_path):
     assert _tree_digest(out) == before
 
 
-def test_continuation_stops_at_the_next_step_after_a_swallowed_interrupt():
+def test_continuation_stops_at_the_next_step_after_a_swallowed_interrupt(sigint_handler):
     import casadi as ca
     import numpy as np
 
@@ -187,7 +227,92 @@ def test_api_lambda_continuation_loop_stops_promptly(tmp_path):
             """
         )
     )
-    rc, seconds, err = _interrupt_after([sys.executable, str(script)], 4.0, tmp_path)
+    rc, seconds, err = _interrupt_after([sys.executable, str(script)], 2.0, tmp_path, ready_line="ready")
     assert rc in (-signal.SIGINT, 130, 1), err
     assert "KeyboardInterrupt" in err
     assert seconds < PROMPT_S, f"stopped {seconds:.1f} s after SIGINT"
+
+
+# ---- the library inside someone else's program -----------------------------------------------
+
+
+def _run_python(code: str, tmp_path: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)], cwd=tmp_path, capture_output=True, text=True, timeout=300
+    )
+
+
+def test_import_leaves_sigint_alone_and_a_caught_ctrl_c_does_not_break_the_next_call(tmp_path):
+    """The reproduction of issue 19: import, catch a Ctrl-C in user code, call the library: it must just work."""
+    done = _run_python(
+        """\
+        import signal
+        import tippe_bif as tb
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler, signal.getsignal(signal.SIGINT)
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            pass
+        eq = tb.equilibrium_branches("viscous", lam=0.9)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        print("ok", len(eq), sum(len(b.W) for b in eq))
+        """,
+        tmp_path,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("ok ") and int(done.stdout.split()[2]) > 10, done.stdout
+
+
+def test_an_interrupted_call_leaves_no_state_behind(tmp_path):
+    """A SIGINT landing inside a long call stops it; caught by the user, it leaves the default handler and no
+    pending flag, and the next call runs to its end with the same result as in a fresh process."""
+    done = _run_python(
+        """\
+        import os, signal, threading
+        import tippe_bif as tb
+        from tippe_bif.interrupt import interrupt_pending
+        fresh = tb.equilibrium_branches("viscous", lam=0.9)
+        timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))
+        timer.start()
+        try:
+            for _ in range(100000):
+                tb.lambda_continuation("viscous", L=3.0)
+            raise SystemExit("the loop was not interrupted")
+        except KeyboardInterrupt:
+            pass
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        assert not interrupt_pending()
+        again = tb.equilibrium_branches("viscous", lam=0.9)
+        assert [b.W.tolist() for b in again] == [b.W.tolist() for b in fresh]
+        print("ok")
+        """,
+        tmp_path,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "ok"
+
+
+def test_a_swallowed_interrupt_surfaces_when_the_call_returns(sigint_handler):
+    """An interrupt swallowed by a library call that no check saw is raised on the way out, not lost, and the
+    handler of the call is gone afterwards."""
+    from tippe_bif.interrupt import honour_interrupts, interrupt_pending
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    with pytest.raises(KeyboardInterrupt):
+        with honour_interrupts():
+            with pytest.raises(SystemError):
+                _swallowing_call()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert not interrupt_pending()
+
+
+def test_a_handler_of_the_users_own_is_left_alone(sigint_handler):
+    from tippe_bif.interrupt import honour_interrupts
+
+    def users_handler(signum, frame):
+        """TEST DOUBLE: the program's own Ctrl-C handler."""
+
+    signal.signal(signal.SIGINT, users_handler)
+    with honour_interrupts():
+        assert signal.getsignal(signal.SIGINT) is users_handler
+    assert signal.getsignal(signal.SIGINT) is users_handler

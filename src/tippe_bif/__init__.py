@@ -13,8 +13,6 @@ Public API (numpy in, numpy out):
 
 from typing import TYPE_CHECKING, Any
 
-from tippe_bif.interrupt import install_if_default
-
 # The public names are imported on first use (PEP 562): `import tippe_bif` and the command line start without
 # loading CasADi, which only the computations need.  A new public name goes into _EXPORTS (and the TYPE_CHECKING
 # imports below, for type checkers and editors).
@@ -91,7 +89,8 @@ def __dir__() -> list[str]:
 
 __version__ = "0.1.0"
 
-install_if_default()  # Ctrl-C stops long computations even inside CasADi calls (tippe_bif.interrupt)
+# No signal handler and no logging configuration at import: the long calls install the Ctrl-C handler for their
+# own duration (tippe_bif.interrupt.honour_interrupts); the command line configures logging (-v).
 
 __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "DEFAULT_WINDOW",

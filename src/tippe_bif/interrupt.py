@@ -8,15 +8,20 @@ flag.  Long loops call `check_interrupt()` once per step (a Newton step, an inte
 point), and code that turns exceptions into results asks `interrupt_pending()` first, so an interrupt
 swallowed by a library surfaces as a KeyboardInterrupt within one step.
 
-The handler is installed by the command line and, at import of ``tippe_bif``, in place of Python's
-default handler only (a handler of the user's own is left alone).  This module imports nothing of the
-package, so every layer may use it.
+Importing ``tippe_bif`` touches no signal.  The command line installs the handler for the whole run
+(`install`).  The long entry points of the Python API run inside `honour_interrupts()`, which installs it for
+the call's duration only, and only where SIGINT still has Python's default handler (a handler of the user's
+own, or the command line's, is left alone): on the way out it restores the default handler and forgets the
+flag, so a Ctrl-C the user caught in their own code cannot break a later call.  This module imports nothing
+of the package, so every layer may use it.
 """
 
 from __future__ import annotations
 
 import signal
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from types import FrameType
 
 _pending = threading.Event()
@@ -33,11 +38,31 @@ def install() -> None:
         signal.signal(signal.SIGINT, _on_sigint)
 
 
-def install_if_default() -> None:
-    """Install the handler only where SIGINT still has Python's default handler."""
-    if threading.current_thread() is threading.main_thread():
-        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-            signal.signal(signal.SIGINT, _on_sigint)
+@contextmanager
+def honour_interrupts() -> Iterator[None]:
+    """Context (and decorator: ``@honour_interrupts()``) of a long API call: Ctrl-C stops it, nothing stays behind.
+
+    Where SIGINT has Python's default handler (main thread only), ours is installed on entry; on exit the default
+    handler is back and no flag is left pending.  An interrupt that a library swallowed and no `check_interrupt`
+    saw before the call returned is raised as KeyboardInterrupt on the way out rather than lost.  Anywhere else
+    (the command line's handler, a user's own, a worker thread, a nested call) it does nothing.
+    """
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
+        yield
+        return
+    _pending.clear()
+    signal.signal(signal.SIGINT, _on_sigint)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        swallowed = _pending.is_set()
+        _pending.clear()
+    if swallowed:  # only on a normal exit: an exception on its way out is left as it is
+        raise KeyboardInterrupt
 
 
 def interrupt_pending() -> bool:

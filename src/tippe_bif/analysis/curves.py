@@ -42,6 +42,7 @@ from tippe_bif.continuation import (
     continue_branch,
     find_curve_components,
 )
+from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.averaged import VERTICAL_GUARD  # |sin Theta| below which rates are rounding noise
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import TopParameters
@@ -168,6 +169,7 @@ def _relabel(core_branch, rename, lam_index=None, stable=None):
     return pts
 
 
+@honour_interrupts()
 def equilibrium_branches(
     model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, amplitude="paper", continuation=None
 ) -> list[CurveBranch]:
@@ -225,6 +227,7 @@ def equilibrium_branches(
     return out
 
 
+@honour_interrupts()
 def nutation_boundaries(
     model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, amplitude="paper", continuation=None
 ) -> list[CurveBranch]:
@@ -309,6 +312,7 @@ def _crossing_towards_smaller_slip(plane, XL):
     return np.array(plane.towards_less_slip.map(len(XL))(XL.T)).ravel() < 0
 
 
+@honour_interrupts()
 def organising_curves(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, continuation=None):
     """The no-slip curve U = 0 and the nullclines dW/dtau = 0, dTheta/dtau = 0 of the slow flow.
 
@@ -365,6 +369,7 @@ def with_step_control(base: ContinuationSettings, continuation: Mapping[str, flo
     return dataclasses.replace(base, **values)
 
 
+@honour_interrupts()
 def lambda_continuation(
     model,
     *,
@@ -548,6 +553,7 @@ class Locus:
     note: str = ""
 
 
+@honour_interrupts()
 def stability_chart(
     model,
     *,

@@ -19,6 +19,7 @@ import numpy as np
 
 from tippe_bif.analysis.simulation import NewtonEulerTrajectory, simulate_newton_euler
 from tippe_bif.analysis.vertical import vertical_thresholds
+from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, get_friction_law
 from tippe_bif.model.newton_euler import quaternion_from_euler, rotation_matrices
 from tippe_bif.model.parameters import TopParameters
@@ -131,6 +132,7 @@ def _concatenate(parts) -> NewtonEulerTrajectory:
     )
 
 
+@honour_interrupts()
 def invert(
     model,
     *,

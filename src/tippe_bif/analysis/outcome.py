@@ -40,6 +40,7 @@ from scipy.optimize import brentq
 from tippe_bif.analysis.inversion import INVERTED_THETA, contact_slip, initial_state
 from tippe_bif.analysis.simulation import simulate_newton_euler
 from tippe_bif.analysis.vertical import rolling_family_vertical_spins
+from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, get_friction_law
 from tippe_bif.model.newton_euler import newton_euler_model
 from tippe_bif.model.parameters import TopParameters
@@ -123,6 +124,7 @@ def _has_settled(prev, cur) -> bool:
     return same_theta and same_energy and (not near_vertical or at_vertical or steady_tilt)
 
 
+@honour_interrupts()
 def outcome(
     model,
     *,

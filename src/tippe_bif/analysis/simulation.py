@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from tippe_bif.interrupt import check_interrupt
+from tippe_bif.interrupt import check_interrupt, honour_interrupts
 from tippe_bif.model.equations import N_STATE, STATE_NAMES, full_model, symbols
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION
 from tippe_bif.model.parameters import TopParameters
@@ -130,6 +130,7 @@ def integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check, renormalise=N
     return np.array(xs), reason
 
 
+@honour_interrupts()
 def simulate(
     model: str,
     x0,
@@ -180,6 +181,7 @@ def simulate(
     )
 
 
+@honour_interrupts()
 def simulate_newton_euler(
     model,
     x0_ne,

@@ -38,6 +38,7 @@ import numpy as np
 from tippe_bif.analysis.curves import DEFAULT_WINDOW
 from tippe_bif.analysis.slow_functions import slow_functions
 from tippe_bif.continuation import ContinuationProblem, ContinuationSettings, continue_branch, find_curve_components
+from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import TopParameters, check_parameter
 
@@ -166,6 +167,7 @@ def _polish(growth: _Growth, guess: np.ndarray, box) -> tuple[np.ndarray, float]
     return (z, residual) if residual <= TRANSITION_TOL else None
 
 
+@honour_interrupts()
 def boundary_topology(
     model,
     *,
@@ -255,6 +257,7 @@ def boundary_topology(
     return BoundaryTopology(law.name, params, w, (lo, hi), amplitude, transitions, curves, failed)
 
 
+@honour_interrupts()
 def boundary_transitions(
     model, *, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, rho=0.07, window=None, amplitude="paper"
 ) -> list[BoundaryTransition]:

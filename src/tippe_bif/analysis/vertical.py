@@ -49,7 +49,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from tippe_bif.interrupt import check_interrupt
+from tippe_bif.interrupt import check_interrupt, honour_interrupts
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, FrictionLaw, get_friction_law
 from tippe_bif.model.newton_euler import N_STATE, rhs_expressions, symbols
 from tippe_bif.model.parameters import TopParameters
@@ -348,6 +348,7 @@ def _threshold(model, state, kw, n_min=N_MIN, n_max=N_MAX, n_scan=N_SCAN, xtol=1
 DRY_THRESHOLD_DELTA = 1e-3
 
 
+@honour_interrupts()
 def vertical_thresholds(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, delta=None) -> dict:
     """{"upright": spin above which upright spinning is unstable, "inverted": spin above which inverted
     spinning is stable}, dimensionless (units sqrt(mga/A)); None where no such spin exists.

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from tippe_bif.interrupt import check_interrupt
+from tippe_bif.interrupt import check_interrupt, honour_interrupts
 from tippe_bif.model.compiled import compiled_function, pointwise_kernel
 from tippe_bif.model.equations import invariant_expressions, rhs_expressions
 from tippe_bif.model.evolutionary import precession_quantities, top_symbols
@@ -315,6 +315,7 @@ def theta_amplitude_squared(amplitude: str, a, V2, mass, omega0):
     raise ValueError(f"amplitude must be one of {', '.join(map(repr, AMPLITUDE_MEASURES))}; got {amplitude!r}")
 
 
+@honour_interrupts()
 def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplitude="paper", c=None) -> dict:
     """Averaged rates of the tippe top's slow variables, divided by eps (first order in eps).
 
