@@ -1,7 +1,7 @@
 """Benchmark: the averaged field on a 1000 x 1000 (W, Theta) grid.
 
 Baseline: CasADi's virtual machine, one mapped call.  Contender: what `evaluate_field` uses, the field's
-instructions as one C loop over the points vectorised by the compiler (tippe_bif.model.compiled.pointwise_kernel,
+instructions as one C loop over the points vectorised by the compiler (tippe_bif.compiled.pointwise_kernel,
 disk-cached), else the compiled Function in chunks through one mapped Function.  Both run in this process; the script
 prints wall times, the ratio, and the largest difference between the two results (they must agree exactly).
 """

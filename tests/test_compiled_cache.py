@@ -1,11 +1,11 @@
-"""The disk cache of compiled CasADi code (tippe_bif.model.compiled): same numbers as the virtual machine, one
+"""The disk cache of compiled CasADi code (tippe_bif.compiled): same numbers as the virtual machine, one
 compilation per expression, and a clean fallback (None) where no compiler works or a cache entry is damaged."""
 
 import casadi as ca
 import numpy as np
 import pytest
 
-from tippe_bif.model import compiled
+from tippe_bif import compiled
 
 
 def small_function(k=3.0):

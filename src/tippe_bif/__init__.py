@@ -11,6 +11,7 @@ Public API (numpy in, numpy out):
   stability_chart, vertical_thresholds, simulate, invert
 """
 
+import logging
 from typing import TYPE_CHECKING, Any
 
 # The public names are imported on first use (PEP 562): `import tippe_bif` and the command line start without
@@ -90,7 +91,9 @@ def __dir__() -> list[str]:
 __version__ = "0.1.0"
 
 # No signal handler and no logging configuration at import: the long calls install the Ctrl-C handler for their
-# own duration (tippe_bif.interrupt.honour_interrupts); the command line configures logging (-v).
+# own duration (tippe_bif.interrupt.honour_interrupts); the command line configures logging (-v).  The package
+# logger gets only the NullHandler a library is expected to add (tippe_bif.logs).
+logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "DEFAULT_WINDOW",

@@ -10,7 +10,9 @@ render); 1 the computation failed or needs physics this version lacks; 130 inter
 on stderr, without a traceback unless ``--debug`` is given.  Progress goes to stderr: one line per task with
 its time (also written to run.log in the results folder), a progress bar with ETA while the work units run
 on a terminal (plain lines every 10 % otherwise); the notes of the run (e.g. a law without equilibria) are
-printed at the end.  ``--quiet`` silences everything but errors (run.log is still written).
+printed at the end.  ``--quiet`` silences everything but errors (run.log is still written).  ``-v`` logs the
+library's INFO messages on stderr (work units scheduled, fast paths that fell back), ``-vv`` DEBUG as well (every
+rejected continuation step, step-size change and stop reason).
 """
 
 from __future__ import annotations
@@ -29,6 +31,13 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 def _parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", help="show the full traceback on errors")
+    common.add_argument(
+        "--verbose",
+        "-v",
+        action="count",
+        default=0,
+        help="log the library's progress on stderr (-v: INFO, -vv: DEBUG, e.g. every continuation step rejected)",
+    )
     parser = argparse.ArgumentParser(
         prog="tippe-bif",
         description="Averaged dynamics and bifurcation diagrams of the tippe top, driven by a YAML study file.",
@@ -232,6 +241,9 @@ def _main(args) -> int:
     from tippe_bif.interrupt import install as install_interrupt_handler
 
     install_interrupt_handler()  # Ctrl-C stops even where a library swallows KeyboardInterrupt
+    from tippe_bif.logs import configure_cli_logging
+
+    configure_cli_logging(getattr(args, "verbose", 0))
     from tippe_bif.model.parameters import ParameterError
     from tippe_bif.study import PhysicsUnavailable, StudyError, TaskError
 

@@ -8,6 +8,7 @@ coordinate; callers only ever see original coordinates x (tangents are mapped ba
 
 from __future__ import annotations
 
+import logging
 import math
 import threading
 from collections import OrderedDict
@@ -18,8 +19,12 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from tippe_bif.logs import log_once
+
 from . import small_linalg
 from .branch import RESERVED_LABELS
+
+log = logging.getLogger(__name__)
 
 TestFunctionSpec = Mapping[str, Any] | Sequence[tuple[str, Any]] | None
 
@@ -46,7 +51,8 @@ def lean_function(fn: ca.Function) -> ca.Function:
     """
     try:
         sx = fn.expand()
-    except Exception:  # noqa: BLE001 - any expansion failure just means "keep MX"
+    except RuntimeError as exc:  # CasADi's error for a graph that does not expand: keep MX (same numbers, slower)
+        log_once(log, logging.INFO, "Function %s does not expand to SX (%s): evaluated as MX", fn.name(), exc)
         return fn
     args = sx.sx_in()
     outs = sx.call(args)
@@ -240,7 +246,8 @@ def as_sx(fn: ca.Function) -> ca.Function | None:
         return fn
     try:
         return fn.expand()
-    except Exception:  # noqa: BLE001 - any expansion failure means "not SX"
+    except RuntimeError as exc:  # CasADi's error for a graph that does not expand
+        log_once(log, logging.INFO, "Function %s does not expand to SX (%s)", fn.name(), exc)
         return None
 
 

@@ -5,12 +5,18 @@
 gufuncs numpy's wrappers call (bit-identical results) on float64 arrays.  Instead of raising LinAlgError they
 return non-finite values for a singular system (the callers test for that); call them under
 ``np.errstate(invalid="ignore")`` where the FP warning would be noise.  Where numpy's private module is missing,
-the public functions are used.
+the public functions are used (logged once at INFO).
 """
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
+
+from tippe_bif.logs import log_once
+
+log = logging.getLogger(__name__)
 
 try:  # the gufuncs behind numpy.linalg (numpy 1.x and 2.x)
     from numpy.linalg import _umath_linalg as _gufuncs
@@ -23,9 +29,14 @@ except (ImportError, AttributeError):  # pragma: no cover - other numpy layouts
     _FAST = False
 
 
+def _fallback() -> None:  # pragma: no cover - other numpy layouts
+    log_once(log, logging.INFO, "numpy.linalg._umath_linalg not usable: using numpy.linalg's public functions (slower)")
+
+
 def solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
     """M^-1 b for a square float64 M and a vector b; NaN entries where M is singular."""
     if not _FAST:  # pragma: no cover
+        _fallback()
         try:
             return np.linalg.solve(M, b)
         except np.linalg.LinAlgError:
@@ -37,6 +48,7 @@ def solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
 def svd_full(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Singular values and the full V^T of a float64 matrix, as `np.linalg.svd(J, full_matrices=True)`."""
     if not _FAST:  # pragma: no cover
+        _fallback()
         _, s, vt = np.linalg.svd(J, full_matrices=True)
         return s, vt
     _u, s, vt = _svd_full(J, signature="d->ddd")
@@ -46,6 +58,7 @@ def svd_full(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def det(M: np.ndarray) -> float:
     """det(M) of a square float64 matrix, as `np.linalg.det`."""
     if not _FAST:  # pragma: no cover
+        _fallback()
         return float(np.linalg.det(M))
     return float(_det(M, signature="d->d"))
 

@@ -25,11 +25,16 @@ falls below the minimum, the reason reflects the cause of the failed attempts
 since the last accepted point: any non-finite F/J -> "left the domain (F
 undefined)", else any singular system -> "singular Jacobian", else "step below
 minimum".
+
+Logging (logger ``tippe_bif.continuation.tracer``, DEBUG): every rejected step with its cause, every change of
+the step size, and the end of each traced direction with its stop reason: a trace of the corrector as
+BifurcationKit's ``verbosity`` gives (``tippe-bif run -vv``, or ``logging.basicConfig(level=logging.DEBUG)``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -46,6 +51,8 @@ from .special import TracePoint, find_sign_changes, locate_zero
 
 _EVENT_FAILED = "event_failed"
 _START = "start point"
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -242,6 +249,7 @@ class _Tracer:
         failures: set[str] = set()
         accepted = 1
         prev_rate: float | None = None
+        debug = log.isEnabledFor(logging.DEBUG)  # looked up once: the loop runs thousands of times
         while True:
             check_interrupt()  # CasADi may swallow the KeyboardInterrupt itself: see tippe_bif.interrupt
             if accepted >= s.max_points:
@@ -270,6 +278,10 @@ class _Tracer:
                         return half
             if isinstance(new, str):
                 failures.add(new)
+                if debug:
+                    log.debug(
+                        "point %d: step %.3g rejected (%s), retried with %.3g", accepted, h, new, h * s.step_shrink
+                    )
                 h *= s.step_shrink
                 if h < s.min_step:
                     half.reason, half.note = self._failure_reason(failures)
@@ -285,10 +297,13 @@ class _Tracer:
             half.points.append(new)
             accepted += 1
             cur = new
+            h_was = h
             if new.iterations <= s.fast_iterations:
                 h = min(h * s.step_grow, s.max_step)
             elif new.iterations >= s.slow_iterations:
                 h = max(h * s.step_shrink, s.min_step)
+            if debug and h != h_was:
+                log.debug("point %d: %d Newton iterations, step %.3g -> %.3g", accepted, new.iterations, h_was, h)
 
     def _undefined_nearby(self, cur: TracePoint) -> float | None:
         """Smallest probe radius at which F is undefined next to ``cur``, if any.
@@ -476,6 +491,12 @@ def _assemble(
     return Branch(points=bp, special_points=sps, stop_reasons=reasons, closed=closed)
 
 
+def _log_end(direction: str, half: _Half) -> None:
+    if log.isEnabledFor(logging.DEBUG):
+        note = f" {half.note}" if half.note.startswith("(") else f" ({half.note})" if half.note else ""
+        log.debug("%s direction: %d points, stopped: %s%s", direction, len(half.points), half.reason, note)
+
+
 def continue_branch(
     problem: ContinuationProblem | ca.Function,
     x0: Sequence[float],
@@ -522,12 +543,14 @@ def continue_branch(
         return br
     tracer = _Tracer(p, s, tgt)
     fwd = tracer.trace(start, allow_closure=True)
+    _log_end("forward", fwd)
     if fwd.closed:
         return _assemble(p, s, fwd.points, [], closed=True)
     if not both_directions:
         ends = [(_START, ""), (fwd.reason, fwd.note)]
         return _assemble(p, s, fwd.points, ends, closed=False)
     bwd = tracer.trace(_flip(start, p.oriented), allow_closure=False)
+    _log_end("backward", bwd)
     back = [_flip(q, p.oriented) for q in reversed(bwd.points[1:])]
     # Step sizes describe how a point was reached, so they travel with the point.
     pts = back + fwd.points

@@ -35,8 +35,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from tippe_bif.compiled import compiled_function, pointwise_kernel
 from tippe_bif.interrupt import check_interrupt, honour_interrupts
-from tippe_bif.model.compiled import compiled_function, pointwise_kernel
 from tippe_bif.model.equations import invariant_expressions, rhs_expressions
 from tippe_bif.model.evolutionary import precession_quantities, top_symbols
 from tippe_bif.model.friction import FrictionLaw, get_friction_law

@@ -56,6 +56,7 @@ Files: ``<table>.csv`` (deterministic: identical runs give byte-identical CSVs, 
 from __future__ import annotations
 
 import hashlib
+import logging
 import math
 import os
 import re
@@ -86,6 +87,8 @@ from tippe_bif.study.loader import OutputFolderError
 from tippe_bif.study.products import TASKS
 from tippe_bif.study.render import FIGURE_LIST, render_figures
 from tippe_bif.study.schema import Study
+
+logger = logging.getLogger(__name__)  # (`log` in run_study is the run's run.log)
 
 _STEM = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.=-]*$")
 _PRODUCT = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.=-]*(/[A-Za-z0-9][A-Za-z0-9_.=-]*)*\.(json|npz)$")
@@ -274,6 +277,18 @@ def run_study(
             units_of.append(declared)
             all_units += declared
         report = None
+        if logger.isEnabledFor(logging.INFO):
+            distinct = len({u.key for u in all_units})
+            logger.info(
+                "%s: %d calls, %d work units (%d distinct) scheduled %s",
+                study.name,
+                len(plan),
+                len(all_units),
+                distinct,
+                settings.describe(),
+            )
+            for u in all_units:
+                logger.debug("unit %s", u.label or u.key)
         if all_units:
             try:
                 report = run_units(all_units, settings, cache_dir=cache_dir, progress=log.units)
