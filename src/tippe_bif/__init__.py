@@ -11,6 +11,8 @@ Public API (numpy in, numpy out):
   stability_chart, vertical_thresholds, simulate, invert
 """
 
+import sys
+import types
 from typing import TYPE_CHECKING, Any
 
 from tippe_bif.interrupt import install_if_default
@@ -50,9 +52,13 @@ _EXPORTS = {
     "predicted_final": "tippe_bif.analysis.outcome",
     "slide_stick_ratio": "tippe_bif.analysis.sticking",
     "stick_ratio": "tippe_bif.analysis.sticking",
+    "continuation": "tippe_bif.analysis.parameter_space",
+    "classify": "tippe_bif.analysis.classification",
+    "Classification": "tippe_bif.analysis.classification",
 }
 
 if TYPE_CHECKING:
+    from tippe_bif.analysis.classification import Classification, classify
     from tippe_bif.analysis.curves import (
         DEFAULT_WINDOW,
         equilibrium_branches,
@@ -63,6 +69,7 @@ if TYPE_CHECKING:
     )
     from tippe_bif.analysis.inversion import invert
     from tippe_bif.analysis.outcome import Outcome, outcome, predicted_final
+    from tippe_bif.analysis.parameter_space import continuation
     from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
     from tippe_bif.analysis.sticking import slide_stick_ratio, stick_ratio
     from tippe_bif.analysis.transitions import boundary_topology, boundary_transitions
@@ -72,6 +79,21 @@ if TYPE_CHECKING:
     from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, contact_resultants, get_friction_law
     from tippe_bif.model.parameters import ParameterError, TopParameters
     from tippe_bif.model.physical import PhysicalTop, from_physical, moments_about_centre_of_mass
+
+
+class _Package(types.ModuleType):
+    """The package's module type: importing the subpackage tippe_bif.continuation (the continuation core) must not
+    replace the public function `tippe_bif.continuation` (the import system sets a subpackage as an attribute of
+    its parent).  `from tippe_bif.continuation import ...` still reaches the subpackage through sys.modules."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in _SHADOWED_SUBPACKAGES and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+_SHADOWED_SUBPACKAGES = ("continuation",)
+sys.modules[__name__].__class__ = _Package
 
 
 def __getattr__(name: str) -> Any:
@@ -125,5 +147,8 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "predicted_final",
     "slide_stick_ratio",
     "stick_ratio",
+    "continuation",
+    "classify",
+    "Classification",
     "__version__",
 ]

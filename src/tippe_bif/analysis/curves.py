@@ -63,6 +63,7 @@ class CurvePoint:
     L: float | None = None
     index: int = -1  # position on its branch's arrays
     stability_change: str = ""  # "stable -> unstable", "unstable -> stable" or "" (along increasing index)
+    parameters: dict = field(default_factory=dict)  # every parameter there (continuation in any parameter)
 
 
 @dataclass
@@ -80,6 +81,8 @@ class CurveBranch:
     lam: np.ndarray | None = None
     params: dict = field(default_factory=dict)
     indicators: dict = field(default_factory=dict)  # per-point sigma, growth, ... used for `stable`
+    vary: str = ""  # the continued parameter ("lam", "alpha", "mu", "rho" or "L"), if any
+    values: np.ndarray | None = None  # its value on every point
 
     def __len__(self):
         return len(self.W)
@@ -416,31 +419,7 @@ def lambda_continuation(
         sigma = _evaluate(sf, "sigma", X)
         growth_vals = _evaluate(sf, "growth", X) if nutation_known else np.full(len(X), -np.inf)
         stable = _stable_flags(sigma, growth_vals)
-        pts = []
-        for sp in br.special_points:
-            label, x_cos = sp.label, float(sp.x[1])
-            at_vertical = abs(abs(x_cos) - 1) < 1e-12
-            if label == "HB" and abs(abs(x_cos) - 1) < 1e-6:
-                continue  # the growth rate's zero at the vertical state belongs to the BP there
-            if label == "EP" and at_vertical:
-                label = "BP"
-                note = "meets the upright vertical state" if x_cos > 0 else "meets the inverted vertical state"
-            else:
-                note = sp.note
-            change = _stability_change(stable, sp.index)
-            pts.append(
-                CurvePoint(
-                    label,
-                    float(sp.x[0]),
-                    float(np.arccos(np.clip(x_cos, -1, 1))),
-                    float(sp.test_value),
-                    "; ".join(v for v in (note, change) if v),
-                    lam=float(sp.x[2]),
-                    L=float(L),
-                    index=int(sp.index),
-                    stability_change=change,
-                )
-            )
+        pts = family_special_points(br, stable, lambda sp: {"lam": float(sp.x[2]), "L": float(L)})
         branches.append(
             CurveBranch(
                 "rolling family",
@@ -457,6 +436,42 @@ def lambda_continuation(
             )
         )
     return branches
+
+
+def family_special_points(br, stable, where) -> list[CurvePoint]:
+    """The special points of a traced rolling family in y = (W, cos Theta, q) as CurvePoints.
+
+    An end on the vertical (cos Theta = +-1) is a BP: there the family meets the branch of vertical spinning
+    states; the growth rate's zero at a vertical state belongs to that BP, not to an HB.  where(sp) gives the
+    point's lam and L (and any other parameter values, kept in CurvePoint.parameters)."""
+    pts = []
+    for sp in br.special_points:
+        label, x_cos = sp.label, float(sp.x[1])
+        at_vertical = abs(abs(x_cos) - 1) < 1e-12
+        if label == "HB" and abs(abs(x_cos) - 1) < 1e-6:
+            continue  # the growth rate's zero at the vertical state belongs to the BP there
+        if label == "EP" and at_vertical:
+            label = "BP"
+            note = "meets the upright vertical state" if x_cos > 0 else "meets the inverted vertical state"
+        else:
+            note = sp.note
+        change = _stability_change(stable, sp.index)
+        at = where(sp)
+        pts.append(
+            CurvePoint(
+                label,
+                float(sp.x[0]),
+                float(np.arccos(np.clip(x_cos, -1, 1))),
+                float(sp.test_value),
+                "; ".join(v for v in (note, change) if v),
+                lam=at.get("lam"),
+                L=at.get("L"),
+                index=int(sp.index),
+                stability_change=change,
+                parameters={k: v for k, v in at.items() if k not in ("lam", "L")},
+            )
+        )
+    return pts
 
 
 @functools.lru_cache(maxsize=32)

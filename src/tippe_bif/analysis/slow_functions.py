@@ -136,3 +136,18 @@ def slow_functions(model: str, *, lam=None, alpha, mu, rho, amplitude="paper") -
         _CACHE.clear()
     _CACHE[key] = out
     return out
+
+
+FREE_Z_NAMES = ("W", "theta", "lam", "alpha", "mu", "rho")
+
+
+def free_slow_functions(model: str, *, amplitude="paper") -> SlowFunctions:
+    """The same functions of z = (W, Theta, lam, alpha, mu, rho): every top parameter free, for continuation in any
+    of them (`tippe_bif.analysis.parameter_space`)."""
+    key = (model, "free", amplitude)
+    if key not in _CACHE:
+        z = ca.SX.sym("z", len(FREE_Z_NAMES))
+        ex = _expressions(model, z[0], z[1], z[2:], amplitude)
+        fns = {name: ca.Function(name + "_free", [z], [ca.cse(e)]) for name, e in ex.items()}
+        _CACHE[key] = SlowFunctions(model, FREE_Z_NAMES, fns, {"amplitude": amplitude})
+    return _CACHE[key]

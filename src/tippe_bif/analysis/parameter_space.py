@@ -1,0 +1,275 @@
+"""The top across parameter space: the rolling family continued in any parameter, and its special points in two.
+
+`continuation` traces the rolling precessions at fixed Jellett constant L (rolling = 0, L(W, Theta) = L) in
+y = (W, cos Theta, q), q any one of lam, alpha, mu, rho, or L itself at fixed lam.  lam = the existing
+`lambda_continuation` (called as it is, so its results do not change).  The family depends on (lam, alpha, L)
+only: continued in mu or rho it is a straight line in q, along which only the nutation growth rate (and so the
+HB test and the viscous stability flag) changes.  Stability on every point as in `lambda_continuation`:
+sigma < 0 (the slow (W, Theta) flow, the same for viscous and dry friction) and growth < 0 (viscous).
+
+`locus` continues one located special point of that family in a second parameter (AUTO's two-parameter
+continuation), starting from the point itself: the point is first located by `continuation` in p1 (LP, BP0,
+BPpi), by root finding on the vertical state (LP-BP) or by `boundary_transitions` (transition), and then the
+defining system is continued in (p1, p2) with the state:
+
+  BP0 / BPpi  y = (W, p1, p2), Theta = 0 / pi:        rolling = 0, L - L0 = 0
+  LP          y = (W, cos Theta, p1, p2):               rolling = 0, L - L0 = 0, fold = 0
+  LP-BP       y = (W, p1, p2), Theta = 0 or pi:          rolling = 0, fold = 0   (no L: it is the LP locus's end)
+  transition  y = (W, Theta, p1, p2):                   g = dg/dW = dg/dTheta = 0 (g the scaled nutation rate)
+
+L0 is the fixed Jellett constant, or p1/p2 when "L" is varied.  Every point is a corrector solution (|F| <=
+1e-12, last Newton step <= 1e-10); the locus's own special points are its folds in p2 (LP, located by the
+core), its turns in p1 (sign changes of the tangent, not located) and its ends, with the reason (left the
+window; for LP: reached a vertical state, i.e. an LP-BP; W -> +-W_max, i.e. the family's W -> infinity).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import casadi as ca
+import numpy as np
+
+from tippe_bif.analysis.curves import (
+    LAMBDA_CONTINUATION_SETTINGS,
+    CurveBranch,
+    _evaluate,
+    _stable_flags,
+    family_special_points,
+    lambda_continuation,
+    with_step_control,
+)
+from tippe_bif.analysis.slow_functions import free_slow_functions
+from tippe_bif.continuation import ContinuationProblem, continue_branch
+from tippe_bif.model.evolutionary import jellett_from_cos, rolling_residual_from_cos
+from tippe_bif.model.friction import get_friction_law
+from tippe_bif.model.parameters import check_parameter
+
+FAMILY_PARAMETERS = ("lam", "alpha", "mu", "rho", "L")  # what the rolling family can be continued in
+TOP_PARAMETERS = ("lam", "alpha", "mu", "rho")
+DEFAULT_RANGES = {"lam": (0.6, 1.5), "alpha": (0.02, 0.5), "mu": (0.5, 10.0), "rho": (0.0, 0.5), "L": (0.0, 10.0)}
+LOCUS_KINDS = ("LP", "BP0", "BPpi", "LP-BP", "transition")
+CONVERGED = 1e-10  # every returned point: |F| and the last corrector step below this
+
+
+def _check_name(vary) -> str:
+    if vary not in FAMILY_PARAMETERS:
+        raise ValueError(f"vary must be one of {', '.join(FAMILY_PARAMETERS)}; got {vary!r}")
+    return vary
+
+
+def _check_range(name, rng) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in rng)
+    except (TypeError, ValueError):
+        raise ValueError(f"range of {name} must be (min, max); got {rng!r}") from None
+    if not lo < hi:
+        raise ValueError(f"range of {name} must satisfy min < max; got {rng!r}")
+    if name == "L":
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            raise ValueError(f"range of L must be finite; got {rng!r}")
+    else:
+        check_parameter(name, lo), check_parameter(name, hi)
+    return lo, hi
+
+
+def _fixed_values(vary: tuple[str, ...], lam, alpha, mu, rho, L, needs_L=True) -> dict[str, float]:
+    """The parameters held fixed, validated; a varied one may be given as well (its start value)."""
+    given = {"lam": lam, "alpha": alpha, "mu": mu, "rho": rho, "L": L}
+    out = {}
+    for name, value in given.items():
+        if value is None:
+            if name in vary or (name == "L" and not needs_L):
+                continue
+            raise ValueError(f"{name} is required when the family is continued in {' and '.join(vary)}")
+        out[name] = float(value) if name == "L" else check_parameter(name, value)
+    return out
+
+
+def _symbols(vary: tuple[str, ...], fixed_names: tuple[str, ...]):
+    """Symbols of the five family parameters: the varied ones from the unknowns, the fixed ones from p."""
+    q = ca.SX.sym("q", len(vary))
+    p = ca.SX.sym("p", len(fixed_names))
+    values = {n: q[i] for i, n in enumerate(vary)} | {n: p[i] for i, n in enumerate(fixed_names)}
+    return q, p, values
+
+
+@functools.lru_cache(maxsize=32)
+def _family_functions(law_name: str, vary: str, amplitude: str):
+    """F(y, p) = (rolling, L - L0) in y = (W, cos Theta, q), p = the other four of FAMILY_PARAMETERS (in that
+    order), and the HB test (the nutation growth rate, a function of y then p).  Cached, so every family of a
+    sweep shares the continuation core's kernels."""
+    others = tuple(n for n in FAMILY_PARAMETERS if n != vary)
+    q, p, v = _symbols((vary,), others)
+    W, x = ca.SX.sym("W"), ca.SX.sym("x")
+    y = ca.vertcat(W, x, q)
+    F = ca.vertcat(rolling_residual_from_cos(W, x, v["lam"], v["alpha"]), jellett_from_cos(W, x, v["alpha"]) - v["L"])
+    tests = {}
+    if "slip" not in get_friction_law(law_name).discontinuous_at:
+        fs = free_slow_functions(law_name, amplitude=amplitude)
+        theta = ca.acos(ca.fmin(ca.fmax(x, -1.0), 1.0))
+        growth = fs["growth"](ca.vertcat(W, theta, *(v[n] for n in TOP_PARAMETERS)))
+        tests["HB"] = ca.Function("HB_" + vary, [ca.vertcat(y, p)], [growth])
+    return ca.Function("rolling_family_" + vary, [y, p], [F]), tests, others
+
+
+def _closed_form_family(theta, lam, alpha, sign):
+    """W = sign/sqrt(den), den = (1 - lam) cos Theta + lam alpha, and its L: exact zeros of `rolling`, used only
+    to seed the corrector.  NaN where the family does not exist."""
+    c = np.cos(theta)
+    den = (1 - lam) * c + lam * alpha
+    with np.errstate(all="ignore"):
+        W = sign / np.sqrt(np.where(den > 0, den, np.nan))
+        L = W * (1 - alpha * c) - (c - alpha) / W
+    return W, L
+
+
+def _family_seeds(vary, lo, hi, fixed, W_max, n_values, n_theta):
+    """Points (W, cos Theta, q) of the family at n_values values of q: the sign changes of L - L0 along the
+    closed-form no-slip curve, both signs of W, linearly interpolated (the corrector refines them)."""
+    th = np.linspace(1e-3, np.pi - 1e-3, n_theta)
+    seeds = []
+    if vary == "L":  # at fixed lam the closed-form no-slip curve is the family itself: exact seeds, L from it
+        for sign in (1.0, -1.0):
+            W, L = _closed_form_family(th, fixed["lam"], fixed["alpha"], sign)
+            ok = (np.abs(W) < W_max) & (L >= lo) & (L <= hi)
+            seeds += [np.array([w, np.cos(t), ell]) for w, t, ell in zip(W[ok], th[ok], L[ok])]
+        return seeds
+    for q in np.linspace(lo, hi, n_values):
+        p = dict(fixed, **{vary: q})
+        for sign in (1.0, -1.0):
+            W, L = _closed_form_family(th, p["lam"], p["alpha"], sign)
+            vals = np.where(np.abs(W) < W_max, L - p["L"], np.nan)
+            a, b = vals[:-1], vals[1:]
+            with np.errstate(invalid="ignore"):
+                change = np.isfinite(a) & np.isfinite(b) & (a * b <= 0) & (a != b)
+            for k in np.flatnonzero(change):
+                t = th[k] + (th[k + 1] - th[k]) * a[k] / (a[k] - b[k])
+                Wt = _closed_form_family(t, p["lam"], p["alpha"], sign)[0]
+                seeds.append(np.array([float(Wt), np.cos(t), q]))
+    return seeds
+
+
+def _trace_families(problem, seeds, scale, settings, cover=0.25):
+    """Trace every seed not already on a traced branch.  The seeds are interpolated, so near W -> infinity they
+    lie off the curve by more than a step: the distance is measured with W relative to max(1, |W|), in which two
+    distinct families at one value of q (the W -> -W mirror, or another Theta) stay far apart."""
+    traced: list[np.ndarray] = []
+    hold = len(seeds[0]) - 1 if seeds else None
+    one_step = settings.replace(max_points=1)
+    for seed in seeds:
+        if any(_near(Y, seed, scale) < cover for Y in traced):
+            continue
+        try:  # the seed corrected onto the curve (at its value of q), then checked again
+            seed = continue_branch(problem, seed, one_step, hold=hold).x[0]
+            if any(_near(Y, seed, scale) < cover for Y in traced):
+                continue
+            br = continue_branch(problem, seed, settings, both_directions=True, hold=hold)
+        except ValueError:
+            continue  # the seed could not be corrected onto the curve: nothing to trace from it
+        if len(br) < 2:
+            continue
+        traced.append(br.x)
+        yield br
+
+
+def _near(Y, seed, scale):
+    rel = np.array([max(1.0, abs(seed[0]))] + list(scale[1:]))
+    return float(np.min(np.linalg.norm((Y - seed) / rel, axis=1)))
+
+
+def _top_rows(W, theta, params: dict[str, np.ndarray]) -> np.ndarray:
+    """Rows (W, Theta, lam, alpha, mu, rho): the arguments of the free slow functions."""
+    n = len(W)
+    return np.column_stack([W, theta] + [np.broadcast_to(np.asarray(params[k], float), (n,)) for k in TOP_PARAMETERS])
+
+
+def continuation(
+    model,
+    *,
+    vary,
+    range=None,
+    L=None,
+    lam=None,
+    alpha=0.2,
+    mu=2.25,
+    rho=0.07,
+    W_max=20.0,
+    amplitude="paper",
+    seeds_per_value=61,
+    value_seeds=13,
+    continuation=None,
+) -> list[CurveBranch]:
+    """The rolling family at fixed Jellett constant L continued in one parameter `vary` over `range`.
+
+    vary: "lam" (at fixed L: exactly `lambda_continuation`), "alpha", "mu", "rho" (at fixed lam and L) or "L"
+    (at fixed lam).  range: (min, max) of the varied parameter (default DEFAULT_RANGES).  Each CurveBranch has
+    W, theta, stable on every point, `values` (the varied parameter), lam (every point) and special points: LP
+    (folds in the varied parameter), BP (ends on a vertical state), HB (viscous: nutation stability changes), EP.
+    Only laws without pivot torque have rolling equilibria; for Contensou friction this raises ValueError.
+    """
+    vary = _check_name(vary)
+    lo, hi = _check_range(vary, DEFAULT_RANGES[vary] if range is None else range)
+    law = get_friction_law(model)
+    if law.has_pivot_torque:
+        raise ValueError(f"model {law.name!r} has no rolling equilibria to continue (no Jellett integral)")
+    if vary == "lam":
+        if L is None:
+            raise ValueError("L is required when the family is continued in lam")
+        check_parameter("alpha", alpha), check_parameter("mu", mu), check_parameter("rho", rho)
+        branches = lambda_continuation(
+            law.name, L=L, lam_range=(lo, hi), alpha=alpha, mu=mu, rho=rho, W_max=W_max, amplitude=amplitude,
+            seeds_per_lambda=seeds_per_value, lambda_seeds=value_seeds, continuation=continuation,
+        )  # fmt: skip
+        for br in branches:
+            br.vary, br.values = "lam", br.lam
+        return branches
+    fixed = _fixed_values((vary,), lam, alpha, mu, rho, L)
+    F, tests, others = _family_functions(law.name, vary, amplitude)
+    q_scale = 0.2 * (hi - lo) / 0.9  # as lam's 0.2 over its default range 0.6 .. 1.5
+    scale = (1.0, 0.2, q_scale)
+    problem = ContinuationProblem(
+        F,
+        tests,
+        parameter_index=2,
+        detect_bp=True,
+        bounds=([-W_max, -1.0, lo], [W_max, 1.0, hi]),
+        scale=list(scale),
+        parameters=[fixed[n] for n in others],
+    )
+    seeds = _family_seeds(vary, lo, hi, fixed, W_max, value_seeds, seeds_per_value)
+    fs = free_slow_functions(law.name, amplitude=amplitude)
+    nutation_known = "slip" not in law.discontinuous_at
+    settings = with_step_control(LAMBDA_CONTINUATION_SETTINGS, continuation)
+    branches = []
+    for br in _trace_families(problem, seeds, scale, settings):
+        Y = br.x
+        theta = np.arccos(np.clip(Y[:, 1], -1, 1))
+        values = Y[:, 2].copy()
+        per_point = dict(fixed, **{vary: values})
+        Z = _top_rows(Y[:, 0], theta, per_point)
+        sigma = _evaluate(fs, "sigma", Z)
+        growth = _evaluate(fs, "growth", Z) if nutation_known else np.full(len(Y), -np.inf)
+        stable = _stable_flags(sigma, growth)
+
+        def where(sp):
+            return dict(fixed, **{vary: float(sp.x[2])})
+
+        branches.append(
+            CurveBranch(
+                "rolling family",
+                law.name,
+                Y[:, 0].copy(),
+                theta,
+                stable,
+                family_special_points(br, stable, where),
+                list(br.stop_reasons),
+                br.closed,
+                np.broadcast_to(np.asarray(per_point["lam"], float), (len(Y),)).copy(),
+                dict(fixed),
+                {"sigma": sigma, "growth": growth},
+                vary=vary,
+                values=values,
+            )
+        )
+    return branches
