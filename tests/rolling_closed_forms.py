@@ -30,3 +30,13 @@ def on_family(W, theta, lam, alpha):
     x = np.cos(theta)
     d = (1 - lam) * x + lam * alpha
     return np.abs(W**2 * d - 1), W * (1 - alpha * x) - (x - alpha) / W
+
+
+def lp_bp_upright(lam, alpha):
+    """Zero where the fold is born at upright spinning: 4 (1 - lam (1 - alpha))^2 = lam (lam - 1) (1 - alpha)^2."""
+    return 4 * (1 - lam * (1 - alpha)) ** 2 - lam * (lam - 1) * (1 - alpha) ** 2
+
+
+def lp_bp_inverted(lam, alpha):
+    """Zero where the fold meets inverted spinning: 3 (lam (1 + alpha) - 1)^2 = lam (1 - alpha^2) - 1."""
+    return 3 * (lam * (1 + alpha) - 1) ** 2 - (lam * (1 - alpha**2) - 1)

@@ -53,6 +53,8 @@ _EXPORTS = {
     "slide_stick_ratio": "tippe_bif.analysis.sticking",
     "stick_ratio": "tippe_bif.analysis.sticking",
     "continuation": "tippe_bif.analysis.parameter_space",
+    "locus": "tippe_bif.analysis.parameter_space",
+    "ParameterLocus": "tippe_bif.analysis.parameter_space",
     "classify": "tippe_bif.analysis.classification",
     "Classification": "tippe_bif.analysis.classification",
 }
@@ -69,7 +71,7 @@ if TYPE_CHECKING:
     )
     from tippe_bif.analysis.inversion import invert
     from tippe_bif.analysis.outcome import Outcome, outcome, predicted_final
-    from tippe_bif.analysis.parameter_space import continuation
+    from tippe_bif.analysis.parameter_space import ParameterLocus, continuation, locus
     from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
     from tippe_bif.analysis.sticking import slide_stick_ratio, stick_ratio
     from tippe_bif.analysis.transitions import boundary_topology, boundary_transitions
@@ -148,6 +150,8 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "slide_stick_ratio",
     "stick_ratio",
     "continuation",
+    "locus",
+    "ParameterLocus",
     "classify",
     "Classification",
     "__version__",

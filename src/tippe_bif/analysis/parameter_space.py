@@ -26,6 +26,7 @@ window; for LP: reached a vertical state, i.e. an LP-BP; W -> +-W_max, i.e. the 
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -39,7 +40,7 @@ from tippe_bif.analysis.curves import (
     lambda_continuation,
     with_step_control,
 )
-from tippe_bif.analysis.slow_functions import free_slow_functions
+from tippe_bif.analysis.slow_functions import fold_expression, free_slow_functions
 from tippe_bif.continuation import ContinuationProblem, continue_branch
 from tippe_bif.model.evolutionary import jellett_from_cos, rolling_residual_from_cos
 from tippe_bif.model.friction import get_friction_law
@@ -273,3 +274,283 @@ def continuation(
             )
         )
     return branches
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Two-parameter continuation of the family's special points
+# ----------------------------------------------------------------------------------------------------------
+LOCUS_SETTINGS = LAMBDA_CONTINUATION_SETTINGS
+
+
+@dataclass(frozen=True)
+class LocusPoint:
+    """A labelled point of a locus: both parameters, the state and Jellett's L there, and why it is special."""
+
+    label: str
+    p1: float
+    p2: float
+    W: float
+    theta: float
+    L: float
+    note: str = ""
+
+
+@dataclass(frozen=True, repr=False)
+class ParameterLocus:
+    """A curve of special points of the rolling family in the plane of two parameters `vary` = (p1, p2).
+
+    kind: "LP", "BP0", "BPpi", "LP-BP" (note: upright or inverted) or "transition".  p1, p2, W, theta, L: every
+    point, each a corrector solution (residual: the largest |F| over the points).  start: the located point the
+    locus was continued from.  special_points: its folds in p2 (LP, located), its turns in p1 (TP, the nearest
+    traced point), its ends (EP, with the reason in the note)."""
+
+    kind: str
+    vary: tuple[str, str]
+    p1: np.ndarray
+    p2: np.ndarray
+    W: np.ndarray
+    theta: np.ndarray
+    L: np.ndarray
+    special_points: tuple[LocusPoint, ...]
+    stop_reasons: tuple[str, ...]
+    start: LocusPoint
+    residual: float
+    note: str = ""
+    fixed: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.p1)
+
+    def __repr__(self) -> str:
+        p1, p2 = self.vary
+        labels = ", ".join(sp.label for sp in self.special_points)
+        return (
+            f"ParameterLocus({self.kind}{' ' + self.note if self.note else ''}, {len(self)} points, "
+            f"{p1} {self.p1.min():.4g}..{self.p1.max():.4g}, {p2} {self.p2.min():.4g}..{self.p2.max():.4g}; {labels})"
+        )
+
+
+def _check_vary_pair(kind, vary):
+    if kind not in LOCUS_KINDS:
+        raise ValueError(f"kind must be one of {', '.join(LOCUS_KINDS)}; got {kind!r}")
+    try:
+        p1, p2 = vary
+    except (TypeError, ValueError):
+        raise ValueError(f"vary must be two parameter names (p1, p2); got {vary!r}") from None
+    _check_name(p1), _check_name(p2)
+    if p1 == p2:
+        raise ValueError(f"vary must name two different parameters; got {vary!r}")
+    if kind in ("LP-BP", "transition") and "L" in vary:
+        raise ValueError(
+            f"the {kind} locus does not depend on L (it holds for every L): vary two of lam, alpha, mu, rho"
+        )
+    if kind == "transition" and p1 != "lam":
+        raise ValueError(
+            "the transition locus is located in lam first (boundary_transitions): vary must be ('lam', p2)"
+        )
+    if kind == "LP-BP" and p1 not in ("lam", "alpha"):
+        raise ValueError("the LP-BP point is located in p1 on the vertical state: p1 must be lam or alpha")
+    return p1, p2
+
+
+@functools.lru_cache(maxsize=32)
+def _locus_functions(law_name, kind, vary, x_vertical, amplitude):
+    """F(y, p) of a locus (module docstring) and the fixed parameters' names, in FAMILY_PARAMETERS order."""
+    uses_L = kind in ("LP", "BP0", "BPpi")
+    fixed_names = tuple(n for n in FAMILY_PARAMETERS if n not in vary and (uses_L or n != "L"))
+    q, p, v = _symbols(vary, fixed_names)
+    W, s = ca.SX.sym("W"), ca.SX.sym("s")  # s: cos Theta (LP), Theta (transition); unused on a vertical
+    if kind == "transition":
+        fs = free_slow_functions(law_name, amplitude=amplitude)
+        z = ca.vertcat(W, s, *(v[n] for n in TOP_PARAMETERS))
+        g = fs["growth_scaled"](z)
+        y = ca.vertcat(W, s, q)
+        F = ca.vertcat(g, ca.gradient(g, W), ca.gradient(g, s))
+        return ca.Function("transition_locus", [y, p], [F]), fixed_names
+    x = s if kind == "LP" else x_vertical
+    rolling = rolling_residual_from_cos(W, x, v["lam"], v["alpha"])
+    if kind == "LP-BP":
+        eqs = [rolling, fold_expression(W, x, v["lam"], v["alpha"])]
+    else:
+        eqs = [rolling, jellett_from_cos(W, x, v["alpha"]) - v["L"]]
+        if kind == "LP":
+            eqs.append(fold_expression(W, x, v["lam"], v["alpha"]))
+    y = ca.vertcat(W, s, q) if kind == "LP" else ca.vertcat(W, q)
+    return ca.Function(kind.replace("-", "_") + "_locus", [y, p], [ca.vertcat(*eqs)]), fixed_names
+
+
+def _vertical_lp_bp_seeds(vary, lo, hi, fixed, x_v, W_max, n=401):
+    """LP-BP points at the fixed p2 on the vertical x_v: the sign changes of the fold test along the closed-form
+    family's vertical point W = 1/sqrt(d) over a p1 grid, refined by CasADi's Newton rootfinder in (W, p1)."""
+    p1 = vary[0]
+    F, fixed_names = _locus_functions("viscous", "LP-BP", vary, x_v, "paper")
+    grid = np.linspace(lo, hi, n)
+    vals, Ws = [], []
+    for q in grid:
+        p = dict(fixed, **{p1: q})
+        d = (1 - p["lam"]) * x_v + p["lam"] * p["alpha"]
+        W = 1 / np.sqrt(d) if d > (1 / W_max) ** 2 else np.nan
+        Ws.append(W)
+        vals.append(float(fold_expression(W, x_v, p["lam"], p["alpha"])) if np.isfinite(W) else np.nan)
+    vals_a = np.array(vals)
+    y2 = ca.SX.sym("y2", 2)
+    pv = [fixed[n] for n in fixed_names]
+    z = ca.vertcat(y2, fixed[vary[1]])
+    solve = ca.rootfinder("lp_bp", "newton", ca.Function("g", [y2], [F(z, pv)]), {"abstol": 1e-13})
+    seeds = []
+    for k in np.flatnonzero(np.isfinite(vals_a[:-1]) & np.isfinite(vals_a[1:]) & (vals_a[:-1] * vals_a[1:] < 0)):
+        t = vals_a[k] / (vals_a[k] - vals_a[k + 1])
+        guess = [Ws[k] + t * (Ws[k + 1] - Ws[k]), grid[k] + t * (grid[k + 1] - grid[k])]
+        try:
+            W, q = (float(c) for c in np.asarray(solve(guess)).ravel())
+        except RuntimeError:
+            continue
+        seeds.append(np.array([W, q, fixed[vary[1]]]))
+    return seeds
+
+
+def locus(
+    model,
+    kind,
+    *,
+    vary,
+    ranges=None,
+    L=None,
+    lam=None,
+    alpha=0.2,
+    mu=2.25,
+    rho=0.07,
+    W_max=20.0,
+    amplitude="paper",
+    continuation=None,
+) -> list[ParameterLocus]:
+    """The loci of one kind of special point of the rolling family in the plane vary = (p1, p2) (module docstring).
+
+    The start: the special points located at p2 = its keyword value (lam, alpha, ... or L), over p1's range;
+    each is continued in (p1, p2) within `ranges` = ((p1_min, p1_max), (p2_min, p2_max)) (default DEFAULT_RANGES).
+    LP-BP and transition need no L.  Only laws without pivot torque have a rolling family (ValueError otherwise;
+    "transition" concerns the nutation boundaries and works for every law)."""
+    p1, p2 = _check_vary_pair(kind, vary)
+    ranges = ranges if ranges is not None else (DEFAULT_RANGES[p1], DEFAULT_RANGES[p2])
+    (lo1, hi1), (lo2, hi2) = _check_range(p1, ranges[0]), _check_range(p2, ranges[1])
+    law = get_friction_law(model)
+    if law.has_pivot_torque and kind != "transition":
+        raise ValueError(f"model {law.name!r} has no rolling family, so no {kind} locus (no Jellett integral)")
+    uses_L = kind in ("LP", "BP0", "BPpi")
+    start_values = _fixed_values((p1,), lam, alpha, mu, rho, L, needs_L=uses_L)
+    if not lo2 <= start_values[p2] <= hi2:
+        raise ValueError(f"{p2} = {start_values[p2]:g} (where the locus starts) lies outside its range {ranges[1]!r}")
+    fixed = {k: v for k, v in start_values.items() if k not in vary}
+    settings = with_step_control(LOCUS_SETTINGS, continuation)
+    scale = {"W": 1.0, "x": 0.2, p1: 0.2 * (hi1 - lo1) / 0.9, p2: 0.2 * (hi2 - lo2) / 0.9}
+    out: list[ParameterLocus] = []
+    verticals = {"BP0": (1.0,), "BPpi": (-1.0,), "LP-BP": (1.0, -1.0)}.get(kind, (None,))
+    for x_v in verticals:
+        F, fixed_names = _locus_functions(law.name, kind, (p1, p2), x_v, amplitude)
+        seeds = _locus_start(law.name, kind, (p1, p2), (lo1, hi1), start_values, x_v, W_max, amplitude)
+        with_state = kind in ("LP", "transition")
+        sc = [scale["W"]] + ([0.2] if with_state else []) + [scale[p1], scale[p2]]
+        lower = [-W_max] + ([-1.0 if kind == "LP" else 0.0] if with_state else []) + [lo1, lo2]
+        upper = [W_max] + ([1.0 if kind == "LP" else np.pi] if with_state else []) + [hi1, hi2]
+        problem = ContinuationProblem(
+            F,
+            None,
+            parameter_index=len(sc) - 1,
+            detect_bp=False,
+            bounds=(lower, upper),
+            scale=sc,
+            parameters=[fixed[n] for n in fixed_names],
+        )
+        for br, start in _trace_loci(problem, seeds, sc, settings):
+            out.append(_as_locus(kind, (p1, p2), br, start, x_v, fixed, problem))
+    return out
+
+
+def _locus_start(law_name, kind, vary, range1, start_values, x_v, W_max, amplitude):
+    """The located special points at p2's start value, as points y of the locus system (starting the locus)."""
+    p1, p2 = vary
+    q2 = start_values[p2]
+    if kind == "LP-BP":
+        return _vertical_lp_bp_seeds(vary, *range1, start_values, x_v, W_max)
+    if kind == "transition":
+        from tippe_bif.analysis.transitions import boundary_transitions  # the nutation boundaries' own locator
+
+        top = {k: start_values[k] for k in ("alpha", "mu", "rho")}
+        found = boundary_transitions(law_name, lam_range=range1, amplitude=amplitude, **top)
+        return [np.array([t.W, t.theta, t.lam, q2]) for t in found]
+    kw = {k: v for k, v in start_values.items() if k != p1}
+    branches = continuation(law_name, vary=p1, range=range1, W_max=W_max, amplitude=amplitude, **kw)
+    seeds = []
+    for b in branches:
+        for sp in b.special_points:
+            q1 = float(b.values[sp.index]) if b.values is not None else np.nan
+            if kind == "LP" and sp.label == "LP":
+                seeds.append(np.array([sp.W, np.cos(sp.theta), q1, q2]))
+            elif kind in ("BP0", "BPpi") and sp.label == "BP" and (sp.theta < 1) == (kind == "BP0"):
+                seeds.append(np.array([sp.W, q1, q2]))
+    return seeds
+
+
+def _trace_loci(problem, seeds, scale, settings, cover=0.05):
+    traced: list[np.ndarray] = []
+    for seed in seeds:
+        if any(_near(Y, seed, scale) < cover for Y in traced):
+            continue  # this located point lies on a locus already traced
+        try:
+            br = continue_branch(problem, seed, settings, both_directions=True, hold=len(seed) - 1)
+        except ValueError:
+            continue
+        if len(br) < 2:
+            continue
+        traced.append(br.x)
+        yield br, seed
+
+
+def _as_locus(kind, vary, br, start, x_v, fixed, problem) -> ParameterLocus:
+    p1, p2 = vary
+    Y = br.x
+    if kind == "LP":
+        W, x, q1, q2 = Y.T
+        theta = np.arccos(np.clip(x, -1, 1))
+    elif kind == "transition":
+        W, theta, q1, q2 = Y.T
+        x = np.cos(theta)
+    else:
+        W, q1, q2 = Y.T
+        x = np.full(len(Y), x_v)
+        theta = np.arccos(x)
+    values = {n: np.full(len(Y), v) for n, v in fixed.items()} | {p1: q1, p2: q2}
+    alpha_v = values["alpha"]
+    L = values["L"] if "L" in values else jellett_from_cos(W, x, alpha_v)
+    residual = max(problem.residual(row) for row in Y)
+    if residual > CONVERGED:
+        raise RuntimeError(f"{kind} locus: a point has residual {residual:.2e} > {CONVERGED:g}")
+
+    def point(label, i, note=""):
+        return LocusPoint(label, float(q1[i]), float(q2[i]), float(W[i]), float(theta[i]), float(L[i]), note)
+
+    specials = []
+    ends = iter(br.stop_reasons)
+    for sp in br.special_points:
+        i = int(sp.index)
+        if sp.label == "LP":
+            specials.append(point("LP", i, f"the locus folds in {p2}"))
+        elif sp.label == "EP":
+            reason = next(ends, "")
+            if kind == "LP" and abs(abs(x[i]) - 1) < 1e-12:
+                where = "upright" if x[i] > 0 else "inverted"
+                specials.append(point("LP-BP", i, f"ends on the {where} state: the fold is born there"))
+            elif abs(abs(W[i]) - problem.upper[0]) < 1e-9:
+                specials.append(point("EP", i, f"{reason}: |W| reaches W_max (the family's W -> infinity)"))
+            else:
+                specials.append(point("EP", i, reason))
+    t1 = br.tangent[:, len(Y[0]) - 2]
+    for i in np.flatnonzero(np.sign(t1[:-1]) * np.sign(t1[1:]) < 0):
+        specials.append(point("TP", int(i), f"the locus turns back in {p1} (nearest traced point)"))
+    start_pt = int(np.argmin(np.linalg.norm(Y - start, axis=1)))
+    note = "" if x_v is None or kind not in ("LP-BP",) else ("upright" if x_v > 0 else "inverted")
+    return ParameterLocus(
+        kind, (p1, p2), q1.copy(), q2.copy(), W.copy(), theta.copy(), np.asarray(L, float).copy(),
+        tuple(specials), tuple(br.stop_reasons), point("start", start_pt, "the located point the locus starts from"),
+        float(residual), note, dict(fixed),
+    )  # fmt: skip
