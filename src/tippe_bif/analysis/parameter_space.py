@@ -545,8 +545,8 @@ def _as_locus(kind, vary, br, start, x_v, fixed, problem) -> ParameterLocus:
             else:
                 specials.append(point("EP", i, reason))
     t1 = br.tangent[:, len(Y[0]) - 2]
-    for i in np.flatnonzero(np.sign(t1[:-1]) * np.sign(t1[1:]) < 0):
-        specials.append(point("TP", int(i), f"the locus turns back in {p1} (nearest traced point)"))
+    for k in np.flatnonzero(np.sign(t1[:-1]) * np.sign(t1[1:]) < 0):
+        specials.append(point("TP", int(k), f"the locus turns back in {p1} (nearest traced point)"))
     start_pt = int(np.argmin(np.linalg.norm(Y - start, axis=1)))
     note = "" if x_v is None or kind not in ("LP-BP",) else ("upright" if x_v > 0 else "inverted")
     return ParameterLocus(
