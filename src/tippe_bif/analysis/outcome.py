@@ -1,8 +1,9 @@
 """Where does a launched top end up?  The full motion run until it settles, and the averaged theory's forecast.
 
 `outcome` launches the top as `invert` does (spin about the symmetry axis, tilted by `tilt` from upright,
-horizontal V_G = 0), integrates the space-frame Newton-Euler equations window by window and stops once the
-motion has settled (or at t_max).  It does not stop at the first pass over pi/2: a top that turns past the
+horizontal V_G = 0), integrates the space-frame Newton-Euler equations window by window (one compiled integrator
+per law, reused for every window and cell: `tippe_bif.analysis.window_integrator`) and stops once the motion has
+settled (or at t_max).  It does not stop at the first pass over pi/2: a top that turns past the
 horizontal and stalls at theta ~ 2.3-2.6 is reported as "tilted", with its theta_max.
 
 Settling is detected, not assumed.  The run is cut into windows of `settle_window(...)` time units (the longer
@@ -37,9 +38,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from tippe_bif.analysis.inversion import INVERTED_THETA, contact_slip, initial_state
-from tippe_bif.analysis.simulation import simulate_newton_euler
+from tippe_bif.analysis.inversion import INVERTED_THETA, initial_state
 from tippe_bif.analysis.vertical import rolling_family_vertical_spins
+from tippe_bif.analysis.window_integrator import window_integrator
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, get_friction_law
 from tippe_bif.model.newton_euler import newton_euler_model
 from tippe_bif.model.parameters import TopParameters
@@ -159,6 +160,8 @@ def outcome(
     x = initial_state(float(spin), float(tilt))
     inv = newton_euler_model(law).invariants
     e0, _, _, l0 = (float(v) for v in inv(x, params.vector()))
+    # one compiled integrator per law and tolerances, reused for every window (and every cell of this process)
+    integrator = window_integrator(law, rtol=rtol, atol=atol, samples=SAMPLES_PER_WINDOW)
 
     t0, before, prev, cur = 0.0, None, None, None
     theta_max, t_half, last_slipping = float(tilt), None, 0.0
@@ -166,15 +169,13 @@ def outcome(
     e_end, l_end = e0, l0
     while t0 < t_max - 1e-12:
         t1 = min(t0 + window, t_max)
-        grid = np.linspace(t0, t1, SAMPLES_PER_WINDOW + 1)
-        seg = simulate_newton_euler(law, x, params, grid, delta=delta, rtol=rtol, atol=atol)
+        seg = integrator.run(x, params, delta, t0, t1 - t0)
         theta = seg.theta
-        slip = contact_slip(seg, alpha)
         theta_max = max(theta_max, float(theta.max()))
         above = np.flatnonzero(theta > np.pi / 2)
         if t_half is None and above.size:
             t_half = float(seg.t[above[0]])
-        slipping = np.flatnonzero(slip >= SLIP_DEAD)
+        slipping = np.flatnonzero(seg.slip >= SLIP_DEAD)
         if slipping.size:
             last_slipping = float(seg.t[slipping[-1]])
         e_end, l_end = float(seg.energy[-1]), float(seg.jellett[-1])

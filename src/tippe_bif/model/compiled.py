@@ -64,8 +64,12 @@ def _build(compiler: str, source: Path, folder: Path, library: Path, flags: tupl
         return False
 
 
-def compiled_function(fn: ca.Function) -> ca.Function | None:
-    """`fn` compiled to a shared library (from the disk cache when there), or None where that is not possible."""
+def compiled_function(fn: ca.Function, companions: tuple[ca.Function, ...] = ()) -> ca.Function | None:
+    """`fn` compiled to a shared library (from the disk cache when there), or None where that is not possible.
+
+    companions: Functions compiled into the same library, e.g. ``fn.jacobian()`` (CasADi finds it there by its name
+    ``jac_<name>``, so the loaded Function's derivatives run compiled too, as an integrator's Newton iteration needs).
+    """
     compiler = _compiler()
     if compiler is None:
         return None
@@ -73,6 +77,8 @@ def compiled_function(fn: ca.Function) -> ca.Function | None:
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         cg.add(fn)
+        for other in companions:
+            cg.add(other)
         cg.generate(tmp + os.sep)
         source = Path(tmp, f"{name}.c").read_bytes()
         key = hashlib.sha256(

@@ -4,7 +4,9 @@ Data product (`tippe_bif.study.products.outcome_map`): ``products/outcome_map/<l
 ``outcome_map.csv`` for one law (``rows``), the axes ``x``, ``y`` ({name, min, max, n}), ``lines`` (closed-form
 theory lines: ``upright_threshold`` and ``inverted_threshold`` as {x, y} lists, ``window``: λ values),
 ``coulomb_limit`` (dry at δ <= 1e-4: the sticking criterion applies), ``colour_by`` (``final``, or ``max_class``
-for a law with pivot torque, whose tops fall back once their spin is drained) and ``agreement``.
+for a law with pivot torque, whose tops fall back once their spin is drained) and ``agreement``; an adaptive map
+also has ``refine`` (levels, cells computed, fine-grid size) and ``fine``, the name of the ``.npz`` product with
+the class of every fine-grid node (``classes``, ``x``, ``y``), which is what the map's colours show.
 """
 
 from __future__ import annotations
@@ -44,25 +46,34 @@ def outcome_map(
     lines: Mapping[str, Any] | None = None,
     coulomb_limit: bool = False,
     colour_by: str = "final",
+    fine: Mapping[str, np.ndarray] | None = None,
 ) -> Figure:
     """Categorical map of `colour_by` ("final", or "max_class": the furthest class reached) over (x_name, y_name);
     × where `agrees` is false, ○ where the run had not settled; the theory `lines`; for the dry law in the Coulomb
-    limit the curve stick_ratio_slide = 1."""
+    limit the curve stick_ratio_slide = 1.  fine: the classes on the fine grid of an adaptive map ({classes, x, y},
+    classes indices into FINAL_COLOURS); drawn instead of the cells' own rectangles, the rows then only mark."""
     lines = lines or {}
     xs = np.array(sorted({float(r[x_name]) for r in rows}))
     ys = np.array(sorted({float(r[y_name]) for r in rows}))
     order = list(FINAL_COLOURS)
-    grid = np.full((len(ys), len(xs)), np.nan)
-    chi = np.full_like(grid, np.nan)
+    chi_of = {}
     for r in rows:
-        i, j = int(np.searchsorted(ys, float(r[y_name]))), int(np.searchsorted(xs, float(r[x_name])))
-        grid[i, j] = order.index(r[colour_by])
         if r.get("model") == "dry":
             value = r.get("stick_ratio_slide")
-            chi[i, j] = float(value) if value is not None else 10.0  # the slide did not end: far outside the cone
+            # the slide did not end: far outside the cone
+            chi_of[(float(r[x_name]), float(r[y_name]))] = float(value) if value is not None else 10.0
+    if fine is not None:
+        xs, ys = np.asarray(fine["x"], dtype=float), np.asarray(fine["y"], dtype=float)
+        grid = np.asarray(fine["classes"], dtype=float)
+    else:
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for r in rows:
+            i, j = int(np.searchsorted(ys, float(r[y_name]))), int(np.searchsorted(xs, float(r[x_name])))
+            grid[i, j] = order.index(r[colour_by])
     fig = Figure(figsize=(6.4, 6.4), layout="constrained")
     ax = fig.add_subplot()
     x_edges, y_edges = _edges(xs), _edges(ys)
+    many = len(rows) > 400  # a large (adaptive) map: small markers
     ax.pcolormesh(
         x_edges,
         y_edges,
@@ -77,11 +88,21 @@ def outcome_map(
     handles: list[Any] = [Patch(color=c, label=f"{what}: {k}") for k, c in FINAL_COLOURS.items()]
     bad = [r for r in rows if not r["agrees"]]
     if bad:
-        ax.plot([r[x_name] for r in bad], [r[y_name] for r in bad], "kx", ms=6, mew=1.2)
+        ax.plot(
+            [r[x_name] for r in bad], [r[y_name] for r in bad], "kx", ms=2.5 if many else 6, mew=0.6 if many else 1.2
+        )
         handles.append(Line2D([], [], ls="none", marker="x", color="k", label="sliding theory disagrees"))
     unsettled = [r for r in rows if not r["settled"]]
     if unsettled:
-        ax.plot([r[x_name] for r in unsettled], [r[y_name] for r in unsettled], "o", mfc="none", mec="0.3", ms=9)
+        ax.plot(
+            [r[x_name] for r in unsettled],
+            [r[y_name] for r in unsettled],
+            "o",
+            mfc="none",
+            mec="0.3",
+            ms=3.5 if many else 9,
+            mew=0.5 if many else 1.0,
+        )
         handles.append(Line2D([], [], ls="none", marker="o", mfc="none", mec="0.3", label="not settled by t_max"))
     for key, (colour, ls, text) in LINE_STYLES.items():
         if key in lines and lines[key]["x"]:
@@ -91,8 +112,16 @@ def outcome_map(
         ax.axvline(lam_edge, color="0.35", ls=":", lw=1.2)
     if lines.get("window"):
         handles.append(Line2D([], [], color="0.35", ls=":", label="inversion window 1/(1±α)"))
-    if coulomb_limit and len(xs) > 1 and len(ys) > 1 and np.nanmin(chi) < 1 < np.nanmax(chi):
-        ax.contour(xs, ys, chi, levels=[1.0], colors="tab:red", linewidths=1.6)
+    chi = np.array(list(chi_of.values()))
+    if coulomb_limit and len(xs) > 1 and len(ys) > 1 and chi.size > 3 and chi.min() < 1 < chi.max():
+        if fine is None:  # the full grid: chi at every node
+            chi_grid = np.full((len(ys), len(xs)), np.nan)
+            for (xv, yv), value in chi_of.items():
+                chi_grid[int(np.searchsorted(ys, yv)), int(np.searchsorted(xs, xv))] = value
+            ax.contour(xs, ys, chi_grid, levels=[1.0], colors="tab:red", linewidths=1.6)
+        else:  # the computed cells of an adaptive map: scattered points, contoured on their triangulation
+            points = np.array(list(chi_of))
+            ax.tricontour(points[:, 0], points[:, 1], chi, levels=[1.0], colors="tab:red", linewidths=1.6)
         handles.append(Line2D([], [], color="tab:red", label="stick ratio after the slide χ = 1 (slip dies below)"))
     ax.set_xlim(float(x_edges[0]), float(x_edges[-1]))
     ax.set_ylim(float(y_edges[0]), float(y_edges[-1]))
@@ -117,4 +146,5 @@ def render_outcome_map(products: ProductFolder, *, product: str) -> Figure:
         lines=data["lines"],
         coulomb_limit=bool(data["coulomb_limit"]),
         colour_by=data.get("colour_by", "final"),
+        fine=products.arrays(data["fine"]) if data.get("fine") else None,
     )

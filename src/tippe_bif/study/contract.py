@@ -56,12 +56,16 @@ class TaskSpec:
     requires: what it calls, "name" (``tippe_bif.name``) or "package.module:name"; checked before computing.
     units(study, model, lam) -> [Unit]: the expensive, independent pieces of the call, run beforehand by the
     execution layer (in parallel, cached); fn then reads their results with `tippe_bif.study.units.result`.
+    staged: the units depend on earlier units' results (an adaptive map): after each batch has run, the runner
+    calls units again (it sees the results through `tippe_bif.study.units.provided`) and runs the units it has
+    not seen, until none is new.
     """
 
     fn: TaskFn
     scope: Scope = "model_lambda"
     requires: tuple[str, ...] = ()
     units: UnitsFn | None = None
+    staged: bool = False
 
 
 def resolve_requirement(req: str) -> Callable[..., Any]:

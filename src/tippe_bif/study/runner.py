@@ -16,7 +16,8 @@ scope              called                          model / lam received
 
 A run goes: plan -> every call's work units (`TaskSpec.units`), de-duplicated and run by
 `tippe_bif.execution` (serial, local processes or a Dask cluster; each finished unit cached under
-``<root>/.<name>.cache/`` so that a killed run resumes) -> the task functions in plan order (cheap; they read
+``<root>/.<name>.cache/`` so that a killed run resumes; a *staged* task, an adaptive map, is asked for its next
+units after each batch, planned from the results so far, until it declares none that is new) -> the task functions in plan order (cheap; they read
 the unit results) -> tables, products and the figure list written -> figures rendered from the written products
 (`tippe_bif.study.render`, the same code as ``tippe-bif render``) -> run.json -> swap-in -> cache deleted.
 
@@ -68,7 +69,15 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Literal
 
-from tippe_bif.execution import ExecutionSettings, Unit, UnitError, UnitProgress, clear_cache, run_units
+from tippe_bif.execution import (
+    ExecutionSettings,
+    Unit,
+    UnitError,
+    UnitProgress,
+    UnitsReport,
+    clear_cache,
+    run_units,
+)
 from tippe_bif.interrupt import clear as clear_interrupt
 from tippe_bif.interrupt import interrupt_pending
 from tippe_bif.stored import product_bytes
@@ -274,9 +283,10 @@ def run_study(
             units_of.append(declared)
             all_units += declared
         report = None
-        if all_units:
+        batch = list(all_units)
+        while batch:
             try:
-                report = run_units(all_units, settings, cache_dir=cache_dir, progress=log.units)
+                done = run_units(batch, settings, cache_dir=cache_dir, progress=log.units)
             except UnitError as exc:
                 if isinstance(exc.original, (KeyboardInterrupt, PhysicsUnavailable, OutputFolderError)):
                     raise exc.original from None
@@ -284,7 +294,11 @@ def run_study(
                     clear_interrupt()
                     raise KeyboardInterrupt from exc
                 raise TaskError(exc.label, exc.original) from exc.original
-            unit_results.provide(all_units, report.results)
+            unit_results.provide(batch, done.results)
+            report = done if report is None else _merged(report, done)
+            # a staged task (an adaptive map) plans its next units from the results provided so far
+            batch = _next_batch(plan, study, units_of, {u.key for u in all_units})
+            all_units += batch
         unit_seconds = _first_seen_seconds(units_of, all_units, report)
 
         # 2. the tasks, in plan order: tables, products, figure list
@@ -406,6 +420,35 @@ class _task_errors:
             clear_interrupt()
             raise KeyboardInterrupt from exc
         raise TaskError(self.label, exc) from exc
+
+
+def _next_batch(plan, study: Study, units_of: list[list[Unit]], seen: set[str]) -> list[Unit]:
+    """The units the staged tasks declare now that were not run yet (appended to each call's declared units)."""
+    batch: list[Unit] = []
+    for k, (name, spec, model, lam) in enumerate(plan):
+        if not spec.staged or spec.units is None:
+            continue
+        with _task_errors(name, model, lam):
+            declared = list(spec.units(study, model, lam))
+        for unit in declared:
+            if unit.key not in seen:
+                seen.add(unit.key)
+                units_of[k].append(unit)
+                batch.append(unit)
+    return batch
+
+
+def _merged(first: UnitsReport, then: UnitsReport) -> UnitsReport:
+    """Two batches of units as one report (results in the order the units were run)."""
+    return UnitsReport(
+        first.results + then.results,
+        first.seconds + then.seconds,
+        first.from_cache + then.from_cache,
+        first.elapsed + then.elapsed,
+        first.executor,
+        first.distinct + then.distinct,
+        first.computed + then.computed,
+    )
 
 
 def _first_seen_seconds(units_of: list[list[Unit]], all_units: list[Unit], report) -> list[float]:

@@ -526,14 +526,32 @@ class MapAxis(_Section):
         return [round(self.min + (self.max - self.min) * i / (self.n - 1), 12) for i in range(self.n)]
 
 
+REFINE_LEVELS_LIMIT = 6
+
+
+class Refine(_Section):
+    """Adaptive refinement of an outcome map: split the cells whose corners disagree, `levels` times."""
+
+    levels: int
+
+    @field_validator("levels")
+    @classmethod
+    def _levels(cls, v):
+        if not 0 <= v <= REFINE_LEVELS_LIMIT:
+            raise ValueError(f"must be an integer in [0, {REFINE_LEVELS_LIMIT}]; got {v!r}")
+        return v
+
+
 class OutcomeMap(_Section):
-    """The outcome map: two axes (any two of MAP_AXIS_NAMES), the launch tilt, t_max and the dry law's deltas."""
+    """The outcome map: two axes (any two of MAP_AXIS_NAMES), the launch tilt, t_max, the dry law's deltas and
+    the optional adaptive refinement."""
 
     x: MapAxis
     y: MapAxis
     tilt: float = 0.05
     t_max: float | None = None
     dry_deltas: list[float] = Field(default_factory=lambda: [1e-6], min_length=1)
+    refine: Refine | None = None
 
     @field_validator("tilt")
     @classmethod
@@ -565,6 +583,18 @@ class OutcomeMap(_Section):
             )
         if self.x.n * self.y.n > MAP_CELLS_LIMIT:
             raise _KeyError("y.n", f"x.n * y.n must be at most {MAP_CELLS_LIMIT}; got {self.x.n * self.y.n}")
+        if self.refine is not None:
+            for axis in ("x", "y"):
+                if getattr(self, axis).n < 2:
+                    raise _KeyError(f"{axis}.n", "must be at least 2 to refine the map (refine.levels given)")
+            k = 2**self.refine.levels
+            fine = ((self.x.n - 1) * k + 1) * ((self.y.n - 1) * k + 1)
+            if fine > MAP_CELLS_LIMIT:
+                raise _KeyError(
+                    "refine.levels",
+                    f"the finest grid ((x.n - 1) 2^levels + 1)((y.n - 1) 2^levels + 1) must have at most "
+                    f"{MAP_CELLS_LIMIT} cells; got {fine}",
+                )
         return self
 
 
@@ -770,4 +800,5 @@ SECTIONS: dict[str, type[BaseModel]] = {
     "outcome_map": OutcomeMap,
     "outcome_map.x": MapAxis,
     "outcome_map.y": MapAxis,
+    "outcome_map.refine": Refine,
 }

@@ -107,7 +107,7 @@ TASKS: dict[str, TaskSpec] = {
     "boundary_topology": TaskSpec(
         task_boundary_topology, "model", ("boundary_topology", "nutation_boundaries"), units_boundary_topology
     ),
-    "outcome_map": TaskSpec(task_outcome_map, "model", ("outcome",), units_outcome_map),
+    "outcome_map": TaskSpec(task_outcome_map, "model", ("outcome",), units_outcome_map, staged=True),
 }
 
 __all__ = ["TASKS", "boundaries_of", "curve_rows", "equilibria_of", "organising_of"]

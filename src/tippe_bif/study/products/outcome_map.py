@@ -4,13 +4,23 @@ model).
 Every cell of the map is one work unit, `tippe_bif.analysis.outcome.outcome_cell` (a full Newton-Euler run until the
 motion settles, plus the theory's forecasts), so the cells fan out through `tippe_bif.execution` and a killed run
 resumes.  The dry law is mapped once per ``outcome_map.dry_deltas`` entry.  Table ``outcome_map`` (columns
-`MAP_COLUMNS`, order model, y, x); product ``products/outcome_map/<label>.json`` (the rows, the axes, the closed-form
-theory lines of a (lam, spin) map, the agreement fractions); figure ``outcome_map_<label>`` drawn by
+`MAP_COLUMNS` and ``level``, order model, y, x); product ``products/outcome_map/<label>.json`` (the rows, the axes,
+the closed-form theory lines of a (lam, spin) map, the agreement fractions); figure ``outcome_map_<label>`` drawn by
 `tippe_bif.plots.outcome_map`.  The agreement fractions are notes (run.json and the console).
+
+Adaptive maps (``outcome_map.refine: {levels: K}``, `tippe_bif.analysis.refinement`): the coarse grid x.n by y.n is
+level 0; the cells whose corners differ in the class the figure shows (``final``, or ``max_class`` for a law with
+pivot torque) are bisected in both axes, down to K levels, on the lattice of the full (n - 1) 2^K + 1 grid.  The
+task is *staged*: the runner asks for the units again after each batch and gets the next level's cells, planned from
+the results so far (a killed run replays the levels from the unit cache).  Every computed cell is a row, with the
+level at which it was computed (0 for a map without refinement); the product also records the cells computed
+against the fine grid, and ``products/outcome_map/<label>_fine.npz`` holds the class of every fine-grid node
+(``classes``, indices into FINALS; ``x``, ``y`` the fine axes), which the figure draws.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -20,7 +30,7 @@ from tippe_bif.execution import Unit
 from tippe_bif.study.contract import FigureSpec, TaskOutput
 from tippe_bif.study.products._common import has_pivot_torque, model_title, top_keywords
 from tippe_bif.study.schema import Study
-from tippe_bif.study.units import result
+from tippe_bif.study.units import provided, result
 
 
 def _deltas(study: Study, model: str) -> list[float | None]:
@@ -33,40 +43,77 @@ def map_label(model: str, delta: float | None) -> str:
     return model if delta is None else f"{model}_delta{delta:g}"
 
 
-def _cell_kwargs(study: Study, model: str, delta: float | None) -> list[dict[str, Any]]:
-    from tippe_bif.analysis.inversion import default_spin
-
+def _fixed(study: Study, model: str, delta: float | None) -> dict[str, Any]:
     m = study.outcome_map
     assert m is not None
-    fixed: dict[str, Any] = {
-        **top_keywords(study),
-        "eps": study.top.eps_for(model),
-        "tilt": m.tilt,
-        "t_max": m.t_max,
-        "delta": delta,
-    }
-    out = []
-    for yv in m.y.values():
-        for xv in m.x.values():
-            kw = fixed | {"model": model, m.x.name: xv, m.y.name: yv}
-            if "lam" not in kw:
-                kw["lam"] = study.lambdas[0] if study.lambdas else 1.0
-            if "spin" not in kw:  # not an axis: the spin `invert` would use at this lam
-                kw["spin"] = round(float(default_spin("viscous", lam=kw["lam"], alpha=kw["alpha"])), 12)
-            out.append(kw)
-    return out
+    return {**top_keywords(study), "eps": study.top.eps_for(model), "tilt": m.tilt, "t_max": m.t_max, "delta": delta}
+
+
+def _unit(fixed: dict[str, Any], model: str, delta: float | None, x: tuple[str, float], y: tuple[str, float]) -> Unit:
+    from tippe_bif.analysis.inversion import default_spin
+
+    kw = fixed | {"model": model, x[0]: x[1], y[0]: y[1]}
+    if "lam" not in kw:
+        kw["lam"] = 1.0
+    if "spin" not in kw:  # not an axis: the spin `invert` would use at this lam
+        kw["spin"] = round(float(default_spin("viscous", lam=kw["lam"], alpha=kw["alpha"])), 12)
+    label = f"outcome ({map_label(model, delta)}, lam={kw['lam']:g}, spin={kw['spin']:g}, tilt={kw['tilt']:g})"
+    return Unit(outcome_cell, kw, label=label)
 
 
 def _units(study: Study, model: str, delta: float | None) -> list[Unit]:
-    units = []
-    for kw in _cell_kwargs(study, model, delta):
-        label = f"outcome ({map_label(model, delta)}, lam={kw['lam']:g}, spin={kw['spin']:g}, tilt={kw['tilt']:g})"
-        units.append(Unit(outcome_cell, kw, label=label))
-    return units
+    """The cells of a map without refinement, order y then x."""
+    m = study.outcome_map
+    assert m is not None
+    fixed = _fixed(study, model, delta) | ({"lam": study.lambdas[0]} if study.lambdas else {})
+    return [_unit(fixed, model, delta, (m.x.name, xv), (m.y.name, yv)) for yv in m.y.values() for xv in m.x.values()]
+
+
+def _fine_axis(axis, levels: int) -> list[float]:
+    """The values of the finest lattice along one axis (the coarse values are every 2^levels-th)."""
+    n = (axis.n - 1) * 2**levels + 1
+    return [float(f"{v:.12g}") for v in np.linspace(axis.min, axis.max, n)]
+
+
+def colour_key(model: str) -> str:
+    """The class a map shows (and refines on): how far a law with pivot torque got, else where the top ended."""
+    return "max_class" if has_pivot_torque(model) else "final"
+
+
+def _refined(study: Study, model: str, delta: float | None, results: Callable[[list[Unit]], list | None]):
+    """(RefinedGrid, {node: Unit}) of an adaptive map; results(units) -> their results, or None if not all in."""
+    from tippe_bif.analysis.refinement import refine_grid
+
+    m = study.outcome_map
+    assert m is not None and m.refine is not None
+    levels = m.refine.levels
+    xs, ys = _fine_axis(m.x, levels), _fine_axis(m.y, levels)
+    fixed = _fixed(study, model, delta) | ({"lam": study.lambdas[0]} if study.lambdas else {})
+    key = colour_key(model)
+    units: dict[tuple[int, int], Unit] = {}
+
+    def classes_of(nodes, level):
+        batch = [_unit(fixed, model, delta, (m.x.name, xs[i]), (m.y.name, ys[j])) for i, j in nodes]
+        units.update(zip(nodes, batch))
+        got = results(batch)
+        return None if got is None else [r[key] for r in got]
+
+    grid = refine_grid(m.x.n, m.y.n, levels, classes_of)
+    return grid, units
+
+
+def _planned(units: list[Unit]) -> list | None:
+    """The results of units the runner has provided, or None if one is missing (the plan stops there)."""
+    return [result(u) for u in units] if all(provided(u) for u in units) else None
 
 
 def units_outcome_map(study: Study, model: str, lam: float | None = None) -> list[Unit]:
-    return [u for delta in _deltas(study, model) for u in _units(study, model, delta)]
+    """The cells to compute: every cell of a plain map; of an adaptive map, the levels planned so far (staged)."""
+    m = study.outcome_map
+    assert m is not None
+    if m.refine is None:
+        return [u for delta in _deltas(study, model) for u in _units(study, model, delta)]
+    return [u for delta in _deltas(study, model) for u in _refined(study, model, delta, _planned)[1].values()]
 
 
 def agreement(rows: list[dict[str, Any]]) -> dict[str, float]:
@@ -115,6 +162,33 @@ def theory_lines(study: Study) -> dict[str, Any]:
     }
 
 
+def _refined_rows(study: Study, model: str, grid, units) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """The rows of an adaptive map (order y, then x; each with its level) and its refinement record."""
+    from tippe_bif.analysis.refinement import fine_classes
+
+    m = study.outcome_map
+    assert m is not None and m.refine is not None
+    level_of = grid.level_of()
+    nodes = sorted(level_of, key=lambda n: (n[1], n[0]))
+    cells = [{k: result(units[n])[k] for k in MAP_COLUMNS} | {"level": level_of[n]} for n in nodes]
+    key = colour_key(model)
+    known = {n: FINALS.index(result(units[n])[key]) for n in nodes}
+    levels = m.refine.levels
+    fine = {
+        "classes": fine_classes(m.x.n, m.y.n, levels, known).astype(np.int8),
+        "x": np.array(_fine_axis(m.x, levels)),
+        "y": np.array(_fine_axis(m.y, levels)),
+    }
+    record = {
+        "levels": levels,
+        "computed": grid.computed,
+        "fine_grid": grid.fine_nodes,
+        "fraction": round(grid.computed / grid.fine_nodes, 6),
+        "per_level": [len(level) for level in grid.nodes],
+    }
+    return cells, {"refine": record, "fine": fine}
+
+
 def task_outcome_map(study: Study, model: str, lam: float | None = None) -> TaskOutput:
     """The outcome map of one law (the dry law once per delta): rows, product, figure, agreement notes."""
     m = study.outcome_map
@@ -126,7 +200,18 @@ def task_outcome_map(study: Study, model: str, lam: float | None = None) -> Task
     lines = theory_lines(study)
     for delta in _deltas(study, model):
         label = map_label(model, delta)
-        cells = [{k: result(u)[k] for k in MAP_COLUMNS} for u in _units(study, model, delta)]
+        extra: dict[str, Any] = {}
+        if m.refine is None:
+            cells = [{k: result(u)[k] for k in MAP_COLUMNS} | {"level": 0} for u in _units(study, model, delta)]
+        else:
+            grid, units = _refined(study, model, delta, lambda batch: [result(u) for u in batch])
+            cells, extra = _refined_rows(study, model, grid, units)
+            products[f"outcome_map/{label}_fine.npz"] = extra.pop("fine")
+            extra["fine"] = f"outcome_map/{label}_fine"
+            notes.append(
+                f"outcome map {label}: {grid.computed} cells computed of the {grid.fine_nodes} of the full fine grid "
+                f"({grid.computed / grid.fine_nodes:.1%}, refined {m.refine.levels} levels)"
+            )
         rows += cells
         agree = agreement(cells)
         title = model_title(model) + ("" if delta is None else f", δ = {delta:g}")
@@ -139,10 +224,11 @@ def task_outcome_map(study: Study, model: str, lam: float | None = None) -> Task
             "tilt": m.tilt,
             "coulomb_limit": model == "dry" and delta is not None and delta <= 1e-4,
             # a law with pivot torque is judged on how far it got (it falls back once its spin is drained)
-            "colour_by": "max_class" if has_pivot_torque(model) else "final",
+            "colour_by": colour_key(model),
             "rows": cells,
             "lines": lines,
             "agreement": agree,
+            **extra,
         }
         figures[f"outcome_map_{label}"] = FigureSpec(
             "outcome_map:render_outcome_map", {"product": f"outcome_map/{label}"}
@@ -154,4 +240,4 @@ def task_outcome_map(study: Study, model: str, lam: float | None = None) -> Task
     return TaskOutput({"outcome_map": rows}, figures, notes, products)
 
 
-__all__ = ["units_outcome_map", "task_outcome_map", "theory_lines", "agreement", "map_label"]
+__all__ = ["units_outcome_map", "task_outcome_map", "theory_lines", "agreement", "map_label", "colour_key"]
