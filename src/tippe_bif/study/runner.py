@@ -358,6 +358,7 @@ def run_study(
                 "units_computed": report.computed if report else 0,
                 "units_from_cache": (report.distinct - report.computed) if report else 0,
                 "units_seconds": round(report.elapsed, 6) if report else 0.0,
+                **_throughput(report),
             },
             "files": files + ["run.log", "run.json"],
             "tables": {t: len(r) for t, r in sorted(tables.items())},
@@ -420,6 +421,18 @@ class _task_errors:
             clear_interrupt()
             raise KeyboardInterrupt from exc
         raise TaskError(self.label, exc) from exc
+
+
+def _throughput(report: UnitsReport | None) -> dict[str, float]:
+    """Compute time summed over the units computed by this run (each unit's own wall time in its worker: core
+    seconds) and the units per core second."""
+    if report is None:
+        return {}
+    core = sum(dt for dt, stored in zip(report.seconds, report.from_cache) if not stored)
+    return {
+        "units_core_seconds": round(core, 3),
+        "units_per_core_second": round(report.computed / core, 4) if core > 0 else 0.0,
+    }
 
 
 def _next_batch(plan, study: Study, units_of: list[list[Unit]], seen: set[str]) -> list[Unit]:
