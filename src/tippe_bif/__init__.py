@@ -50,6 +50,9 @@ _EXPORTS = {
     "predicted_final": "tippe_bif.analysis.outcome",
     "slide_stick_ratio": "tippe_bif.analysis.sticking",
     "stick_ratio": "tippe_bif.analysis.sticking",
+    "RefinedGrid": "tippe_bif.analysis.refinement",
+    "refine_grid": "tippe_bif.analysis.refinement",
+    "fine_classes": "tippe_bif.analysis.refinement",
 }
 
 if TYPE_CHECKING:
@@ -63,6 +66,7 @@ if TYPE_CHECKING:
     )
     from tippe_bif.analysis.inversion import invert
     from tippe_bif.analysis.outcome import Outcome, outcome, predicted_final
+    from tippe_bif.analysis.refinement import RefinedGrid, fine_classes, refine_grid
     from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
     from tippe_bif.analysis.sticking import slide_stick_ratio, stick_ratio
     from tippe_bif.analysis.transitions import boundary_topology, boundary_transitions
@@ -125,5 +129,8 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "predicted_final",
     "slide_stick_ratio",
     "stick_ratio",
+    "RefinedGrid",
+    "refine_grid",
+    "fine_classes",
     "__version__",
 ]
