@@ -452,16 +452,15 @@ def _next_batch(plan, study: Study, units_of: list[list[Unit]], seen: set[str]) 
 
 
 def _merged(first: UnitsReport, then: UnitsReport) -> UnitsReport:
-    """Two batches of units as one report (results in the order the units were run)."""
-    return UnitsReport(
-        first.results + then.results,
-        first.seconds + then.seconds,
-        first.from_cache + then.from_cache,
-        first.elapsed + then.elapsed,
-        first.executor,
-        first.distinct + then.distinct,
-        first.computed + then.computed,
-    )
+    """Two batches of units as one report: lists concatenated (results in the order the units were run), counts
+    and times added, the executor's description kept (field by field, so a field added to UnitsReport merges too)."""
+    import dataclasses
+
+    merged: dict[str, Any] = {}
+    for f in dataclasses.fields(UnitsReport):
+        a, b = getattr(first, f.name), getattr(then, f.name)
+        merged[f.name] = a if isinstance(a, str) else a + b
+    return UnitsReport(**merged)
 
 
 def _first_seen_seconds(units_of: list[list[Unit]], all_units: list[Unit], report) -> list[float]:
