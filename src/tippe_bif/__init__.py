@@ -56,6 +56,9 @@ _EXPORTS = {
     "ParameterLocus": "tippe_bif.analysis.parameter_space",
     "classify": "tippe_bif.analysis.classification",
     "Classification": "tippe_bif.analysis.classification",
+    "RefinedGrid": "tippe_bif.analysis.refinement",
+    "refine_grid": "tippe_bif.analysis.refinement",
+    "fine_classes": "tippe_bif.analysis.refinement",
 }
 
 if TYPE_CHECKING:
@@ -71,6 +74,7 @@ if TYPE_CHECKING:
     from tippe_bif.analysis.inversion import invert
     from tippe_bif.analysis.outcome import Outcome, outcome, predicted_final
     from tippe_bif.analysis.parameter_space import ParameterLocus, continuation, locus
+    from tippe_bif.analysis.refinement import RefinedGrid, fine_classes, refine_grid
     from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
     from tippe_bif.analysis.sticking import slide_stick_ratio, stick_ratio
     from tippe_bif.analysis.transitions import boundary_topology, boundary_transitions
@@ -156,5 +160,8 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "ParameterLocus",
     "classify",
     "Classification",
+    "RefinedGrid",
+    "refine_grid",
+    "fine_classes",
     "__version__",
 ]
