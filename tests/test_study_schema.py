@@ -131,7 +131,7 @@ BASE = "name: t\nlambdas: [0.9]\n"
             "s.yaml: numerics.amplitude: must be one of 'paper', 'theta', 'energy' or 'action'",
         ),
         (BASE + "numerics: {ds: 1.0, ds_max: 0.05}", "s.yaml: numerics.ds: must be in [ds_min, ds_max]"),
-        (BASE + "output: {formats: [png, svg]}", "s.yaml: output.formats[1]: must be one of 'png' or 'pdf'"),
+        (BASE + "output: {formats: [png, svg]}", "s.yaml: output.formats[1]: must be one of 'png', 'pdf' or 'html'"),
         (BASE + "window: {W_min: 3, W_max: -3}", "s.yaml: window.W_max: must be greater than W_min"),
         (BASE + "window: {theta_max: 3.5}", "s.yaml: window.theta_max: must be in [0, pi]"),
         (

@@ -68,6 +68,11 @@ def _parser() -> argparse.ArgumentParser:
     ren.add_argument("study", metavar="STUDY.yaml", help="the study file of the stored run")
     ren.add_argument("--out", metavar="DIR", help="output root folder of the run (as given to run --out)")
     ren.add_argument("--quiet", "-q", action="store_true", help="print nothing but errors")
+    ren.add_argument(
+        "--html",
+        action="store_true",
+        help="also write the interactive explorer <folder>/<name>/index.html (as output.formats: [..., html])",
+    )
     val = sub.add_parser(
         "validate",
         parents=[common],
@@ -211,11 +216,12 @@ def _cmd_render(args) -> int:
     from tippe_bif.study import load_study, render_study
 
     study = load_study(args.study)
-    result = render_study(study, out_dir=args.out)
+    result = render_study(study, out_dir=args.out, html=args.html)
     if not args.quiet:
-        print(
-            f"tippe-bif: redrew {len(result.files)} figure files in {os.fspath(result.out_dir)} in {result.seconds:.1f} s"
-        )
+        figures = [f for f in result.files if f.startswith("figures/")]
+        print(f"tippe-bif: redrew {len(figures)} figure files in {os.fspath(result.out_dir)} in {result.seconds:.1f} s")
+        if len(figures) < len(result.files):
+            print(f"tippe-bif: wrote {os.fspath(result.out_dir / 'index.html')} (open it in a browser; works offline)")
     return EXIT_OK
 
 

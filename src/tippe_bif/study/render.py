@@ -9,6 +9,10 @@ Nothing here calls the physics.
 dpi or figure code): it checks that the stored run was computed from the same study (every section but
 ``output``, ``execution`` and ``description``), renders into a temporary folder and swaps it in for
 ``figures/``, then updates run.json's file list and output section.  A failure leaves the folder unchanged.
+
+The format ``html`` of ``output.formats`` (or ``render_study(..., html=True)``, ``tippe-bif render --html``) is not
+a figure format: it writes the explorer page ``index.html`` of the run (`tippe_bif.explorer`), from the same
+stored products.
 """
 
 from __future__ import annotations
@@ -24,11 +28,12 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from tippe_bif.study.io import _fsync_dir, write_bytes_atomic, write_json_atomic
+from tippe_bif.study.io import _fsync_dir, write_bytes_atomic, write_json_atomic, write_text_atomic
 from tippe_bif.study.loader import OutputFolderError, StudyError
-from tippe_bif.study.schema import Study
+from tippe_bif.study.schema import PAGE_FORMAT, Study
 
 FIGURE_LIST = "products/figures.json"
+INDEX = "index.html"  # the explorer page (tippe_bif.explorer.INDEX)
 PRESENTATION_SECTIONS = ("output", "execution", "description")
 
 
@@ -83,10 +88,10 @@ def render_figures(
     from tippe_bif.execution import ExecutionSettings, Unit, run_units
 
     folder = figures_dir if figures_dir is not None else run_folder / "figures"
-    if not entries:
+    formats, dpi = figure_formats(study), int(study.output.dpi)
+    if not entries or not formats:
         return []
     folder.mkdir(exist_ok=True)
-    formats, dpi = list(study.output.formats), int(study.output.dpi)
     units = [
         Unit(
             draw_figure,
@@ -124,6 +129,15 @@ def render_figures(
     for i, files in enumerate(report.results):
         save(i, files)
     return written
+
+
+def figure_formats(study: Study) -> list[str]:
+    """The figure formats of the study's output (its formats without the explorer page's)."""
+    return [f for f in study.output.formats if f != PAGE_FORMAT]
+
+
+def wants_page(study: Study) -> bool:
+    return PAGE_FORMAT in study.output.formats
 
 
 # zlib level of the PNGs: 3 is about as small as the default 6 on these line drawings, and half as slow
@@ -185,8 +199,10 @@ def render_study(
     out_dir: str | os.PathLike | None = None,
     on_figure: Callable[[int, int, str], None] | None = None,
     workers: int | None = None,
+    html: bool = False,
 ) -> RenderResult:
-    """Redraw the figures of <root>/<study.name>/ from its stored products (see the module docstring)."""
+    """Redraw the figures of <root>/<study.name>/ from its stored products (see the module docstring); with
+    `html` (or ``html`` among the study's formats) write its explorer page index.html too."""
     root = Path(out_dir if out_dir is not None else study.output.folder)
     folder = root / study.name
     record_path = folder / "run.json"
@@ -236,6 +252,10 @@ def render_study(
     # the same order as a run writes: tables and products, figures, then run.log and run.json
     tail = ("run.log", "run.json")
     others = [f for f in record.get("files", []) if not f.startswith("figures/") and f not in tail]
+    page = html or wants_page(study)
+    if page:
+        written.append(INDEX)
+    others = [f for f in others if f != INDEX]
     record["files"] = others + written + [f for f in tail if f == "run.json" or f in record.get("files", [])]
     record.setdefault("study", {})["output"] = study.normalised()["output"]
     record["rendered"] = {
@@ -243,5 +263,12 @@ def render_study(
         "seconds": round(seconds, 6),
         "figures": len(entries),
     }
+    text = None
+    if page:
+        from tippe_bif.explorer import explorer_page
+
+        text = explorer_page(folder, record)  # before run.json changes: a failure here leaves the run as it was
     write_json_atomic(record_path, record)
+    if text is not None:
+        write_text_atomic(folder / INDEX, text)
     return RenderResult(folder, written, seconds)

@@ -81,10 +81,11 @@ from tippe_bif.study.io import (
     write_bytes_atomic,
     write_csv_atomic,
     write_run_record,
+    write_text_atomic,
 )
 from tippe_bif.study.loader import OutputFolderError
 from tippe_bif.study.products import TASKS
-from tippe_bif.study.render import FIGURE_LIST, render_figures
+from tippe_bif.study.render import FIGURE_LIST, INDEX, render_figures, wants_page
 from tippe_bif.study.schema import Study
 
 _STEM = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.=-]*$")
@@ -360,11 +361,22 @@ def run_study(
                 extra["study_sha256"] = hashlib.sha256(Path(study_file).read_bytes()).hexdigest()
             except OSError:
                 pass
+        page = None
+        if wants_page(study):  # the explorer page, from the products written above and this run's record
+            from tippe_bif import __version__
+            from tippe_bif.explorer import explorer_page
+
+            extra["files"] = [*files, "run.log", "run.json", INDEX]
+            with _task_errors("explorer page", None, None):
+                page = explorer_page(tmp, {"tippe_bif_version": __version__, "study": study.normalised()} | extra)
         log.line(f"finished in {seconds:.2f} s")
         log.close()
         files.append("run.log")
         write_run_record(tmp / "run.json", study=study.normalised(), timings=timings, extra=extra)
         files.append("run.json")
+        if page is not None:
+            write_text_atomic(tmp / INDEX, page)
+            files.append(INDEX)
         _swap_in(tmp, final)
     except BaseException:
         log.close()

@@ -61,6 +61,7 @@ from tippe_bif.model.parameters import ParameterError, check_parameter, describe
 SLUG_PATTERN = r"^[A-Za-z0-9](?:[A-Za-z0-9_.-]{0,62}[A-Za-z0-9])?$"
 AMPLITUDES = ("paper", "theta", "energy", "action")
 FORMATS = ("png", "pdf")
+PAGE_FORMAT = "html"  # not a figure format: the explorer page results/<name>/index.html (tippe_bif.explorer)
 PER_LAMBDA_ITEMS = (
     "phase_portraits",
     "equilibria",
@@ -429,7 +430,7 @@ class Numerics(_Section):
 
 class Output(_Section):
     folder: str = Field("results", min_length=1)
-    formats: list[Literal["png", "pdf"]] = Field(default_factory=lambda: list(FORMATS), min_length=1)  # type: ignore[arg-type]
+    formats: list[Literal["png", "pdf", "html"]] = Field(default_factory=lambda: list(FORMATS), min_length=1)  # type: ignore[arg-type]
     dpi: int = 150
 
     @field_validator("folder")
