@@ -50,6 +50,11 @@ _EXPORTS = {
     "predicted_final": "tippe_bif.analysis.outcome",
     "slide_stick_ratio": "tippe_bif.analysis.sticking",
     "stick_ratio": "tippe_bif.analysis.sticking",
+    "OutcomeGrid": "tippe_bif.analysis.outcome_grid",
+    "outcome_grid": "tippe_bif.analysis.outcome_grid",
+    "CurveList": "tippe_bif.display",
+    "ChartResult": "tippe_bif.display",
+    "write_explorer": "tippe_bif.explorer",
 }
 
 if TYPE_CHECKING:
@@ -63,10 +68,13 @@ if TYPE_CHECKING:
     )
     from tippe_bif.analysis.inversion import invert
     from tippe_bif.analysis.outcome import Outcome, outcome, predicted_final
+    from tippe_bif.analysis.outcome_grid import OutcomeGrid, outcome_grid
     from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
     from tippe_bif.analysis.sticking import slide_stick_ratio, stick_ratio
     from tippe_bif.analysis.transitions import boundary_topology, boundary_transitions
     from tippe_bif.analysis.vertical import vertical_thresholds
+    from tippe_bif.display import ChartResult, CurveList
+    from tippe_bif.explorer import write_explorer
     from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
     from tippe_bif.model.equations import STATE_NAMES, launch_state, regular_precession_state
     from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, contact_resultants, get_friction_law
@@ -125,5 +133,10 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "predicted_final",
     "slide_stick_ratio",
     "stick_ratio",
+    "OutcomeGrid",
+    "outcome_grid",
+    "CurveList",
+    "ChartResult",
+    "write_explorer",
     "__version__",
 ]

@@ -42,6 +42,7 @@ from tippe_bif.continuation import (
     continue_branch,
     find_curve_components,
 )
+from tippe_bif.display import ChartResult, CurveList
 from tippe_bif.model.averaged import VERTICAL_GUARD  # |sin Theta| below which rates are rounding noise
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import TopParameters
@@ -184,7 +185,7 @@ def equilibrium_branches(
     w = _window(window)
     top, params = _top(lam, alpha, mu, rho)
     if law.has_pivot_torque:
-        return []
+        return CurveList()
     sf = slow_functions(law.name, lam=None, alpha=top.alpha, mu=top.mu, rho=top.rho, amplitude=amplitude)
     nutation_known = "slip" not in law.discontinuous_at
     tests = {"FOLD_L": sf["fold"]}
@@ -222,7 +223,7 @@ def equilibrium_branches(
                 {"sigma": sigma, "growth": growth},
             )
         )
-    return out
+    return CurveList(out)
 
 
 def nutation_boundaries(
@@ -266,7 +267,7 @@ def nutation_boundaries(
                 {"flux": flux},
             )
         )
-    return out
+    return CurveList(out)
 
 
 def _with_lam(X, lam):
@@ -344,7 +345,7 @@ def organising_curves(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, 
                     params,
                 )
             )
-    return out
+    return CurveList(out)
 
 
 LAMBDA_CONTINUATION_SETTINGS = ContinuationSettings(initial_step=0.01, max_step=0.05, min_step=1e-9, max_points=5000)
@@ -456,7 +457,7 @@ def lambda_continuation(
                 {"sigma": sigma, "growth": growth_vals},
             )
         )
-    return branches
+    return CurveList(branches)
 
 
 @functools.lru_cache(maxsize=32)
@@ -572,8 +573,11 @@ def stability_chart(
     law = get_friction_law(model)
     lo, hi = _lam_range(lam_range, alpha, mu, rho)
     settings = with_step_control(LAMBDA_CONTINUATION_SETTINGS, continuation)
+    chart_params = {"alpha": alpha, "mu": mu, "rho": rho, "amplitude": amplitude, "lam_range": (lo, hi)}
     if law.has_pivot_torque:
-        return [], []  # no rolling family, so no loci (the study's chart then shows the vertical thresholds only)
+        return ChartResult(
+            [], [], model=law.name, params=chart_params
+        )  # no rolling family, so no loci (the study's chart then shows the vertical thresholds only)
     sf = slow_functions(law.name, lam=None, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
     loci = []
     # BP loci: rolling(W, Theta_v, lam) = 0 in (W, lam) at Theta_v = 0 and pi
@@ -644,7 +648,7 @@ def stability_chart(
                             L=float(locus.L[end]),
                         )
                     )
-    return loci, points
+    return ChartResult(loci, points, model=law.name, params=chart_params)
 
 
 LOCUS_SEED_THETAS = 241  # Theta samples of the no-slip curve per lam when the LP / HB loci are seeded

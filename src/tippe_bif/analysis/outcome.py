@@ -40,9 +40,11 @@ from scipy.optimize import brentq
 from tippe_bif.analysis.inversion import INVERTED_THETA, contact_slip, initial_state
 from tippe_bif.analysis.simulation import simulate_newton_euler
 from tippe_bif.analysis.vertical import rolling_family_vertical_spins
+from tippe_bif.display import RowDisplay
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, get_friction_law
 from tippe_bif.model.newton_euler import newton_euler_model
 from tippe_bif.model.parameters import TopParameters
+from tippe_bif.progress import progress_bar
 
 UPRIGHT_THETA = np.pi - INVERTED_THETA  # 0.34 rad: final theta below it is "upright"
 FINALS = ("upright", "tilted", "inverted")
@@ -57,7 +59,7 @@ DEFAULT_T_MAX_FRICTION_TIMES = 60.0  # t_max = 60/eps by default (the inversions
 
 
 @dataclass(frozen=True)
-class Outcome:
+class Outcome(RowDisplay):
     """What the full motion did from one launch (see the module docstring for every threshold)."""
 
     model: str
@@ -137,11 +139,13 @@ def outcome(
     delta=None,
     rtol=1e-9,
     atol=1e-10,
+    progress=None,
 ) -> Outcome:
     """Run the full motion from the usual launch until it settles (or t_max) and say where the top ended.
 
     spin: axial angular velocity (units sqrt(mga/A)); tilt: initial angle from upright (rad); t_max: None =
-    60/eps (100 for eps = 0); delta: slip regularisation, None = the default 1e-6.
+    60/eps (100 for eps = 0); delta: slip regularisation, None = the default 1e-6; progress: a bar over the
+    simulated time (True, False; None: only in Jupyter, see `tippe_bif.progress`).
     """
     law = get_friction_law(model)
     params = TopParameters(lam=lam, alpha=alpha, mu=mu, rho=rho, eps=eps)
@@ -164,10 +168,12 @@ def outcome(
     theta_max, t_half, last_slipping = float(tilt), None, 0.0
     settled, reason = False, "t_max reached"
     e_end, l_end = e0, l0
+    bar = progress_bar(t_max, f"outcome {law.name} lam={float(lam):g} n={float(spin):g}", progress, unit="τ")
     while t0 < t_max - 1e-12:
         t1 = min(t0 + window, t_max)
         grid = np.linspace(t0, t1, SAMPLES_PER_WINDOW + 1)
         seg = simulate_newton_euler(law, x, params, grid, delta=delta, rtol=rtol, atol=atol)
+        bar.update(t1 - t0)
         theta = seg.theta
         slip = contact_slip(seg, alpha)
         theta_max = max(theta_max, float(theta.max()))
@@ -190,6 +196,7 @@ def outcome(
         if _has_settled(before, prev) and _has_settled(prev, cur):
             settled, reason = True, "settled"
             break
+    bar.close()
     assert cur is not None
     t_end = t1
     slip_died = reason in ("settled", "t_max reached") and last_slipping < t_end - window

@@ -68,6 +68,40 @@ def chart_loci(
     }
 
 
+def locus_rows(loci: list[dict], model: str, top: dict) -> tuple[list[dict], int]:
+    """The rows of ``stability_chart.csv`` of stored loci (as `chart_loci` returns them) and the number of
+    non-finite points dropped; also `tippe_bif.display.ChartResult.to_frame`."""
+    rows, dropped = [], 0
+    for i, lc in enumerate(loci):
+        arrs = [np.asarray(lc[a], dtype=float) for a in ("lam", "L", "W", "theta")]
+        ok = np.all([np.isfinite(a) for a in arrs], axis=0)
+        dropped += int((~ok).sum())
+        reasons = lc["stop_reasons"]
+        for k in np.flatnonzero(ok):
+            rows.append(
+                {
+                    "model": model,
+                    "locus": lc["label"],
+                    "locus_id": i,
+                    "note": lc["note"],
+                    "point": int(k),
+                    **top,
+                    "lam": float(arrs[0][k]),
+                    "L": float(arrs[1][k]),
+                    "W": float(arrs[2][k]),
+                    "theta": float(arrs[3][k]),
+                    "stop_reason": (
+                        reasons[0]
+                        if k == 0 and len(reasons) >= 2
+                        else reasons[-1]
+                        if k == len(ok) - 1 and reasons
+                        else ""
+                    ),
+                }
+            )
+    return rows, dropped
+
+
 def _threshold_unit(study: Study, model: str, lam: float) -> Unit:
     study.top_parameters(lam, model)
     kwargs = {"model": model, "lam": lam, **top_keywords(study), "eps": study.top.eps_for(model)}
@@ -155,35 +189,8 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
     else:
         chart = result(_loci_unit(study, model))
         loci, points = chart["loci"], chart["points"]
-    chart_rows, point_rows, dropped = [], [], 0
-    for i, lc in enumerate(loci):
-        arrs = [np.asarray(lc[a], dtype=float) for a in ("lam", "L", "W", "theta")]
-        ok = np.all([np.isfinite(a) for a in arrs], axis=0)
-        dropped += int((~ok).sum())
-        reasons = lc["stop_reasons"]
-        for k in np.flatnonzero(ok):
-            chart_rows.append(
-                {
-                    "model": model,
-                    "locus": lc["label"],
-                    "locus_id": i,
-                    "note": lc["note"],
-                    "point": int(k),
-                    **top_keywords(study),
-                    "amplitude": study.numerics.amplitude,
-                    "lam": float(arrs[0][k]),
-                    "L": float(arrs[1][k]),
-                    "W": float(arrs[2][k]),
-                    "theta": float(arrs[3][k]),
-                    "stop_reason": (
-                        reasons[0]
-                        if k == 0 and len(reasons) >= 2
-                        else reasons[-1]
-                        if k == len(ok) - 1 and reasons
-                        else ""
-                    ),
-                }
-            )
+    chart_rows, dropped = locus_rows(loci, model, {**top_keywords(study), "amplitude": study.numerics.amplitude})
+    point_rows = []
     for p in points:
         if not all(finite(p[a]) for a in ("lam", "L", "W", "theta")):
             dropped += 1
