@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from tippe_bif.stored import ProductFolder
+from tippe_bif.stored import ProductError, ProductFolder
 
 INDEX = "index.html"
 
@@ -128,7 +128,7 @@ def _static_section(products: ProductFolder, kind: str) -> Section:
     """A kind with no interactive section: its figures of the run, as stored in figures/ (PNG)."""
     try:
         entries = products.json("figures")
-    except Exception:  # noqa: BLE001 - a run without a figure list shows no images
+    except (ProductError, ValueError):  # a run without a (readable) figure list shows no images
         entries = []
     stems = [e["stem"] for e in entries if str(e.get("renderer", "")).partition(":")[0] == kind]
     images = [f"figures/{s}.png" for s in stems if (products.run_folder / "figures" / f"{s}.png").is_file()]
