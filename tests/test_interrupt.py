@@ -129,6 +129,25 @@ def test_cli_stops_promptly_and_keeps_results(tmp_path, items, delay):
 
 
 @pytest.mark.slow
+def test_ctrl_c_in_process_prints_only_the_one_line_message(tmp_path):
+    """--workers 1: the SIGINT lands inside CVODES in this process; its internals ("rhs failed: KeyboardInterrupt",
+    "the right-hand side routine failed") must not reach the user, only the one-line message."""
+    study = tmp_path / "busy.yaml"
+    study.write_text(STUDY.format(items="validation"))
+    (tmp_path / "out").mkdir()
+    rc, seconds, err = _interrupt_after(
+        [sys.executable, "-m", "tippe_bif.cli", "run", str(study), "--out", str(tmp_path / "out"), "--workers", "1"],
+        5.0,
+        tmp_path,
+        started=tmp_path / "out",
+    )
+    assert rc == 130, err
+    assert seconds < PROMPT_S
+    assert "rhs failed" not in err and "right-hand side" not in err and "Traceback" not in err, err
+    assert err.strip().splitlines()[-1] == "tippe-bif: interrupted; existing results were left unchanged"
+
+
+@pytest.mark.slow
 def test_api_threshold_loop_stops_promptly(tmp_path):
     script = tmp_path / "loop.py"
     script.write_text(

@@ -55,7 +55,7 @@ def test_lam_06_very_fast_top_rises_past_horizontal_to_the_rolling_precession():
     # with spin 10 Jellett's L puts the end state past pi/2 but far from pi.
     lam, alpha = 0.6, 0.2
     r = invert("viscous", lam=lam, spin=10.0, eps=0.05, t_max=600.0)
-    assert not r.inverted and r.time_to_invert is not None
+    assert not r.inverted and r.t_half is not None and r.time_to_invert is None  # past pi/2, not over
 
     def family_L(th):
         W = 1 / np.sqrt((1 - lam) * np.cos(th) + lam * alpha)

@@ -75,7 +75,7 @@ def test_a_run_killed_half_way_resumes_and_recomputes_only_the_missing_cells(tmp
     r = subprocess.run(cmd[:-2] + ["--out", str(out)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert _csv(out) == _csv(tmp_path / "ref")
-    record = json.loads((out / "ci_atlas" / "run.json").read_text())
+    record = json.loads((out / "ci_atlas" / "timings.json").read_text())
     assert record["execution"]["units_from_cache"] == len(stored)
 
 

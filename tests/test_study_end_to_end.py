@@ -34,6 +34,7 @@ EXPECTED = [
     "products/portraits/dry_lam0.9.npz",
     "run.json",
     "run.log",
+    "timings.json",
     "figures/phase_portrait_dry_lam0.9.png",
 ]
 

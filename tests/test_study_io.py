@@ -71,8 +71,10 @@ def test_figure_saved_atomically_in_both_formats(tmp_path):
 def test_run_record(tmp_path):
     write_run_record(tmp_path / "run.json", study={"name": "x"}, timings=[{"task": "t", "seconds": 1.5}])
     rec = json.loads((tmp_path / "run.json").read_text())
-    assert rec["study"] == {"name": "x"} and rec["timings"][0]["seconds"] == 1.5
+    assert rec["study"] == {"name": "x"} and "timings" not in rec and "platform" not in rec
     assert {"tippe_bif", "casadi", "numpy", "scipy", "python"} <= set(rec["versions"])
+    volatile = json.loads((tmp_path / "timings.json").read_text())  # what changes from run to run, kept apart
+    assert volatile["timings"][0]["seconds"] == 1.5 and "platform" in volatile
 
 
 def test_prepare_output_root(tmp_path):

@@ -144,7 +144,9 @@ def test_run_writes_tidy_csvs_figures_and_record(study, tmp_path):
     record = json.loads((out / "run.json").read_text())
     assert record["study"]["name"] == "fake-run" and record["study"]["top"]["mu"] == 2.25
     assert set(record["versions"]) >= {"casadi", "numpy", "scipy", "tippe_bif"}
-    assert len(record["timings"]) == 8 and all("seconds" in t for t in record["timings"])
+    volatile = json.loads((out / "timings.json").read_text())
+    assert len(volatile["timings"]) == 8 and all("seconds" in t for t in volatile["timings"])
+    assert "timings" not in record and "started_at" not in record and "execution" not in record
     assert sorted(result.files) == sorted(record["files"])
     # progress: a start and a done event per task, in order, then one per figure drawn
     task_events = [e for e in events if e.phase in ("start", "done")]
@@ -161,9 +163,13 @@ def test_csvs_carry_no_timings_and_two_runs_are_byte_identical(study, tmp_path):
     b = {k: v for k, v in snapshot(tmp_path / "b").items() if k.endswith(".csv")}
     assert a and a == b
     # rerunning into the same folder replaces it with identical CSVs
+    record = (tmp_path / "a" / "fake-run" / "run.json").read_bytes()
     run_study(study, out_dir=tmp_path / "a", tasks=FAKE_TASKS)
     assert {k: v for k, v in snapshot(tmp_path / "a").items() if k.endswith(".csv")} == a
     assert sorted(p.name for p in (tmp_path / "a").iterdir()) == ["fake-run"]
+    # ... and the same run.json: the timings, dates and the machine are in timings.json (not committed)
+    assert (tmp_path / "a" / "fake-run" / "run.json").read_bytes() == record
+    assert (tmp_path / "b" / "fake-run" / "run.json").read_bytes() == record
 
 
 @pytest.mark.parametrize("fail_at", [1, 3])
@@ -274,3 +280,26 @@ def test_default_registry_covers_every_compute_item():
 
     assert set(TASKS) == set(COMPUTE_ITEMS)
     assert all(spec.requires for spec in TASKS.values())
+
+
+def test_the_next_run_removes_the_partial_folders_of_a_killed_run_but_not_those_of_a_live_one(study, tmp_path):
+    import subprocess
+    import sys
+
+    killed = tmp_path / ".fake-run.partial-deadbeef-p4194303"  # above Linux's pid_max: no such process
+    older = tmp_path / ".fake-run.partial-0123abcd"  # written before the owner's pid was recorded
+    live_owner = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        live = tmp_path / f".fake-run.partial-cafe0000-p{live_owner.pid}"
+        other_study = tmp_path / ".another.partial-deadbeef-p4194303"
+        for folder in (killed, older, live, other_study):
+            folder.mkdir()
+            (folder / "table.csv").write_text("a\n1\n")
+        run_study(study, out_dir=tmp_path, tasks=FAKE_TASKS)
+        assert not killed.exists() and not older.exists()
+        assert live.exists() and other_study.exists()
+        assert (tmp_path / "fake-run").is_dir()
+        assert [p.name for p in tmp_path.glob(".fake-run.partial-*")] == [live.name]  # the run left none of its own
+    finally:
+        live_owner.kill()
+        live_owner.wait()

@@ -171,3 +171,14 @@ def test_boundary_topology_needs_a_lambda_range():
         "name: t\nlambda_range: {min: 0.8, max: 1.0, step: 0.1}\ncompute: [boundary_topology]\n", "t.yaml"
     )
     assert s.enabled_outputs() == ["boundary_topology"]
+
+
+def test_a_typo_in_top_physical_reports_the_did_you_mean_not_the_missing_key():
+    from tippe_bif.study import StudyError, load_study_text
+
+    text = (
+        "name: t\nmodels: [dry]\nlambdas: [0.9]\ncompute: [equilibria]\ntop:\n  physical: {radius: 0.0125, "
+        "com_offset: 0.0022, mas: 0.012, A: 6.8e-7, C: 6.1e-7, friction_coefficient: 0.3}\n"
+    )
+    with pytest.raises(StudyError, match=r"top.physical.mas: unknown key 'mas' \(did you mean 'mass'\?\)"):
+        load_study_text(text, "t.yaml")

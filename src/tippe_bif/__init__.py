@@ -18,12 +18,14 @@ from typing import TYPE_CHECKING, Any
 # loading CasADi, which only the computations need.  A new public name goes into _EXPORTS (and the TYPE_CHECKING
 # imports below, for type checkers and editors).
 _EXPORTS = {
-    "DEFAULT_WINDOW": "tippe_bif.analysis.curves",
+    "DEFAULT_WINDOW": "tippe_bif.defaults",
     "equilibrium_branches": "tippe_bif.analysis.curves",
     "lambda_continuation": "tippe_bif.analysis.curves",
     "nutation_boundaries": "tippe_bif.analysis.curves",
     "organising_curves": "tippe_bif.analysis.curves",
     "stability_chart": "tippe_bif.analysis.curves",
+    "StabilityChart": "tippe_bif.analysis.curves",
+    "CurveBranch": "tippe_bif.analysis.curves",
     "invert": "tippe_bif.analysis.inversion",
     "simulate": "tippe_bif.analysis.simulation",
     "simulate_newton_euler": "tippe_bif.analysis.simulation",
@@ -31,13 +33,17 @@ _EXPORTS = {
     "launch_state": "tippe_bif.model.equations",
     "regular_precession_state": "tippe_bif.model.equations",
     "vertical_thresholds": "tippe_bif.analysis.vertical",
+    "VerticalThresholds": "tippe_bif.analysis.vertical",
     "AMPLITUDE_MEASURES": "tippe_bif.model.averaged",
     "averaged_rates": "tippe_bif.model.averaged",
+    "AveragedRates": "tippe_bif.model.averaged",
     "FRICTION_LAWS": "tippe_bif.model.friction",
     "MODEL_NAMES": "tippe_bif.model.friction",
     "get_friction_law": "tippe_bif.model.friction",
     "ParameterError": "tippe_bif.model.parameters",
     "TopParameters": "tippe_bif.model.parameters",
+    "TOP_DEFAULTS": "tippe_bif.model.parameters",
+    "takes_top": "tippe_bif.model.parameters",
     "PhysicalTop": "tippe_bif.model.physical",
     "from_physical": "tippe_bif.model.physical",
     "moments_about_centre_of_mass": "tippe_bif.model.physical",
@@ -53,7 +59,8 @@ _EXPORTS = {
 
 if TYPE_CHECKING:
     from tippe_bif.analysis.curves import (
-        DEFAULT_WINDOW,
+        CurveBranch,
+        StabilityChart,
         equilibrium_branches,
         lambda_continuation,
         nutation_boundaries,
@@ -65,11 +72,12 @@ if TYPE_CHECKING:
     from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
     from tippe_bif.analysis.sticking import slide_stick_ratio, stick_ratio
     from tippe_bif.analysis.transitions import boundary_topology, boundary_transitions
-    from tippe_bif.analysis.vertical import vertical_thresholds
-    from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_rates
+    from tippe_bif.analysis.vertical import VerticalThresholds, vertical_thresholds
+    from tippe_bif.defaults import DEFAULT_WINDOW
+    from tippe_bif.model.averaged import AMPLITUDE_MEASURES, AveragedRates, averaged_rates
     from tippe_bif.model.equations import STATE_NAMES, launch_state, regular_precession_state
     from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, contact_resultants, get_friction_law
-    from tippe_bif.model.parameters import ParameterError, TopParameters
+    from tippe_bif.model.parameters import TOP_DEFAULTS, ParameterError, TopParameters, takes_top
     from tippe_bif.model.physical import PhysicalTop, from_physical, moments_about_centre_of_mass
 
 
@@ -102,6 +110,8 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "nutation_boundaries",
     "organising_curves",
     "stability_chart",
+    "StabilityChart",
+    "CurveBranch",
     "invert",
     "simulate",
     "simulate_newton_euler",
@@ -109,13 +119,17 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "launch_state",
     "regular_precession_state",
     "vertical_thresholds",
+    "VerticalThresholds",
     "AMPLITUDE_MEASURES",
     "averaged_rates",
+    "AveragedRates",
     "FRICTION_LAWS",
     "MODEL_NAMES",
     "get_friction_law",
     "ParameterError",
     "TopParameters",
+    "TOP_DEFAULTS",
+    "takes_top",
     "PhysicalTop",
     "from_physical",
     "moments_about_centre_of_mass",

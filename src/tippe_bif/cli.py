@@ -237,7 +237,33 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INTERRUPTED
 
 
+class _SilentWhileInterrupted:
+    """stderr that drops what is written between a Ctrl-C and the moment it is acted on: CasADi's integrators
+    print their internals there ("rhs failed: KeyboardInterrupt", "the right-hand side routine failed") when
+    the interrupt lands inside them; the user should see only the one-line "interrupted" message."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        from tippe_bif.interrupt import interrupt_pending
+
+        return len(text) if interrupt_pending() else self._stream.write(text)
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
 def _main(args) -> int:
+    stderr = sys.stderr
+    sys.stderr = _SilentWhileInterrupted(stderr)
+    try:
+        return _run_command(args)
+    finally:
+        sys.stderr = stderr
+
+
+def _run_command(args) -> int:
     from tippe_bif.interrupt import install as install_interrupt_handler
 
     install_interrupt_handler()  # Ctrl-C stops even where a library swallows KeyboardInterrupt

@@ -45,9 +45,8 @@ from tippe_bif.continuation import (
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.averaged import VERTICAL_GUARD  # |sin Theta| below which rates are rounding noise
 from tippe_bif.model.friction import get_friction_law
-from tippe_bif.model.parameters import TopParameters
+from tippe_bif.model.parameters import DEFAULT_WINDOW, TopParameters, takes_top
 
-DEFAULT_WINDOW = (-5.0, 5.0, 0.05, np.pi - 0.05)
 DEFAULT_GRID = (81, 81)
 
 
@@ -66,7 +65,12 @@ class CurvePoint:
     stability_change: str = ""  # "stable -> unstable", "unstable -> stable" or "" (along increasing index)
 
 
-@dataclass
+def _span(values) -> str:
+    a = np.asarray(values, dtype=float)
+    return f"{a.min():.4g}..{a.max():.4g}" if a.size and np.isfinite(a).any() else "-"
+
+
+@dataclass(repr=False)
 class CurveBranch:
     """One traced curve of the slow plane (or of the lam-continuation) with per-point stability."""
 
@@ -84,6 +88,15 @@ class CurveBranch:
 
     def __len__(self):
         return len(self.W)
+
+    def __repr__(self) -> str:  # a notebook cell shows the curve's summary, not its arrays
+        lam = f", lam {_span(self.lam)}" if self.lam is not None else ""
+        labels = ", ".join(sp.label for sp in self.special_points)
+        return (
+            f"CurveBranch({self.kind!r}, {self.model!r}, {len(self)} points, W {_span(self.W)}, theta "
+            f"{_span(self.theta)}{lam}, {int(np.sum(self.stable))} stable, special [{labels}], "
+            f"stops {self.stop_reasons}{', closed' if self.closed else ''})"
+        )
 
 
 def _window(window):
@@ -169,9 +182,10 @@ def _relabel(core_branch, rename, lam_index=None, stable=None):
     return pts
 
 
+@takes_top
 @honour_interrupts()
 def equilibrium_branches(
-    model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, amplitude="paper", continuation=None
+    model, *, lam, alpha, mu, rho, window=None, grid=DEFAULT_GRID, amplitude="paper", continuation=None
 ) -> list[CurveBranch]:
     """Regular-precession equilibria of the averaged (W, Theta) flow in the window, with stability.
 
@@ -227,9 +241,10 @@ def equilibrium_branches(
     return out
 
 
+@takes_top
 @honour_interrupts()
 def nutation_boundaries(
-    model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, amplitude="paper", continuation=None
+    model, *, lam, alpha, mu, rho, window=None, grid=DEFAULT_GRID, amplitude="paper", continuation=None
 ) -> list[CurveBranch]:
     """Every component of the curve (1/a) da/dtau = 0 in the window (the borders of the regions where the
     nutation amplitude a grows), for the amplitude measure `amplitude` ("paper", "theta", "energy", "action").
@@ -312,8 +327,9 @@ def _crossing_towards_smaller_slip(plane, XL):
     return np.array(plane.towards_less_slip.map(len(XL))(XL.T)).ravel() < 0
 
 
+@takes_top
 @honour_interrupts()
-def organising_curves(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, grid=DEFAULT_GRID, continuation=None):
+def organising_curves(model, *, lam, alpha, mu, rho, window=None, grid=DEFAULT_GRID, continuation=None):
     """The no-slip curve U = 0 and the nullclines dW/dtau = 0, dTheta/dtau = 0 of the slow flow.
 
     For Contensou friction these organise the phase portrait in place of equilibria; `stable` is True where
@@ -369,15 +385,16 @@ def with_step_control(base: ContinuationSettings, continuation: Mapping[str, flo
     return dataclasses.replace(base, **values)
 
 
+@takes_top
 @honour_interrupts()
 def lambda_continuation(
     model,
     *,
     L,
     lam_range=(0.6, 1.5),
-    alpha=0.2,
-    mu=2.25,
-    rho=0.07,
+    alpha,
+    mu,
+    rho,
     W_max=20.0,
     amplitude="paper",
     seeds_per_lambda=61,
@@ -540,7 +557,7 @@ def _family_seeds(sf, L, lo, hi, n_theta, n_lam, W_max):
     return seeds
 
 
-@dataclass
+@dataclass(repr=False)
 class Locus:
     """A curve of special points in the (lam, L) plane, with the (W, Theta) it passes through."""
 
@@ -552,15 +569,20 @@ class Locus:
     stop_reasons: list
     note: str = ""
 
+    def __repr__(self) -> str:
+        note = f", {self.note!r}" if self.note else ""
+        return f"Locus({self.label!r}, {len(self.lam)} points, lam {_span(self.lam)}, L {_span(self.L)}{note})"
 
+
+@takes_top
 @honour_interrupts()
 def stability_chart(
     model,
     *,
     lam_range=(0.6, 1.5),
-    alpha=0.2,
-    mu=2.25,
-    rho=0.07,
+    alpha,
+    mu,
+    rho,
     W_max=20.0,
     amplitude="paper",
     lambda_seeds=19,
@@ -570,16 +592,17 @@ def stability_chart(
 
     Loci: "BP0" where the family meets upright spinning (Theta = 0), "BPpi" where it meets inverted spinning
     (Theta = pi), "LP" folds of the family (sigma = 0), "HB" changes of nutation stability (viscous only).
-    Returns (loci, points): points are the codimension-2 ends of LP/HB loci on a BP locus, labelled "LP-BP" /
-    "HB-BP", as CurvePoint objects with lam and L set.  A law with a pivot torque (Contensou) has no rolling
-    family and no Jellett integral: both lists are empty (its vertical states still have spin thresholds:
-    `vertical_thresholds`), as in the study's chart, which then shows the thresholds only.
+    Returns a `StabilityChart` (unpacks as ``loci, points``): points are the codimension-2 ends of LP/HB loci on a
+    BP locus, labelled "LP-BP" / "HB-BP", as CurvePoint objects with lam and L set.  A law with a pivot torque
+    (Contensou) has no rolling family and no Jellett integral: both lists are empty and `note` says why (its
+    vertical states still have spin thresholds: `vertical_thresholds`), as in the study's chart, which then
+    shows the thresholds only.
     """
     law = get_friction_law(model)
     lo, hi = _lam_range(lam_range, alpha, mu, rho)
     settings = with_step_control(LAMBDA_CONTINUATION_SETTINGS, continuation)
-    if law.has_pivot_torque:
-        return [], []  # no rolling family, so no loci (the study's chart then shows the vertical thresholds only)
+    if law.has_pivot_torque:  # no rolling family, so no loci (the study's chart then shows the vertical thresholds)
+        return StabilityChart(law.name, [], [], NO_CHART_NOTE.format(law=law.name))
     sf = slow_functions(law.name, lam=None, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
     loci = []
     # BP loci: rolling(W, Theta_v, lam) = 0 in (W, lam) at Theta_v = 0 and pi
@@ -650,7 +673,44 @@ def stability_chart(
                             L=float(locus.L[end]),
                         )
                     )
-    return loci, points
+    note = "" if loci else f"no special points of the rolling family for lam in [{lo:g}, {hi:g}]"
+    return StabilityChart(law.name, loci, points, note)
+
+
+NO_CHART_NOTE = (
+    "{law} friction has a pivot torque: no Jellett integral and no rolling family, so no loci in the (lam, L) "
+    "plane; its vertical states still have spin thresholds (vertical_thresholds)"
+)
+
+
+@dataclass(frozen=True, repr=False)
+class StabilityChart:
+    """The result of `stability_chart`: the loci and the codimension-2 points; unpacks as ``loci, points``.
+
+    law: the friction law; note: why the chart is empty ("" when it is not).
+    """
+
+    law: str
+    loci: list[Locus]
+    points: list[CurvePoint]
+    note: str = ""
+
+    def __iter__(self):  # loci, points = stability_chart(...), as when it returned that tuple
+        return iter((self.loci, self.points))
+
+    def __len__(self) -> int:
+        return 2
+
+    def __getitem__(self, i: int):
+        return (self.loci, self.points)[i]
+
+    def __repr__(self) -> str:
+        labels = ", ".join(sorted({lc.label for lc in self.loci}))
+        pts = ", ".join(p.label for p in self.points)
+        tail = f", note={self.note!r}" if self.note else ""
+        return (
+            f"StabilityChart({self.law!r}, {len(self.loci)} loci [{labels}], {len(self.points)} points [{pts}]{tail})"
+        )
 
 
 LOCUS_SEED_THETAS = 241  # Theta samples of the no-slip curve per lam when the LP / HB loci are seeded

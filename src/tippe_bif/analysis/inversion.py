@@ -7,8 +7,13 @@ singularity at theta = 0 or pi, so the run goes straight through the vertical at
 
 Verdict: `inverted` iff theta passed pi/2 and its mean over the last `final_fraction` of the run (by default
 the run stops once theta has stayed near pi for a window, see `invert`) exceeds
-`inverted_theta` (2.8 rad); `time_to_invert` is the first time theta > pi/2.  A lost contact (N <= 0) stops
+`inverted_theta` (2.8 rad); `t_half` is the first time theta > pi/2 (whether or not the top stayed over) and
+`time_to_invert` is that time for an inverted top only (None otherwise).  A lost contact (N <= 0) stops
 the run and is recorded in `stop_reason` (such a run is not counted as inverted).
+
+`tippe_bif.outcome` asks a different question of the same kind of run (where does the top END, after the motion
+has settled: upright, tilted or inverted); a top that rises past pi/2 and falls back is `inverted=False` here
+with a `t_half`, and "upright" or "tilted" there.
 """
 
 from __future__ import annotations
@@ -22,14 +27,28 @@ from tippe_bif.analysis.vertical import vertical_thresholds
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, get_friction_law
 from tippe_bif.model.newton_euler import quaternion_from_euler, rotation_matrices
-from tippe_bif.model.parameters import TopParameters
+from tippe_bif.model.parameters import TopParameters, takes_top
 
 INVERTED_THETA = 2.8
 FALLBACK_SPIN = 10.0
 
 
-@dataclass
+@dataclass(frozen=True, repr=False)
 class InversionResult:
+    """What `invert` found (times dimensionless, tau = t / T; angles in rad).
+
+    model, lam, spin, eps   the run's friction law, C/A, launch spin and friction constant
+    t, theta, energy, jellett, normal, slip   time series on the output grid: time, the tilt theta of the symmetry
+                axis from the vertical, energy E, Jellett's L, the normal force N (units m g) and |v_P|, the
+                sliding speed of the contact point
+    inverted    the top turned over and stayed: theta passed pi/2 and its mean over the run's end > inverted_theta
+    t_half      the first time theta > pi/2, None if it never got there
+    time_to_invert   t_half for an inverted top, None otherwise (never a time for a top that did not invert)
+    final_theta the mean of theta over the last `final_fraction` of the run; max_theta its maximum
+    stop_reason "reached end", or why the integration stopped (e.g. a lost contact)
+    trajectory  the full Newton-Euler trajectory
+    """
+
     model: str
     lam: float
     spin: float
@@ -41,11 +60,20 @@ class InversionResult:
     normal: np.ndarray
     slip: np.ndarray  # |v_P|, the sliding speed of the contact point
     inverted: bool
+    t_half: float | None
     time_to_invert: float | None
     final_theta: float  # mean of theta over the last `final_fraction` of the run
     max_theta: float
     stop_reason: str
     trajectory: NewtonEulerTrajectory
+
+    def __repr__(self) -> str:
+        when = f", t_half={self.t_half:.6g}" if self.t_half is not None else ""
+        return (
+            f"InversionResult({self.model!r}, lam={self.lam:g}, spin={self.spin:.6g}, eps={self.eps:g}, "
+            f"inverted={self.inverted}{when}, final_theta={self.final_theta:.4g}, max_theta={self.max_theta:.4g}, "
+            f"{len(self.t)} samples to t={self.t[-1]:.6g}, stop_reason={self.stop_reason!r})"
+        )
 
 
 def default_spin(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05) -> float:
@@ -87,7 +115,7 @@ def _simulate_segments(law, params, x0, t_grid, delta, rtol, atol, stop_when_inv
     if hold is None:
         hold = 2.0 / params.eps if params.eps > 0 else t_grid[-1]
     per = max(2, int(round(hold / (t_grid[1] - t_grid[0]))))
-    parts = []
+    parts: list[NewtonEulerTrajectory] = []
     i = 0
     while i < len(t_grid) - 1:
         j = min(i + per, len(t_grid) - 1)
@@ -132,16 +160,17 @@ def _concatenate(parts) -> NewtonEulerTrajectory:
     )
 
 
+@takes_top
 @honour_interrupts()
 def invert(
     model,
     *,
     lam,
     spin=None,
-    alpha=0.2,
-    mu=2.25,
-    rho=0.07,
-    eps=0.05,
+    alpha,
+    mu,
+    rho,
+    eps,
     tilt=0.05,
     t_max=None,
     n_out=2001,
@@ -185,7 +214,7 @@ def invert(
     )
     theta = traj.theta
     above = np.flatnonzero(theta > np.pi / 2)
-    time_to_invert = float(traj.t[above[0]]) if above.size else None
+    t_half = float(traj.t[above[0]]) if above.size else None
     tail = theta[int((1.0 - final_fraction) * len(theta)) :] if len(theta) > 1 else theta
     final_theta = float(np.mean(tail))
     finished = traj.stop_reason == "reached end"
@@ -202,7 +231,8 @@ def invert(
         normal=traj.normal,
         slip=contact_slip(traj, alpha),
         inverted=inverted,
-        time_to_invert=time_to_invert,
+        t_half=t_half,
+        time_to_invert=t_half if inverted else None,
         final_theta=final_theta,
         max_theta=float(np.max(theta)),
         stop_reason=traj.stop_reason,

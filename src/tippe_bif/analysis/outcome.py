@@ -32,6 +32,7 @@ docs/theory.md, "Why a dry top stops sliding").
 
 from __future__ import annotations
 
+import logging
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -43,7 +44,9 @@ from tippe_bif.analysis.vertical import rolling_family_vertical_spins
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, get_friction_law
 from tippe_bif.model.newton_euler import newton_euler_model
-from tippe_bif.model.parameters import TopParameters
+from tippe_bif.model.parameters import TopParameters, takes_top
+
+log = logging.getLogger(__name__)  # INFO: the progress of a long run, one line per simulated window
 
 UPRIGHT_THETA = np.pi - INVERTED_THETA  # 0.34 rad: final theta below it is "upright"
 FINALS = ("upright", "tilted", "inverted")
@@ -124,6 +127,7 @@ def _has_settled(prev, cur) -> bool:
     return same_theta and same_energy and (not near_vertical or at_vertical or steady_tilt)
 
 
+@takes_top
 @honour_interrupts()
 def outcome(
     model,
@@ -131,10 +135,10 @@ def outcome(
     lam,
     spin,
     tilt=0.05,
-    alpha=0.2,
-    mu=2.25,
-    rho=0.07,
-    eps=0.05,
+    alpha,
+    mu,
+    rho,
+    eps,
     t_max=None,
     delta=None,
     rtol=1e-9,
@@ -187,6 +191,9 @@ def outcome(
             break
         before, prev, cur = prev, cur, _window_stats(theta, seg.energy)
         x, t0 = seg.x[-1], t1
+        log.info(
+            "outcome(%s, lam=%g, spin=%g): t = %.6g of %.6g, theta = %.4g", law.name, lam, spin, t1, t_max, theta[-1]
+        )
         # two consecutive quiet transitions (three windows): one alone can be the turning point between a decaying
         # and a growing mode near a vertical state
         if _has_settled(before, prev) and _has_settled(prev, cur):
@@ -276,7 +283,8 @@ def _rolling_states_with(jellett, *, lam, alpha, n_grid=4001):
     return out
 
 
-def predicted_final(model, *, lam, spin, tilt=0.05, alpha=0.2, mu=2.25) -> Forecast | None:
+@takes_top
+def predicted_final(model, *, lam, spin, tilt=0.05, alpha, mu) -> Forecast | None:
     """The sliding theory's end state for a launch, from conservation of Jellett's L (None for a law with pivot
     torque, which drains L).  See the module docstring: the admissible steady state with the launch's L and the
     least energy; vertical states are admissible on their stable side of the spin thresholds (closed forms of

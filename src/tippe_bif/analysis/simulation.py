@@ -35,6 +35,33 @@ class Trajectory:
     def column(self, name: str) -> np.ndarray:
         return self.x[:, self.state_names.index(name)]
 
+    def __repr__(self) -> str:  # a summary, not the arrays
+        span = f"t {self.t[0]:.6g}..{self.t[-1]:.6g}" if len(self.t) else "empty"
+        law = f"{self.params['model']!r}, " if "model" in self.params else ""
+        return f"{type(self).__name__}({law}{len(self.t)} samples, {span}, stop_reason={self.stop_reason!r})"
+
+
+def check_simulation_inputs(x0, params, t_grid, n_state: int, names, sequence_ok: bool = False):
+    """(x0, t_grid) as float arrays, or ValueError in one line naming what is wrong (the entry points' check)."""
+    if not isinstance(params, TopParameters) and not (sequence_ok and isinstance(params, (list, tuple, np.ndarray))):
+        raise ValueError(
+            f"params must be a TopParameters (e.g. tippe_bif.TopParameters(lam=1.1)); got {type(params).__name__}"
+        )
+    try:
+        x = np.asarray(x0, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"x0 must be {n_state} numbers ({', '.join(names)}); got {x0!r}") from None
+    if x.size != n_state or not np.all(np.isfinite(x)):
+        raise ValueError(f"x0 must be {n_state} finite numbers ({', '.join(names)}); got shape {x.shape}")
+    try:
+        t = np.asarray(t_grid, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"t_grid must be a 1-d increasing array of times; got {t_grid!r}") from None
+    if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)) or not np.all(np.diff(t) > 0):
+        shape = f"shape {t.shape}" if t.ndim != 1 or t.size < 2 else "values not finite and strictly increasing"
+        raise ValueError(f"t_grid must be a 1-d strictly increasing array of at least 2 finite times; got {shape}")
+    return x.reshape(n_state), t
+
 
 class NewtonEulerTrajectory(Trajectory):
     """A Trajectory of the Newton-Euler (quaternion) formulation: x has the 11 columns of its STATE_NAMES."""
@@ -160,8 +187,7 @@ def simulate(
     sin(theta) are checked, and the run stops at the last good chunk with a recorded reason if contact
     is lost (N <= 0) or the Euler angles become singular (|sin theta| < 1e-6).
     """
-    t_grid = np.asarray(t_grid, dtype=float)
-    x0 = np.asarray(x0, dtype=float).reshape(N_STATE)
+    x0, t_grid = check_simulation_inputs(x0, params, t_grid, N_STATE, STATE_NAMES)
     fm = full_model(model)
     _, dae, opts = _integrator(model, rtol, atol, max_steps)
     pvec = np.array(params.vector() + [delta])
@@ -203,8 +229,8 @@ def simulate_newton_euler(
     """
     from tippe_bif.model import newton_euler as ne
 
+    x0, t_grid = check_simulation_inputs(x0_ne, params, t_grid, ne.N_STATE, ne.STATE_NAMES, sequence_ok=True)
     nem = ne.newton_euler_model(model)
-    t_grid = np.asarray(t_grid, dtype=float)
     pvec, pdict = ne.param_vector(params)
     x, p, d = ne.symbols()
     dae = {"x": x, "p": ca.vertcat(p, d), "ode": nem.rhs(x, p, d)}
@@ -217,7 +243,6 @@ def simulate_newton_euler(
 
     check = contact_check(nem.normal, pvec, delta, lambda out: np.all(np.isfinite(out), axis=1), "state not finite")
 
-    x0 = np.asarray(x0_ne, dtype=float).reshape(ne.N_STATE)
     xarr, reason = integrate_in_chunks(dae, opts, x0, np.array(pvec + [delta]), t_grid, chunk, check, normalised)
     energy, u, upsilon, jellett, normal = _along(nem, xarr, pvec, delta)
     return NewtonEulerTrajectory(

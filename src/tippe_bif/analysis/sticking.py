@@ -25,7 +25,7 @@ from tippe_bif.analysis.inversion import initial_state
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.friction import FrictionLaw
 from tippe_bif.model.newton_euler import OMEGA, QUATERNION, rhs_expressions, rotation_matrices, symbols, symmetry_axis
-from tippe_bif.model.parameters import TopParameters
+from tippe_bif.model.parameters import TopParameters, takes_top
 
 NEWTON_STEPS = 4
 
@@ -115,8 +115,9 @@ def contact_inverse_mass(alpha: float, mu: float) -> float:
     return (1 / mu + (1 - alpha) ** 2) / alpha
 
 
+@takes_top
 @honour_interrupts()
-def slide_stick_ratio(*, lam, spin, tilt, alpha=0.2, mu=2.25, eps=0.05, periods=20, slip_dead=1e-4) -> float:
+def slide_stick_ratio(*, lam, spin, tilt, alpha, mu, eps, periods=20, slip_dead=1e-4) -> float:
     """chi of the rolling motion a Coulomb top enters when its launch slide ends; inf if the slide does not end.
 
     The slide is integrated with the dry law (delta = 1e-6) up to 3 t_slide + 4 nutation periods, t_slide =

@@ -30,6 +30,7 @@ friction where g is not differentiable).
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -40,7 +41,9 @@ from tippe_bif.analysis.slow_functions import slow_functions
 from tippe_bif.continuation import ContinuationProblem, ContinuationSettings, continue_branch, find_curve_components
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.friction import get_friction_law
-from tippe_bif.model.parameters import TopParameters, check_parameter
+from tippe_bif.model.parameters import TopParameters, check_parameter, takes_top
+
+log = logging.getLogger(__name__)  # INFO: the progress of the search (seeds, tip curves traced)
 
 TIP_SETTINGS = ContinuationSettings(initial_step=0.02, max_step=0.2, min_step=1e-7, max_points=4000)
 PLANE_GRID = 41  # nodes per side of each searched plane
@@ -167,14 +170,15 @@ def _polish(growth: _Growth, guess: np.ndarray, box) -> tuple[np.ndarray, float]
     return (z, residual) if residual <= TRANSITION_TOL else None
 
 
+@takes_top
 @honour_interrupts()
 def boundary_topology(
     model,
     *,
     lam_range=(0.6, 1.5),
-    alpha=0.2,
-    mu=2.25,
-    rho=0.07,
+    alpha,
+    mu,
+    rho,
     window=None,
     amplitude="paper",
     planes: int = 6,
@@ -213,7 +217,10 @@ def boundary_topology(
     traced_u: list[np.ndarray] = []
     found: list[tuple[np.ndarray, float, int]] = []
     failed: list[tuple[np.ndarray, str]] = []
-    for seed in seeds:
+    log.info("boundary_topology(%s, lam in [%g, %g]): %d seeds on %d planes", law.name, lo, hi, len(seeds), planes)
+    for i_seed, seed in enumerate(seeds, start=1):
+        if i_seed % 10 == 0 or i_seed == len(seeds):
+            log.info("boundary_topology(%s): seed %d of %d, %d tip curves", law.name, i_seed, len(seeds), len(curves))
         u = seed / scale
         if any(np.min(np.linalg.norm(t - u, axis=1)) < 0.5 for t in traced_u):
             continue  # on a tip curve already traced
@@ -257,9 +264,10 @@ def boundary_topology(
     return BoundaryTopology(law.name, params, w, (lo, hi), amplitude, transitions, curves, failed)
 
 
+@takes_top
 @honour_interrupts()
 def boundary_transitions(
-    model, *, lam_range=(0.6, 1.5), alpha=0.2, mu=2.25, rho=0.07, window=None, amplitude="paper"
+    model, *, lam_range=(0.6, 1.5), alpha, mu, rho, window=None, amplitude="paper"
 ) -> list[BoundaryTransition]:
     """Every point (lam, W, theta) in the window and lam range where the nutation boundary changes topology:
     the growth rate g and both its partial derivatives in (W, Theta) vanish.  Sorted by lam; see the module."""

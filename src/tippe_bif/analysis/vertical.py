@@ -46,13 +46,16 @@ How the thresholds are defined for each law at zero slip:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 
 from tippe_bif.interrupt import check_interrupt, honour_interrupts
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, FrictionLaw, get_friction_law
 from tippe_bif.model.newton_euler import N_STATE, rhs_expressions, symbols
-from tippe_bif.model.parameters import TopParameters
+from tippe_bif.model.parameters import TopParameters, takes_top
+from tippe_bif.model.results import ResultMapping
 
 STATES = ("upright", "inverted")
 REDUCED_NAMES = ("V_GX", "V_GY", "xi", "eta", "omega_X", "omega_Y", "omega_Z")
@@ -348,10 +351,12 @@ def _threshold(model, state, kw, n_min=N_MIN, n_max=N_MAX, n_scan=N_SCAN, xtol=1
 DRY_THRESHOLD_DELTA = 1e-3
 
 
+@takes_top
 @honour_interrupts()
-def vertical_thresholds(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, delta=None) -> dict:
-    """{"upright": spin above which upright spinning is unstable, "inverted": spin above which inverted
-    spinning is stable}, dimensionless (units sqrt(mga/A)); None where no such spin exists.
+def vertical_thresholds(model, *, lam, alpha, mu, rho, eps, delta=None) -> VerticalThresholds:
+    """`VerticalThresholds`: .upright, the spin above which upright spinning is unstable, and .inverted, the spin
+    above which inverted spinning is stable, dimensionless (units sqrt(mga/A)); None where no such spin exists.
+    Read also as the dict it used to be: th["upright"], th.get("inverted").
 
     delta: the slip regularisation; None = DRY_THRESHOLD_DELTA for the dry law (any delta gives its
     delta -> 0 limit, this one is best conditioned), DEFAULT_SLIP_REGULARISATION otherwise.
@@ -361,7 +366,15 @@ def vertical_thresholds(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, d
     if delta is None:
         delta = DRY_THRESHOLD_DELTA if get_friction_law(model).name == "dry" else DEFAULT_SLIP_REGULARISATION
     kw = dict(lam=lam, alpha=alpha, mu=mu, rho=rho, eps=eps, delta=delta)
-    return {state: _threshold(model, state, kw) for state in STATES}
+    return VerticalThresholds(**{state: _threshold(model, state, kw) for state in STATES})
+
+
+@dataclass(frozen=True, eq=False)
+class VerticalThresholds(ResultMapping):
+    """The spin thresholds of the vertical states (`vertical_thresholds`); None where there is none."""
+
+    upright: float | None
+    inverted: float | None
 
 
 __all__ = [

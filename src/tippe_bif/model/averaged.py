@@ -31,6 +31,7 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import casadi as ca
 import numpy as np
@@ -40,6 +41,8 @@ from tippe_bif.interrupt import check_interrupt, honour_interrupts
 from tippe_bif.model.equations import invariant_expressions, rhs_expressions
 from tippe_bif.model.evolutionary import precession_quantities, top_symbols
 from tippe_bif.model.friction import FrictionLaw, get_friction_law
+from tippe_bif.model.parameters import TopParameters, check_parameter, takes_top
+from tippe_bif.model.results import ResultMapping, short
 
 AMPLITUDE_MEASURES = ("paper", "theta", "energy", "action")
 VERTICAL_GUARD = 1e-6  # |sin Theta| below which the first-order rates are returned as NaN
@@ -315,8 +318,9 @@ def theta_amplitude_squared(amplitude: str, a, V2, mass, omega0):
     raise ValueError(f"amplitude must be one of {', '.join(map(repr, AMPLITUDE_MEASURES))}; got {amplitude!r}")
 
 
+@takes_top
 @honour_interrupts()
-def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplitude="paper", c=None) -> dict:
+def averaged_rates(model, W, theta, *, lam, alpha, mu, rho, amplitude="paper", c=None, eps=None) -> AveragedRates:
     """Averaged rates of the tippe top's slow variables, divided by eps (first order in eps).
 
     model      "viscous", "dry", "contensou" or "contensou_exact"
@@ -337,9 +341,14 @@ def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplit
     eps is the small friction constant of the law (the body feels the contact force eps * N * traction /
     alpha, N the normal force in m g; for a top in SI units: the Coulomb coefficient for the dry and Contensou
     laws, e R / T for the viscous law f = -e n v_P, see `from_physical`).  The slow variables move on the time
-    scale tau / eps, so every rate here is returned DIVIDED BY eps: multiply by eps for d/dtau.
+    scale tau / eps, so every rate here is returned DIVIDED BY eps: multiply by eps for d/dtau.  With
+    ``eps=`` given, the rates ("W", "theta", "c", "L_rate", "W0", "theta0") are returned multiplied by it, i.e.
+    as d/dtau at that eps (first order in eps); "U", "L" and "omega0" are not rates and do not change.  The eps
+    of ``top=`` is not used here (a top always has one): pass eps= to scale.
 
-    Returns a dict of numpy arrays, all per unit eps:
+    Returns an `AveragedRates`: a frozen result with these attributes, also read as a mapping (``r["W"]``,
+    ``dict(r)``); numpy arrays of the broadcast shape of (W, theta), floats where both are scalars; all per unit
+    eps unless eps is given:
       "W"       dW/dtau / eps, the drift of the precession rate W (orders as above);
       "theta"   dTheta/dtau / eps, the drift of the nutation angle Theta;
       "c"       (1/a) da/dtau / eps, the relative growth rate of the nutation amplitude a in the measure
@@ -360,8 +369,6 @@ def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplit
     everywhere in the plane (it is undefined only at zero slip and zero spin together, which U = 0 excludes), so
     all its rates are returned, on the no-slip curve too.
     """
-    from tippe_bif.model.parameters import TopParameters
-
     if amplitude not in AMPLITUDE_MEASURES:
         raise ValueError(f"amplitude must be one of {', '.join(map(repr, AMPLITUDE_MEASURES))}; got {amplitude!r}")
     top = TopParameters(lam, alpha, mu, rho)
@@ -391,4 +398,41 @@ def averaged_rates(model, W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplit
         out["W0"], out["theta0"] = res["W"], res["theta"]
         out["W"] = res["W"] + c_theta_sq * res["W_c2"]
         out["theta"] = res["theta"] + c_theta_sq * res["theta_c2"]
-    return out
+    if eps is not None:
+        scale = check_parameter("eps", eps)
+        out.update({k: v * scale for k, v in out.items() if k in AveragedRates.RATES})
+    if np.ndim(W) == 0 and np.ndim(theta) == 0 and (c is None or np.ndim(c) == 0):
+        out = {k: np.float64(v) for k, v in out.items()}  # floats (not 0-d arrays) for a single point
+    return AveragedRates(**out, eps=None if eps is None else float(eps))
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class AveragedRates(ResultMapping):
+    """The result of `averaged_rates` (see there for each name); read also as the mapping it used to be.
+
+    eps: None when the rates are per unit eps (the default), else the eps they were multiplied by.
+    """
+
+    RATES: ClassVar[tuple[str, ...]] = ("W", "theta", "c", "L_rate", "W0", "theta0")
+
+    W: Any
+    theta: Any
+    c: Any
+    U: Any
+    L: Any
+    L_rate: Any
+    omega0: Any
+    W0: Any = None
+    theta0: Any = None
+    eps: float | None = None
+
+    def _mapping_keys(self) -> tuple[str, ...]:
+        keys = ("W", "theta", "c", "U", "L", "L_rate", "omega0")
+        return keys + (("W0", "theta0") if self.W0 is not None else ())
+
+    def __repr__(self) -> str:
+        per = "per unit eps" if self.eps is None else f"at eps={self.eps:g}"
+        shape = np.shape(self.W)
+        if shape:
+            return f"AveragedRates({per}, shape={shape}, keys={', '.join(self)})"
+        return f"AveragedRates({per}, " + ", ".join(f"{k}={short(self[k])}" for k in self) + ")"

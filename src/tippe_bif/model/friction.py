@@ -32,6 +32,7 @@ import casadi as ca
 import numpy as np
 
 from tippe_bif.model.contact_disc import disc_law_coefficients
+from tippe_bif.model.parameters import check_parameter, takes_top
 
 # The Pade constants of the Contensou-Zhuravlev law for a Hertzian pressure distribution in a circular patch.
 CONTENSOU_FORCE_SPIN_WEIGHT = 8.0 / (3.0 * ca.pi)  # |v| + (8/3pi) rho |w|
@@ -142,7 +143,8 @@ def get_friction_law(model: str | FrictionLaw) -> FrictionLaw:
 _RESULTANT_FUNCTIONS: dict[str, ca.Function] = {}
 
 
-def contact_resultants(model: str | FrictionLaw, v, w, *, rho: float = 0.07) -> tuple[np.ndarray, np.ndarray]:
+@takes_top
+def contact_resultants(model: str | FrictionLaw, v, w, *, rho: float) -> tuple[np.ndarray, np.ndarray]:
     """(F, M): the sizes of the friction force and of the pivot torque per unit eps N, for every law.
 
     v >= 0 is the slip speed of the contact point, w the spin about the normal (lengths in R); F opposes the slip
@@ -150,8 +152,6 @@ def contact_resultants(model: str | FrictionLaw, v, w, *, rho: float = 0.07) -> 
     exact law ("contensou_exact"): F = f(s), M = rho m(s) with s = v / (rho |w|).  Evaluated without regularisation
     (delta = 0), so dry friction and the exact law are NaN at v = w = 0 where they are undefined.
     """
-    from tippe_bif.model.parameters import check_parameter
-
     law = get_friction_law(model)
     rho_value = check_parameter("rho", rho)
     v_arr, w_arr = np.broadcast_arrays(np.asarray(v, dtype=float), np.asarray(w, dtype=float))

@@ -1,13 +1,33 @@
-"""Physical parameters of the top and the friction constant, validated once.
+"""Physical parameters of the top and the friction constant, validated once; how the public API takes a top.
 
 Dimensionless groups of the seed: lam = C/A, alpha = a/R, mu = m R^2/A, rho = sigma/R, and the
 small friction constant eps.  Anything that is not a physical top is rejected here, so that no
 other layer has to guess what a negative inertia ratio would mean.
+
+The convention of every public physics function (`takes_top`):
+
+* the friction law's name is the first argument, ``law`` (positional, or ``law=``; the old keyword ``model=``
+  still works and warns DeprecationWarning);
+* the top is given either as keywords ``lam, alpha, mu, rho[, eps]`` or as ``top=TopParameters(...)``; the
+  defaults of the keywords are TopParameters' (the seed's alpha = 0.2, mu = 2.25, rho = 0.07, eps = 0.05) and are
+  written nowhere else; a function takes from ``top`` only the parameters it has (``lambda_continuation`` has no
+  lam); a keyword that disagrees with ``top`` is an error;
+* the default (W, theta) window is `DEFAULT_WINDOW` (`tippe_bif.defaults`, which the figures may import).
+
+A new public function declares the top's parameters it uses as keyword-only arguments WITHOUT defaults and is
+decorated with ``@takes_top``: the decorator supplies the defaults, ``top=``, the ``law``/``model`` names and the
+signature shown by ``help()``.  A top parameter declared with the default None is the function's own option, not
+taken from ``top`` nor defaulted (``averaged_rates(..., eps=None)``: rates per unit eps unless eps is given).
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+import functools
+import inspect
+import warnings
+from collections.abc import Callable
+from dataclasses import MISSING, asdict, dataclass, fields, replace
+from typing import Any, TypeVar
 
 
 class ParameterError(ValueError):
@@ -85,3 +105,73 @@ class TopParameters:
 
 
 PARAMETER_ORDER = ("lam", "alpha", "mu", "rho", "eps")
+
+
+from tippe_bif.defaults import DEFAULT_WINDOW as DEFAULT_WINDOW  # noqa: E402 - re-exported: the default window
+
+# name -> default, from TopParameters itself (lam has none): the one place the seed's top is written
+TOP_DEFAULTS: dict[str, float] = {f.name: f.default for f in fields(TopParameters) if f.default is not MISSING}
+
+_LAW_NAMES = ("law", "model")
+R = TypeVar("R")
+
+
+def takes_top(fn: Callable[..., R]) -> Callable[..., R]:
+    """Decorator of a public physics function: ``top=TopParameters(...)`` or the keywords, one set of defaults,
+    ``law`` with ``model`` as a deprecated alias (see the module docstring)."""
+    sig = inspect.signature(fn)
+    params = list(sig.parameters.values())
+    names = [n for n in PARAMETER_ORDER if n in sig.parameters and sig.parameters[n].default is not None]
+    for n in names:
+        if sig.parameters[n].kind is not inspect.Parameter.KEYWORD_ONLY:
+            raise TypeError(f"{fn.__qualname__}: the top's parameter {n} must be keyword-only")
+        if sig.parameters[n].default is not inspect.Parameter.empty:
+            raise TypeError(f"{fn.__qualname__}: {n} must have no default of its own (it is TOP_DEFAULTS')")
+    law_first = bool(params) and params[0].name in _LAW_NAMES
+    qualname = fn.__qualname__
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> R:
+        if law_first:
+            given = [k for k in _LAW_NAMES if k in kwargs]
+            if "model" in kwargs:
+                warnings.warn(
+                    f"{qualname}(model=...) is deprecated: the friction law is `law`", DeprecationWarning, stacklevel=2
+                )
+            if len(given) + bool(args) > 1:
+                raise TypeError(f"{qualname}() got the friction law twice (give it once, as `law`)")
+            if given:
+                args = (kwargs.pop(given[0]), *args)
+        top = kwargs.pop("top", None)
+        if top is not None:
+            if not isinstance(top, TopParameters):
+                hint = " (a PhysicalTop: pass top.parameters(law))" if hasattr(top, "parameters") else ""
+                raise ParameterError(f"top must be a TopParameters; got {type(top).__name__}{hint}")
+            for n in names:
+                value = getattr(top, n)
+                if n in kwargs and kwargs[n] != value:
+                    raise ParameterError(
+                        f"{n} = {kwargs[n]!r} conflicts with top.{n} = {value!r}: give the top or the keyword, not both"
+                    )
+                kwargs[n] = value
+        else:
+            for n in names:
+                if n not in kwargs and n in TOP_DEFAULTS:
+                    kwargs[n] = TOP_DEFAULTS[n]
+        return fn(*args, **kwargs)
+
+    shown = []
+    for i, prm in enumerate(params):
+        if i == 0 and law_first:
+            prm = prm.replace(name="law")
+        elif prm.name in names and prm.name in TOP_DEFAULTS:
+            prm = prm.replace(default=TOP_DEFAULTS[prm.name])
+        shown.append(prm)
+    top_param = inspect.Parameter(
+        "top", inspect.Parameter.KEYWORD_ONLY, default=None, annotation="TopParameters | None"
+    )
+    at = next((i for i, prm in enumerate(shown) if prm.kind is inspect.Parameter.VAR_KEYWORD), len(shown))
+    shown.insert(at, top_param)
+    wrapper.__signature__ = sig.replace(parameters=shown)  # type: ignore[attr-defined]
+    wrapper.takes_top = tuple(names)  # type: ignore[attr-defined]
+    return wrapper

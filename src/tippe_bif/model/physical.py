@@ -38,7 +38,16 @@ RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 STANDARD_GRAVITY = 9.80665
 
 
+# Plausibility bands of a real top, wide enough for any toy (a solid ball has A = 0.4 m R^2 about its centre, a
+# thin shell 0.67; a heavy core, a stem or a hollow shell move it, but not by orders of magnitude): a value outside
+# is almost surely a unit slip (g cm^2 for kg m^2, mm for m), reported rather than turned into a strange top.
+A_OVER_MR2 = (0.05, 2.0)  # A (about the centre of mass) / (m R^2)
+FRICTION_COEFFICIENT_MAX = 2.0  # Coulomb coefficient k in (0, 2]: rubber on glass is ~1, most pairs 0.1-0.8
+
+
 def _positive(name: str, value: float, unit: str) -> float:
+    if isinstance(value, (str, bytes, bool)):  # as in study files: numbers are not parsed from text
+        raise ValueError(f"{name} must be a positive number ({unit}); got {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -74,6 +83,11 @@ class PhysicalTop:
     (Contensou laws), g [m/s^2].
 
     Derived: alpha, mu, lam, rho (rho = 0 without a contact radius), time_unit T [s], eps_for(model).
+
+    Validated when built (directly or by `from_physical`, the study files' ``top.physical`` too): positive finite
+    numbers (not text, not booleans), a < R, sigma < R, friction_coefficient in (0, 2], A / (m R^2) in
+    [0.05, 2] (`A_OVER_MR2`), and dimensionless groups in TopParameters' ranges.  ValueError otherwise, its
+    message starting with the quantity's name.
     """
 
     radius: float
@@ -85,6 +99,37 @@ class PhysicalTop:
     viscous_coefficient: float | None = None
     contact_radius: float | None = None
     g: float = 9.81
+
+    def __post_init__(self) -> None:
+        units = {"radius": "m", "com_offset": "m", "mass": "kg", "A": "kg m^2", "C": "kg m^2", "g": "m/s^2"}
+        for name, unit in units.items():
+            object.__setattr__(self, name, _positive(name, getattr(self, name), unit))
+        optional = {"friction_coefficient": "-", "viscous_coefficient": "s/m", "contact_radius": "m"}
+        for name, unit in optional.items():
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _positive(name, getattr(self, name), unit))
+        R, a, m = self.radius, self.com_offset, self.mass
+        if a >= R:
+            raise ValueError(f"com_offset = {a:g} m must be smaller than radius = {R:g} m (a/R in (0, 1))")
+        if self.contact_radius is not None and self.contact_radius >= R:
+            raise ValueError(
+                f"contact_radius = {self.contact_radius:g} m must be smaller than radius = {R:g} m (sigma/R in [0, 1))"
+            )
+        k = self.friction_coefficient
+        if k is not None and k > FRICTION_COEFFICIENT_MAX:
+            raise ValueError(
+                f"friction_coefficient = {k:g} is implausible for a top: allowed (0, {FRICTION_COEFFICIENT_MAX:g}] "
+                "(the Coulomb coefficient; rubber on glass is about 1)"
+            )
+        lo, hi = A_OVER_MR2
+        ratio = self.A / (m * R * R)
+        if not lo <= ratio <= hi:
+            raise ValueError(
+                f"A = {self.A:g} kg m^2 is implausible for a {m:g} kg top of radius {R:g} m: A/(m R^2) = {ratio:.3g}, "
+                f"allowed [{lo:g}, {hi:g}] (a solid ball has 0.4; check the unit, kg m^2)"
+            )
+        _dimensionless_in_range("lam", self.lam, f"C/A = {self.C:g}/{self.A:g}")
+        _dimensionless_in_range("mu", self.mu, "m R^2/A")
 
     # ----- dimensionless groups
     @property
@@ -142,9 +187,15 @@ class PhysicalTop:
         return self.eps_coulomb
 
     def parameters(self, model: str | None = None) -> TopParameters:
-        """The validated dimensionless TopParameters (eps of `model`, or `eps` when no model is named)."""
+        """The validated dimensionless TopParameters (eps of `model`, or `eps` when no model is named), e.g. for
+        ``top=``.  ValueError if the top has no friction coefficient to give eps (none is invented)."""
         eps = self.eps_for(model) if model is not None else self.eps
-        return TopParameters(self.lam, self.alpha, self.mu, self.rho, 0.05 if eps is None else eps)
+        if eps is None:
+            raise ValueError(
+                "eps: this top has neither friction_coefficient nor viscous_coefficient, so it has no friction "
+                "constant; give one to from_physical"
+            )
+        return TopParameters(self.lam, self.alpha, self.mu, self.rho, eps)
 
     # ----- conversions
     def spin_rad_s(self, n: float) -> float:
@@ -214,7 +265,8 @@ def from_physical(
     g: float = 9.81,
     moments_about: Literal["centre_of_mass", "sphere_centre"] = "centre_of_mass",
 ) -> PhysicalTop:
-    """A top from SI quantities (see `PhysicalTop`); ValueError naming the quantity and its range otherwise.
+    """A top from SI quantities (see `PhysicalTop`, which validates them); ValueError naming the quantity and its
+    range otherwise.
 
     A and C are the principal moments about the centre of mass (the seed's convention); with
     moments_about="sphere_centre" they are taken about the sphere's centre and converted (A - m a^2, C).
@@ -229,16 +281,4 @@ def from_physical(
         A_, C_ = _positive("A", A, "kg m^2"), _positive("C", C, "kg m^2")
     else:
         raise ValueError(f"moments_about must be 'centre_of_mass' or 'sphere_centre'; got {moments_about!r}")
-    if a >= R:
-        raise ValueError(f"com_offset = {a:g} m must be smaller than radius = {R:g} m (a/R in (0, 1))")
-    k = None if friction_coefficient is None else _positive("friction_coefficient", friction_coefficient, "-")
-    e = None if viscous_coefficient is None else _positive("viscous_coefficient", viscous_coefficient, "s/m")
-    sigma = None
-    if contact_radius is not None:
-        sigma = _positive("contact_radius", contact_radius, "m")
-        if sigma >= R:
-            raise ValueError(f"contact_radius = {sigma:g} m must be smaller than radius = {R:g} m (sigma/R in [0, 1))")
-    top = PhysicalTop(R, a, m, A_, C_, k, e, sigma, g_)
-    _dimensionless_in_range("lam", top.lam, f"C/A = {C_:g}/{A_:g}")
-    _dimensionless_in_range("mu", top.mu, "m R^2/A")
-    return top
+    return PhysicalTop(R, a, m, A_, C_, friction_coefficient, viscous_coefficient, contact_radius, g_)  # validates

@@ -10,6 +10,8 @@ from collections.abc import Mapping
 import numpy as np
 from matplotlib.lines import Line2D
 
+from tippe_bif.defaults import DEFAULT_WINDOW as DEFAULT_WINDOW  # re-exported for the figures
+
 W_LABEL = "precession rate W (dimensionless)"
 THETA_LABEL = "nutation angle Θ (rad)"
 LAMBDA_LABEL = "λ = C/A"
@@ -20,7 +22,6 @@ TIME_LABEL = "time τ (dimensionless)"
 # axes' tick labels at every draw to see whether the title must move up (needed only for tick labels on top)
 TITLE_Y = 1.0
 
-DEFAULT_WINDOW = (-5.0, 5.0, 0.05, np.pi - 0.05)
 
 # Okabe-Ito: distinguishable under the common colour-vision deficiencies and in greyscale print.
 MODEL_COLORS = {"viscous": "#0072B2", "dry": "#D55E00", "contensou": "#009E73", "contensou_exact": "#CC79A7"}
@@ -222,7 +223,7 @@ def _contour_lines(x, y, z, level):
     """Polylines of z = level on the grid (x, y 1-D), masked points excluded; list of (N, 2) arrays."""
     import contourpy
 
-    zm = np.ma.masked_invalid(np.ma.asarray(z, dtype=float))
+    zm: np.ma.MaskedArray = np.ma.masked_invalid(np.ma.asarray(z, dtype=float))
     if zm.count() == 0:
         return []
     gen = contourpy.contour_generator(x, y, zm, line_type=contourpy.LineType.Separate)
@@ -232,7 +233,8 @@ def _contour_lines(x, y, z, level):
 def _arrow_points_along(segs, window, spacing):
     """Points spaced by `spacing` (axes fractions) along each polyline, with unit tangents in axes fractions."""
     sx, sy = window[1] - window[0], window[3] - window[2]
-    pts, tans = [], []
+    pts: list[np.ndarray] = []
+    tans: list[np.ndarray] = []
     for seg in segs:
         q = np.column_stack(((seg[:, 0] - window[0]) / sx, (seg[:, 1] - window[2]) / sy))
         d = np.diff(q, axis=0)
@@ -256,8 +258,8 @@ def _arrow_points_along(segs, window, spacing):
     for i, p in enumerate(candidates):
         if not keep or np.hypot(*(candidates[keep] - p).T).min() >= 0.5 * spacing:
             keep.append(i)
-    pts, tans = candidates[keep], np.array(tans)[keep]
-    return np.column_stack((window[0] + pts[:, 0] * sx, window[2] + pts[:, 1] * sy)), tans
+    kept, kept_tans = candidates[keep], np.array(tans)[keep]
+    return np.column_stack((window[0] + kept[:, 0] * sx, window[2] + kept[:, 1] * sy)), kept_tans
 
 
 def _quiver_unit(ax, x, y, ux, uy, window, *, length, color, zorder=3, width=0.0035):

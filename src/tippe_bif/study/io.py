@@ -146,6 +146,19 @@ def library_versions() -> dict[str, str]:
     return out
 
 
+# Keys of a run record that change from one run of the same study to the next (times, the machine, how the units
+# ran): they go to timings.json, which is not committed (.gitignore), so that rerunning a shipped study leaves the
+# committed run.json unchanged.
+VOLATILE_RECORD_KEYS = ("platform", "timings", "started_at", "total_seconds", "execution", "rendered")
+
+
+def split_run_record(record: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(run.json part: what was run and with which versions; timings.json part: when, where, how long)."""
+    stable = {k: v for k, v in record.items() if k not in VOLATILE_RECORD_KEYS}
+    volatile = {k: v for k, v in record.items() if k in VOLATILE_RECORD_KEYS}
+    return stable, volatile
+
+
 def write_run_record(
     path: str | os.PathLike,
     *,
@@ -153,7 +166,8 @@ def write_run_record(
     timings: Iterable[Mapping[str, Any]],
     extra: Mapping[str, Any] | None = None,
 ) -> Path:
-    """The JSON run record: the study as run (normalised), versions, platform, timings."""
+    """The run record: run.json at `path` (the study as run (normalised), versions, files, notes) and, beside it,
+    timings.json (platform, start time, the tasks' timings, how the work units ran; see VOLATILE_RECORD_KEYS)."""
     from tippe_bif import __version__
 
     record = {
@@ -165,7 +179,12 @@ def write_run_record(
     }
     if extra:
         record.update(extra)
-    return write_json_atomic(path, record)
+    stable, volatile = split_run_record(record)
+    write_json_atomic(Path(path).with_name(TIMINGS_FILE), volatile)
+    return write_json_atomic(path, stable)
+
+
+TIMINGS_FILE = "timings.json"
 
 
 def prepare_output_root(folder: str | os.PathLike) -> Path:

@@ -224,7 +224,8 @@ def validate_study_data(data: Any, source: str = "<study>") -> Study:
     try:
         return Study.model_validate(data)
     except ValidationError as exc:
-        errors = exc.errors()
+        # an unknown key first: a typo ('mas:') is the cause of the "missing" error of the key it meant ('mass')
+        errors = sorted(exc.errors(), key=lambda e: e.get("type") != "extra_forbidden")
         path, msg = _error_message(errors[0])
         more = f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})" if len(errors) > 1 else ""
         raise StudyError(f"{source}: {path or '(top level)'}: {msg}{more}") from None

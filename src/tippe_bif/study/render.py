@@ -24,7 +24,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from tippe_bif.study.io import _fsync_dir, write_bytes_atomic, write_json_atomic
+from tippe_bif.study.io import TIMINGS_FILE, _fsync_dir, split_run_record, write_bytes_atomic, write_json_atomic
 from tippe_bif.study.loader import OutputFolderError, StudyError
 from tippe_bif.study.schema import Study
 
@@ -233,15 +233,21 @@ def render_study(
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     seconds = time.perf_counter() - t0
-    # the same order as a run writes: tables and products, figures, then run.log and run.json
-    tail = ("run.log", "run.json")
+    # the same order as a run writes: tables and products, figures, then run.log, timings.json and run.json
+    tail = ("run.log", TIMINGS_FILE, "run.json")
     others = [f for f in record.get("files", []) if not f.startswith("figures/") and f not in tail]
     record["files"] = others + written + [f for f in tail if f == "run.json" or f in record.get("files", [])]
     record.setdefault("study", {})["output"] = study.normalised()["output"]
-    record["rendered"] = {
+    rendered = {
         "at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "seconds": round(seconds, 6),
         "figures": len(entries),
     }
-    write_json_atomic(record_path, record)
+    stable, _ = split_run_record(record)  # a record written before the split keeps its timings no longer
+    try:
+        volatile = json.loads((folder / TIMINGS_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):  # absent (e.g. not kept with the results): start one
+        volatile = {}
+    write_json_atomic(folder / TIMINGS_FILE, volatile | {"rendered": rendered})
+    write_json_atomic(record_path, stable)
     return RenderResult(folder, written, seconds)

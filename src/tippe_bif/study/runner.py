@@ -45,12 +45,15 @@ every file is written is it swapped in: the old ``<name>/`` is renamed to ``.<na
 the new folder renamed to ``<name>/``, and the old one deleted.  A failing (or interrupted) run
 deletes its temporary folder and leaves ``<name>/`` exactly as it was (the unit cache stays, so the
 next run resumes).  Only a hard kill during the two renames (microseconds) can leave the previous results
-under ``.<name>.old-XXXX``; a hard kill during computation leaves a stale ``.<name>.partial-XXXX`` that can
-be deleted.
+under ``.<name>.old-XXXX``; a hard kill during computation leaves a stale ``.<name>.partial-XXXX-pPID``, which
+the next run of the study deletes (`clean_stale_partials`: only folders whose process, on this machine, is gone,
+so two runs at once do not disturb each other).
 
 Files: ``<table>.csv`` (deterministic: identical runs give byte-identical CSVs, whatever the executor),
 ``products/`` (the data products and ``figures.json``, deterministic too), ``figures/*.png|pdf``,
-``run.log`` (one line per task with its time) and ``run.json`` (the normalised study, versions, timings).
+``run.log`` (one line per task with its time), ``run.json`` (the normalised study, versions, files, notes) and
+``timings.json`` (platform, start time, timings, how the units ran: kept apart so that run.json does not change
+from one run to the next; run.log and timings.json are not committed with the shipped results).
 """
 
 from __future__ import annotations
@@ -239,6 +242,33 @@ def check_output(study: Study, out_dir: str | os.PathLike | None = None) -> Path
     return final
 
 
+_PARTIAL_PID = re.compile(r"-p(\d+)$")
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
+
+
+def clean_stale_partials(root: Path, name: str) -> list[Path]:
+    """Delete the ``.<name>.partial-*`` folders a killed run left in root (its process is gone); the ones deleted.
+    A folder without the owner's pid (written before pids were recorded) is stale by definition."""
+    removed = []
+    for folder in root.glob(f".{name}.partial-*"):
+        m = _PARTIAL_PID.search(folder.name)
+        if m is not None and (int(m.group(1)) == os.getpid() or _process_alive(int(m.group(1)))):
+            continue
+        shutil.rmtree(folder, ignore_errors=True)
+        logger.info("removed %s, left by a run that was killed", folder)
+        removed.append(folder)
+    return removed
+
+
 def run_study(
     study: Study,
     out_dir: str | os.PathLike | None = None,
@@ -263,7 +293,8 @@ def run_study(
     unit_results.clear()
     started = datetime.now(timezone.utc)
     t_run = time.perf_counter()
-    tmp = final.parent / f".{study.name}.partial-{uuid.uuid4().hex[:8]}"
+    clean_stale_partials(final.parent, study.name)
+    tmp = final.parent / f".{study.name}.partial-{uuid.uuid4().hex[:8]}-p{os.getpid()}"
     cache_dir = final.parent / f".{study.name}.cache"
     tmp.mkdir()
     log = _RunLog(tmp / "run.log", progress)
@@ -360,7 +391,7 @@ def run_study(
                 "units_from_cache": (report.distinct - report.computed) if report else 0,
                 "units_seconds": round(report.elapsed, 6) if report else 0.0,
             },
-            "files": files + ["run.log", "run.json"],
+            "files": files + ["run.log", "timings.json", "run.json"],
             "tables": {t: len(r) for t, r in sorted(tables.items())},
             "notes": notes,
         }
@@ -379,7 +410,7 @@ def run_study(
         log.close()
         files.append("run.log")
         write_run_record(tmp / "run.json", study=study.normalised(), timings=timings, extra=extra)
-        files.append("run.json")
+        files += ["timings.json", "run.json"]
         _swap_in(tmp, final)
     except BaseException:
         log.close()

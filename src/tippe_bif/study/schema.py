@@ -56,7 +56,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from tippe_bif.model.friction import MODEL_NAMES
-from tippe_bif.model.parameters import ParameterError, check_parameter, describe_range
+from tippe_bif.model.parameters import DEFAULT_WINDOW, ParameterError, check_parameter, describe_range
 
 SLUG_PATTERN = r"^[A-Za-z0-9](?:[A-Za-z0-9_.-]{0,62}[A-Za-z0-9])?$"
 AMPLITUDES = ("paper", "theta", "energy", "action")
@@ -254,10 +254,10 @@ class LambdaRange(_Section):
 class Window(_Section):
     """The rectangle of the (W, theta) plane that the analyses look at."""
 
-    W_min: float = -5.0
-    W_max: float = 5.0
-    theta_min: float = 0.05
-    theta_max: float = math.pi - 0.05
+    W_min: float = DEFAULT_WINDOW[0]
+    W_max: float = DEFAULT_WINDOW[1]
+    theta_min: float = DEFAULT_WINDOW[2]
+    theta_max: float = DEFAULT_WINDOW[3]
 
     @field_validator("W_min", "W_max")
     @classmethod
