@@ -95,7 +95,7 @@ class CurveBranch:
         return (
             f"CurveBranch({self.kind!r}, {self.model!r}, {len(self)} points, W {_span(self.W)}, theta "
             f"{_span(self.theta)}{lam}, {int(np.sum(self.stable))} stable, special [{labels}], "
-            f"stops {self.stop_reasons}{', closed' if self.closed else ''})"
+            f"stops {[str(r) for r in self.stop_reasons]}{', closed' if self.closed else ''})"
         )
 
 

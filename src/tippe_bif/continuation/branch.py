@@ -4,12 +4,13 @@ special points and the fixed vocabulary of reasons why a branch ends."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 
 
-class StopReason:
-    """The only strings that ever appear in ``Branch.stop_reasons``."""
+class StopReason(StrEnum):
+    """The only strings that ever appear in ``Branch.stop_reasons`` (str-valued: CSVs and JSON hold the value)."""
 
     LEFT_WINDOW = "left the window"
     LEFT_DOMAIN = "left the domain (F undefined)"
@@ -20,15 +21,7 @@ class StopReason:
     REACHED_TARGET = "reached target"
 
 
-STOP_REASONS: tuple[str, ...] = (
-    StopReason.LEFT_WINDOW,
-    StopReason.LEFT_DOMAIN,
-    StopReason.SINGULAR,
-    StopReason.STEP_BELOW_MIN,
-    StopReason.CLOSED_LOOP,
-    StopReason.MAX_POINTS,
-    StopReason.REACHED_TARGET,
-)
+STOP_REASONS: tuple[str, ...] = tuple(StopReason)
 
 # Labels the core assigns itself; user test functions may not take them.
 RESERVED_LABELS: tuple[str, ...] = ("LP", "BP", "EP")
@@ -129,4 +122,4 @@ class Branch:
     def summary(self) -> str:
         sps = ", ".join(f"{sp.label}@{sp.index}" for sp in self.special_points)
         kind = "closed" if self.closed else "open"
-        return f"Branch({len(self)} points, {kind}, stops={self.stop_reasons}, special=[{sps}])"
+        return f"Branch({len(self)} points, {kind}, stops={[str(r) for r in self.stop_reasons]}, special=[{sps}])"

@@ -12,20 +12,35 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
 from .small_linalg import null_vector
 
-CONVERGED = "converged"
-DOMAIN = "domain"  # F or J non-finite, or domain predicate false
-SINGULAR = "singular"  # bordered matrix exactly singular, or rank-deficient J at the result
-DIVERGED = "diverged"  # Newton steps stopped contracting
-MAX_ITER = "max_iterations"
-TOO_FAR = "too_far"  # the iterate wandered beyond the allowed distance
-STAGNATED = "stagnated"  # steps at roundoff level but |F| > ftol: ftol unreachable here
 
-__all__ = ["NewtonResult", "bordered_newton", "min_norm_newton", "null_vector"]
+class NewtonStatus(StrEnum):
+    """How a corrector ended (str-valued: the text in stop notes and messages is the value)."""
+
+    CONVERGED = "converged"
+    DOMAIN = "domain"  # F or J non-finite, or domain predicate false
+    SINGULAR = "singular"  # bordered matrix exactly singular, or rank-deficient J at the result
+    DIVERGED = "diverged"  # Newton steps stopped contracting
+    MAX_ITER = "max_iterations"
+    TOO_FAR = "too_far"  # the iterate wandered beyond the allowed distance
+    STAGNATED = "stagnated"  # steps at roundoff level but |F| > ftol: ftol unreachable here
+
+
+# the module-level names the tracer and the curve search use
+CONVERGED = NewtonStatus.CONVERGED
+DOMAIN = NewtonStatus.DOMAIN
+SINGULAR = NewtonStatus.SINGULAR
+DIVERGED = NewtonStatus.DIVERGED
+MAX_ITER = NewtonStatus.MAX_ITER
+TOO_FAR = NewtonStatus.TOO_FAR
+STAGNATED = NewtonStatus.STAGNATED
+
+__all__ = ["NewtonResult", "NewtonStatus", "bordered_newton", "min_norm_newton", "null_vector"]
 
 
 @dataclass

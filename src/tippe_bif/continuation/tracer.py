@@ -176,7 +176,7 @@ class _Tracer:
     def _crossings(self, a: np.ndarray, b: np.ndarray) -> list[tuple[float, int, float, str]]:
         """(fraction along the chord a->b, coordinate, value, reason) of every
         bound or target crossed by the chord."""
-        out = []
+        out: list[tuple[float, int, float, str]] = []
         lo, hi = self.p.lower_u, self.p.upper_u
         for i in range(self.p.dim):
             db = b[i] - a[i]
@@ -487,7 +487,7 @@ def _assemble(
         return (sp.index, 1)
 
     sps.sort(key=order)
-    reasons = [StopReason.CLOSED_LOOP] if closed else [r for r, _ in ends if r != _START]
+    reasons: list[str] = [StopReason.CLOSED_LOOP] if closed else [r for r, _ in ends if r != _START]
     return Branch(points=bp, special_points=sps, stop_reasons=reasons, closed=closed)
 
 
@@ -537,7 +537,7 @@ def continue_branch(
     start, singular = _start_point(p, s, x0, direction, None if hold is None else int(hold))
     if singular:
         n_ends = 2 if both_directions else 1
-        ends = [(StopReason.SINGULAR, "rank-deficient Jacobian at the start point")] * 2
+        ends: list[tuple[str, str]] = [(StopReason.SINGULAR, "rank-deficient Jacobian at the start point")] * 2
         br = _assemble(p, s, [start], ends, closed=False)
         br.stop_reasons = [StopReason.SINGULAR] * n_ends
         return br
