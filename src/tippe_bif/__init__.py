@@ -8,7 +8,9 @@ Layers, importing downward only:
 
 Public API (numpy in, numpy out):
   averaged_rates, equilibrium_branches, nutation_boundaries, organising_curves, lambda_continuation,
-  stability_chart, vertical_thresholds, simulate, invert
+  stability_chart, vertical_thresholds, boundary_transitions, simulate, invert, outcome, ...
+Every physics function takes the friction law first (`law`) and the top as keywords lam, alpha, mu, rho[, eps] or
+as top=TopParameters(...), with the defaults of TopParameters (`takes_top`, tippe_bif.model.parameters).
 """
 
 import logging
