@@ -10,8 +10,8 @@ has no value for (``eps`` of the curve tables: the averaged curves are per unit 
 * `CurveList`: what ``equilibrium_branches``, ``nutation_boundaries``, ``organising_curves`` and
   ``lambda_continuation`` return (a list of ``CurveBranch``); table as ``equilibria.csv`` /
   ``lambda_continuation.csv``.
-* `ChartResult`: what ``stability_chart`` returns, still the pair ``(loci, points)``; table as
-  ``stability_chart.csv``.
+* `ChartDisplay`: the mixin of ``StabilityChart``, what ``stability_chart`` returns (it still unpacks as
+  ``(loci, points)``); table as ``stability_chart.csv``.
 * `RowDisplay`: a frozen dataclass result with ``as_row()`` (``Outcome``): one-row table as ``outcome_map.csv``.
 """
 
@@ -20,7 +20,7 @@ from __future__ import annotations
 import base64
 import html
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 CURVE_COLUMNS = ("model", "lam", "L", "alpha", "mu", "rho", "eps", "amplitude", "kind", "branch", "point", "W",
@@ -142,25 +142,14 @@ class CurveList(list):
         return f"<div><p>{len(self)} traced curve(s)</p>{table}{figure_html(self.plot()) if len(self) else ''}</div>"
 
 
-class ChartResult(tuple):
-    """The (loci, points) pair of ``stability_chart``: unpacks as before, draws itself and turns into a table."""
+class ChartDisplay:
+    """For the result of ``stability_chart`` (`tippe_bif.analysis.curves.StabilityChart`, which has ``law``,
+    ``loci``, ``points`` and ``params``): a table as ``stability_chart.csv``, a drawing and an HTML summary."""
 
-    model: str = ""
-    params: dict[str, Any] = {}
-
-    def __new__(cls, loci: Iterable[Any], points: Iterable[Any], *, model: str = "", params: Mapping | None = None):
-        obj = super().__new__(cls, (list(loci), list(points)))
-        obj.model = str(model)
-        obj.params = dict(params or {})
-        return obj
-
-    @property
-    def loci(self) -> list:
-        return self[0]
-
-    @property
-    def points(self) -> list:
-        return self[1]
+    law: str
+    loci: list
+    points: list
+    params: Mapping[str, Any]
 
     def rows(self) -> list[dict[str, Any]]:
         """One row per locus point, as ``stability_chart.csv`` (the same row function)."""
@@ -178,7 +167,7 @@ class ChartResult(tuple):
             for lc in self.loci
         ]
         top = {k: self.params[k] for k in ("alpha", "mu", "rho", "amplitude") if k in self.params}
-        return locus_rows(docs, self.model, top)[0]
+        return locus_rows(docs, self.law, top)[0]
 
     def to_frame(self) -> Any:
         return _ordered(pandas().DataFrame(self.rows()), CHART_COLUMNS)
@@ -189,13 +178,13 @@ class ChartResult(tuple):
 
         top = {k: self.params[k] for k in ("alpha", "mu", "rho") if k in self.params}
         lam_range = self.params.get("lam_range")
-        return stability_chart(self.loci, points=self.points, lam_range=lam_range, title=self.model, ax=ax, **top)
+        return stability_chart(self.loci, points=self.points, lam_range=lam_range, title=self.law, ax=ax, **top)
 
     def _repr_html_(self) -> str:
         rows = [[lo.label, len(lo.lam), getattr(lo, "note", "")] for lo in self.loci]
         pts = ", ".join(f"{p.label} (λ = {float(p.lam):.5g}, L = {float(p.L):.5g})" for p in self.points)
         return (
-            f"<div><p>stability chart of {html.escape(self.model)}: {len(self.loci)} loci; "
+            f"<div><p>stability chart of {html.escape(self.law)}: {len(self.loci)} loci; "
             f"codimension-2 points: {html.escape(pts) or 'none'}</p>"
             f"{_table_html(rows, ['locus', 'points', 'note'])}{figure_html(self.plot()) if self.loci else ''}</div>"
         )

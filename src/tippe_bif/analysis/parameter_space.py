@@ -471,7 +471,8 @@ def _locus_start(law_name, kind, vary, range1, start_values, x_v, W_max, amplitu
     p1, p2 = vary
     q2 = start_values[p2]
     if kind == "LP-BP":
-        return _vertical_lp_bp_seeds(vary, *range1, start_values, x_v, W_max)
+        lo1, hi1 = range1
+        return _vertical_lp_bp_seeds(vary, lo1, hi1, start_values, x_v, W_max)
     if kind == "transition":
         from tippe_bif.analysis.transitions import boundary_transitions  # the nutation boundaries' own locator
 
