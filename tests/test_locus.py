@@ -71,3 +71,17 @@ def test_bad_input():
         tb.locus("viscous", "BP0", vary=("lam", "alpha"), ranges=((0.6, 1.5), (0.3, 0.5)), L=2.0)
     with pytest.raises(ValueError, match="no rolling family"):
         tb.locus("contensou", "LP", vary=("lam", "alpha"), L=2.0)
+
+
+def test_group_boundaries_are_the_closed_form_borders():
+    from tippe_bif.analysis.parameter_space import group_boundaries
+
+    borders = group_boundaries(vary=("alpha", "lam"), ranges=((0.005, 0.5), (0.6, 1.6)))
+    assert sorted(b.kind for b in borders) == ["BP0", "BPpi"]
+    for b in borders:
+        sign = 1 if b.kind == "BP0" else -1
+        np.testing.assert_allclose(b.p2, 1 / (1 - sign * b.p1), atol=1e-10)
+    # alpha fixed: the border is a line of constant lam across mu
+    (line,) = group_boundaries(vary=("mu", "lam"), ranges=((0.5, 5.0), (0.6, 1.6)), alpha=0.2)
+    assert line.kind == "BP0" and np.ptp(line.p2) < 1e-12 and line.p2[0] == pytest.approx(1.25, abs=1e-10)
+    assert group_boundaries(vary=("mu", "rho"), ranges=((0.5, 5.0), (0.0, 0.5)), lam=1.1) == []

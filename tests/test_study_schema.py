@@ -52,7 +52,9 @@ def test_full_example_with_every_key_validates_and_normalises():
     s = load_study_text(FULL_STUDY, "full.yaml")
     assert s.numerics.grid == [41, 31]
     assert s.enabled_outputs() == [
-        c for c in COMPUTE_ITEMS if c not in ("validation", "boundary_topology", "friction_models", "outcome_map")
+        c
+        for c in COMPUTE_ITEMS
+        if c not in ("validation", "boundary_topology", "friction_models", "outcome_map", "parameter_chart")
     ]  # off by default
     again = Study.model_validate(s.normalised())
     assert again == s

@@ -49,6 +49,9 @@ END_STATES = ("upright", "tilted", "inverted")
 CLASSIFY_W_MAX = 20.0  # the branch is traced up to |W| = 20, far enough to see its stability settle
 CLASSIFY_L_RANGE = (0.0, 200.0)
 HANGING_W = 1e6
+# coarser steps than the default: the branch only has to show where sigma changes sign, and its BP and LP are located
+# by the core to its tolerance whatever the step (4x fewer points, for the charts' thousands of tops)
+CLASSIFY_STEPS = {"initial_step": 0.05, "max_step": 0.2}
 
 
 @dataclass(frozen=True)
@@ -203,7 +206,7 @@ def classify(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05) -> Classific
         )  # fmt: skip
     branches = continuation(
         law.name, vary="L", range=CLASSIFY_L_RANGE, lam=top.lam, alpha=top.alpha, mu=top.mu, rho=top.rho,
-        W_max=CLASSIFY_W_MAX,
+        W_max=CLASSIFY_W_MAX, continuation=CLASSIFY_STEPS,
     )  # fmt: skip
     positive = [b for b in branches if np.nanmedian(b.W) > 0]
     if len(positive) != 1:

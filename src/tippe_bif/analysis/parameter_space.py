@@ -554,3 +554,79 @@ def _as_locus(kind, vary, br, start, x_v, fixed, problem) -> ParameterLocus:
         tuple(specials), tuple(br.stop_reasons), point("start", start_pt, "the located point the locus starts from"),
         float(residual), note, dict(fixed),
     )  # fmt: skip
+
+
+FAR_W = 1e6  # "W -> infinity": rolling(W, x)/W = (x - 1/W^2)/lam - (x - alpha), its 1/W^2 term below rounding
+
+
+def group_boundaries(
+    *, vary, ranges=None, lam=None, alpha=0.2, mu=2.25, rho=0.07, n_seeds=5, continuation=None
+) -> list[ParameterLocus]:
+    """Where the rolling family meets a vertical state at W -> infinity, i.e. where L_upright or L_inverted runs
+    to infinity and a vertical state's stability stops depending on the spin: the borders of Ueda's groups.
+
+    The BP0 / BPpi loci at L = infinity, continued in vary = (p1, p2) (two of lam, alpha, mu, rho) on
+    F = rolling(FAR_W, +-1; lam, alpha) / FAR_W, seeded by the sign changes of F along p1 at n_seeds values of p2.
+    (The closed forms, used only in tests: lam = 1/(1 - alpha) upright, lam = 1/(1 + alpha) inverted.)  Neither
+    lam nor alpha varied: the groups do not change in the plane, no boundary."""
+    p1, p2 = vary
+    for name in vary:
+        if name not in TOP_PARAMETERS:
+            raise ValueError(f"group boundaries lie in the plane of two of {', '.join(TOP_PARAMETERS)}; got {vary!r}")
+    ranges = ranges if ranges is not None else (DEFAULT_RANGES[p1], DEFAULT_RANGES[p2])
+    (lo1, hi1), (lo2, hi2) = _check_range(p1, ranges[0]), _check_range(p2, ranges[1])
+    if "lam" not in vary and "alpha" not in vary:
+        return []
+    fixed = {k: v for k, v in _fixed_values(vary, lam, alpha, mu, rho, None, needs_L=False).items() if k not in vary}
+    settings = with_step_control(LOCUS_SETTINGS, continuation)
+    sc = [0.2 * (hi1 - lo1) / 0.9, 0.2 * (hi2 - lo2) / 0.9]
+    out = []
+    for x_v, kind in ((1.0, "BP0"), (-1.0, "BPpi")):
+        q, p, v = _symbols(vary, tuple(fixed))
+        F = ca.Function("far_" + kind, [q, p], [rolling_residual_from_cos(FAR_W, x_v, v["lam"], v["alpha"]) / FAR_W])
+        pv = [fixed[n] for n in fixed]
+        problem = ContinuationProblem(
+            F, None, parameter_index=1, detect_bp=False, bounds=([lo1, lo2], [hi1, hi2]), scale=sc, parameters=pv
+        )
+        seeds = []
+        for axis, (lo, hi), (lo_o, hi_o) in ((0, (lo1, hi1), (lo2, hi2)), (1, (lo2, hi2), (lo1, hi1))):
+            grid = np.linspace(lo, hi, 201)  # scanned along each axis: F may depend on one of them only
+            for other in np.linspace(lo_o, hi_o, n_seeds):
+                pts = [[g, other] if axis == 0 else [other, g] for g in grid]
+                vals = np.array([float(F(pt, pv)) for pt in pts])
+                for k in np.flatnonzero(vals[:-1] * vals[1:] < 0):
+                    t = vals[k] / (vals[k] - vals[k + 1])
+                    seeds.append(np.asarray(pts[k]) + t * (np.asarray(pts[k + 1]) - np.asarray(pts[k])))
+        for br, start in _trace_loci(problem, seeds, [1.0] + sc[1:], settings):
+            Y = br.x
+            n = len(Y)
+            residual = max(problem.residual(row) for row in Y)
+            theta = 0.0 if x_v > 0 else float(np.pi)
+
+            def point(label, i, note="", Y=Y, theta=theta):
+                return LocusPoint(label, float(Y[i, 0]), float(Y[i, 1]), FAR_W, theta, float("inf"), note)
+
+            ends = iter(br.stop_reasons)
+            specials = tuple(
+                point(sp.label, int(sp.index), next(ends, "") if sp.label == "EP" else f"folds in {p2}")
+                for sp in br.special_points
+            )
+            state = "upright" if x_v > 0 else "inverted"
+            out.append(
+                ParameterLocus(
+                    kind,
+                    (p1, p2),
+                    Y[:, 0].copy(),
+                    Y[:, 1].copy(),
+                    np.full(n, FAR_W),
+                    np.full(n, theta),
+                    np.full(n, np.inf),
+                    specials,
+                    tuple(br.stop_reasons),
+                    point("start", int(np.argmin(np.linalg.norm(Y - start, axis=1)))),
+                    float(residual),
+                    f"L -> infinity: {state} spinning's stability stops depending on the spin",
+                    dict(fixed),
+                )  # fmt: skip
+            )
+    return out

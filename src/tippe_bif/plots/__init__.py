@@ -54,6 +54,7 @@ RENDER_MODULES = (
     "boundary_topology",
     "friction_models",
     "outcome_map",
+    "parameter_chart",
 )
 
 

@@ -81,9 +81,10 @@ COMPUTE_ITEMS = (
     "boundary_topology",
     "friction_models",
     "outcome_map",
+    "parameter_chart",
 )
 # the compute items that continue curves with step control of their own (numerics.ds etc. would not reach them)
-OWN_STEP_CONTROL_ITEMS = ("boundary_topology", "friction_models")
+OWN_STEP_CONTROL_ITEMS = ("boundary_topology", "friction_models", "parameter_chart")
 # the compute items whose continuations take numerics.ds, ds_min, ds_max, max_points: all others but the map
 CURVE_ITEMS = tuple(item for item in COMPUTE_ITEMS if item not in (*OWN_STEP_CONTROL_ITEMS, "outcome_map"))
 GRID_LIMITS = (3, 2001)
@@ -297,6 +298,7 @@ class Compute(_Section):
     boundary_topology: bool | None = None
     friction_models: bool | None = None  # the Pade against the exact Contensou law (products/friction_models)
     outcome_map: bool | None = None
+    parameter_chart: bool | None = None  # the classification of tops in a parameter plane (products/parameter_chart)
 
     @model_validator(mode="before")
     @classmethod
@@ -568,6 +570,64 @@ class OutcomeMap(_Section):
         return self
 
 
+class ChartAxis(_Section):
+    """One axis of a parameter chart: a top parameter from `min` to `max`, classified at `n` evenly spaced values."""
+
+    name: Literal["lam", "alpha", "mu", "rho"]
+    min: float
+    max: float
+    n: int = 41
+
+    @field_validator("n")
+    @classmethod
+    def _n(cls, v):
+        if not 2 <= v <= 400:
+            raise ValueError(f"must be an integer in [2, 400]; got {v!r}")
+        return v
+
+    @model_validator(mode="after")
+    def _range(self):
+        for end in ("min", "max"):
+            try:
+                check_parameter(self.name, getattr(self, end))
+            except ParameterError as exc:
+                raise _KeyError(end, str(exc)) from None
+        if not self.min < self.max:
+            raise _KeyError("max", f"must be greater than min = {self.min!r}; got {self.max!r}")
+        return self
+
+    def values(self) -> list[float]:
+        return [round(self.min + (self.max - self.min) * i / (self.n - 1), 12) for i in range(self.n)]
+
+
+class ParameterChart(_Section):
+    """The parameter chart: a plane of two top parameters, the Jellett constant of the L-dependent loci (or null),
+    and lam when lam is not an axis."""
+
+    x: ChartAxis
+    y: ChartAxis
+    L: float | None = None
+    lam: float | None = None
+
+    @field_validator("L")
+    @classmethod
+    def _L(cls, v):
+        return _positive_or_none(v, " or null (no loci at fixed L)")
+
+    @field_validator("lam")
+    @classmethod
+    def _lam(cls, v):
+        return v if v is None else _check_physical("lam", v)
+
+    @model_validator(mode="after")
+    def _axes(self):
+        if self.x.name == self.y.name:
+            raise _KeyError("y.name", f"must differ from x.name ({self.x.name!r}); allowed: lam, alpha, mu, rho")
+        if "lam" not in (self.x.name, self.y.name) and self.lam is None:
+            raise _KeyError("lam", "required when lam is not an axis of the chart (the tops' C/A)")
+        return self
+
+
 class Study(_Section):
     """One validated study.  See the module docstring for the file format."""
 
@@ -585,6 +645,7 @@ class Study(_Section):
     output: Output = Field(default_factory=lambda: Output())  # type: ignore[call-arg]  # defaults in Output
     execution: Execution = Field(default_factory=lambda: Execution())
     outcome_map: OutcomeMap | None = None
+    parameter_chart: ParameterChart | None = None
 
     @field_validator("name")
     @classmethod
@@ -640,9 +701,11 @@ class Study(_Section):
                 except ValueError as exc:
                     key = str(exc).split(" ", 1)[0]
                     raise _KeyError(f"top.physical.{key}", f"{exc} (model {model!r} is listed)") from None
-        if self.lambdas is None and self.lambda_range is None and self.outcome_map is None:
+        if self.lambdas is None and self.lambda_range is None and self.outcome_map is None and not self.parameter_chart:
             raise _KeyError(
-                "lambdas", "required: give 'lambdas' (a list of lambda values) and/or 'lambda_range' (or 'outcome_map')"
+                "lambdas",
+                "required: give 'lambdas' (a list of lambda values) and/or 'lambda_range' (or 'outcome_map', "
+                "'parameter_chart')",
             )
         has_L = self.lambda_continuation is not None
         defaults = {
@@ -656,6 +719,7 @@ class Study(_Section):
             "boundary_topology": False,
             "friction_models": False,
             "outcome_map": self.outcome_map is not None,
+            "parameter_chart": self.parameter_chart is not None,
         }
         resolved = {
             k: (defaults[k] if getattr(self.compute, k) is None else getattr(self.compute, k)) for k in COMPUTE_ITEMS
@@ -674,6 +738,8 @@ class Study(_Section):
             raise _KeyError("compute.boundary_topology", "needs 'lambda_range' {min, max, points or step}")
         if resolved["outcome_map"] and self.outcome_map is None:
             raise _KeyError("compute.outcome_map", "needs 'outcome_map' {x: {name, min, max, n}, y: {...}}")
+        if resolved["parameter_chart"] and self.parameter_chart is None:
+            raise _KeyError("compute.parameter_chart", "needs 'parameter_chart' {x: {name, min, max}, y: {...}}")
         if resolved["stability_chart"] and self.lambda_range is None:
             raise _KeyError("compute.stability_chart", "needs 'lambda_range' {min, max, points or step}")
         if self.validation is not None and not resolved["validation"]:
@@ -770,4 +836,7 @@ SECTIONS: dict[str, type[BaseModel]] = {
     "outcome_map": OutcomeMap,
     "outcome_map.x": MapAxis,
     "outcome_map.y": MapAxis,
+    "parameter_chart": ParameterChart,
+    "parameter_chart.x": ChartAxis,
+    "parameter_chart.y": ChartAxis,
 }

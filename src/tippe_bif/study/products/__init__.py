@@ -10,6 +10,7 @@ Module (same name in `tippe_bif.plots`)  compute items
 ``boundary_topology``                   boundary_topology
 ``friction_models``                     friction_models
 ``outcome_map``                         outcome_map
+``parameter_chart``                     parameter_chart
 
 Each module's docstring lists its tables, stored products and figures; docs/study-format.md lists every column.
 
@@ -52,6 +53,7 @@ from tippe_bif.study.products.comparison import task_comparison, units_compariso
 from tippe_bif.study.products.friction_models import task_friction_models, units_friction_models
 from tippe_bif.study.products.lambda_continuation import task_lambda_continuation, units_lambda_continuation
 from tippe_bif.study.products.outcome_map import task_outcome_map, units_outcome_map
+from tippe_bif.study.products.parameter_chart import task_parameter_chart, units_parameter_chart
 from tippe_bif.study.products.portraits import (
     boundaries_of,
     equilibria_of,
@@ -108,6 +110,12 @@ TASKS: dict[str, TaskSpec] = {
         task_boundary_topology, "model", ("boundary_topology", "nutation_boundaries"), units_boundary_topology
     ),
     "outcome_map": TaskSpec(task_outcome_map, "model", ("outcome",), units_outcome_map),
+    "parameter_chart": TaskSpec(
+        task_parameter_chart,
+        "model",
+        ("classify", "locus", "tippe_bif.analysis.parameter_space:group_boundaries"),
+        units_parameter_chart,
+    ),
 }
 
 __all__ = ["TASKS", "boundaries_of", "curve_rows", "equilibria_of", "organising_of"]
