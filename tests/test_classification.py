@@ -98,7 +98,14 @@ def test_end_state_agrees_with_the_least_energy_forecast(alpha):
 
 @pytest.mark.parametrize(
     "lam, alpha, spin, group",
-    [(1.5, 0.2, 5.0, "I"), (1.1, 0.2, 5.0, "II"), (1.1, 0.2, 3.0, "II"), (0.6, 0.2, 5.0, "III")],
+    [
+        (1.5, 0.2, 5.0, "I"),
+        (1.1, 0.2, 5.0, "II"),
+        (1.1, 0.2, 3.0, "II"),
+        (0.6, 0.2, 5.0, "III"),
+        (0.95, 0.05, 4.0, "III"),  # small alpha: hangs at the family's tilt
+        pytest.param(1.03, 0.05, 8.0, "II", marks=pytest.mark.slow),  # small alpha, no stable rolling precession
+    ],
 )
 def test_end_state_against_the_full_motion(lam, alpha, spin, group):
     """A few tops of each group launched at tilt 0.05 and integrated with the full Newton-Euler equations

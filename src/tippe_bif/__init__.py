@@ -8,7 +8,8 @@ Layers, importing downward only:
 
 Public API (numpy in, numpy out):
   averaged_rates, equilibrium_branches, nutation_boundaries, organising_curves, lambda_continuation,
-  stability_chart, vertical_thresholds, simulate, invert
+  stability_chart, vertical_thresholds, simulate, invert, continuation (in any parameter), locus (two-parameter
+  loci of special points), classify (the top's place in the (alpha, lam) classification)
 """
 
 import sys

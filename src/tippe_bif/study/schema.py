@@ -16,6 +16,8 @@ unless marked)::
     window: {W_min: -5, W_max: 5, theta_min: 0.05, theta_max: 3.0916}   # theta_max default pi - 0.05
     compute: [phase_portraits, comparison]   # or a mapping {phase_portraits: true, ...}
     lambda_continuation: {jellett_L: [0.5, 1.0]}   # needed by compute.lambda_continuation
+    parameter_chart: {x: {name: alpha, min: 0.005, max: 0.5, n: 41}, y: {name: lam, ...}, L: null}
+                                # the classification over a plane of two top parameters (compute.parameter_chart)
     numerics:
       grid: [81, 81]            # (nW, ntheta) sample grid of the (W, theta) window
       ds: null                  # continuation step control (null: adaptive defaults), ds_min <= ds <= ds_max
@@ -39,6 +41,8 @@ items left unset get a default that depends on what the study provides:
 * ``boundary_topology`` (transitions of the nutation boundaries over ``lambda_range``): off; needs ``lambda_range``.
 * ``outcome_map`` (full simulations, one per map cell): on when the ``outcome_map`` section is given; a study
   with only an outcome map needs neither ``lambdas`` nor ``lambda_range``.
+* ``parameter_chart`` (the classification of tops over a plane of two parameters): on when the ``parameter_chart``
+  section is given; like the outcome map it needs neither ``lambdas`` nor ``lambda_range``.
 
 With the list form, exactly the listed items are on.  Asking for an item whose input is missing is
 an error (e.g. ``compute.lambda_continuation`` without ``lambda_range``).
