@@ -73,3 +73,32 @@ def test_bad_chart_keys_name_the_key(section, message):
         load_study_text(f"name: c\ncompute: [parameter_chart]\nparameter_chart: {section}\n", "c.yaml")
     text = str(err.value)
     assert "parameter_chart" in text and message in text and "\n" not in text.strip()
+
+
+@pytest.mark.slow
+def test_outcome_map_in_the_chart_plane_carries_the_chart_curves(tmp_path):
+    """An outcome map with axes alpha and lam at a fixed spin: full runs per cell, the chart's curves as its lines."""
+    text = textwrap.dedent(
+        """
+        name: ci_chart_map
+        models: [viscous]
+        top: {eps: 0.3}
+        compute: [outcome_map]
+        outcome_map:
+          x: {name: alpha, min: 0.1, max: 0.3, n: 2}
+          y: {name: lam, min: 0.7, max: 1.3, n: 2}
+          spin: 5.0
+          t_max: 60.0
+        output: {formats: [png], dpi: 40}
+        """
+    )
+    study = load_study_text(text, "ci_chart_map.yaml")
+    run_study(study, out_dir=tmp_path, execution=ExecutionSettings(workers=1))
+    folder = tmp_path / "ci_chart_map"
+    rows = _rows(folder / "outcome_map.csv")
+    assert len(rows) == 4 and {float(r["spin"]) for r in rows} == {5.0}
+    lines = json.loads((folder / "products" / "outcome_map" / "viscous.json").read_text())["lines"]
+    assert {"group_border_upright", "group_border_inverted", "lp_bp_upright"} <= set(lines)
+    alpha, lam = np.asarray(lines["group_border_inverted"]["x"]), np.asarray(lines["group_border_inverted"]["y"])
+    np.testing.assert_allclose(lam, 1 / (1 + alpha), atol=1e-10)
+    assert (folder / "figures" / "outcome_map_viscous.png").exists()

@@ -25,6 +25,11 @@ AXIS_LABELS = {"lam": "λ = C/A", "spin": "launch spin n", "tilt": "launch tilt 
 LINE_STYLES = {
     "upright_threshold": ("k", "-", "upright threshold n0 (unstable above)"),
     "inverted_threshold": ("tab:purple", "--", "launch spin that leaves the inverted state stable"),
+    # on an (alpha, lam) map: the parameter chart's curves (tippe_bif.study.products.parameter_chart.chart_lines)
+    "group_border_upright": ("k", "-", "group border λ = 1/(1-α): upright stable at every spin above"),
+    "group_border_inverted": ("k", "--", "group border λ = 1/(1+α): inverted never stable below"),
+    "lp_bp_upright": ("#7A1F5C", "-", "LP-BP on upright: the rolling family folds above"),
+    "lp_bp_inverted": ("#7A1F5C", ":", "LP-BP on inverted (small α)"),
 }
 
 

@@ -538,8 +538,14 @@ class OutcomeMap(_Section):
     x: MapAxis
     y: MapAxis
     tilt: float = 0.05
+    spin: float | None = None  # launch spin when spin is not an axis (null: invert's default spin at each lam)
     t_max: float | None = None
     dry_deltas: list[float] = Field(default_factory=lambda: [1e-6], min_length=1)
+
+    @field_validator("spin")
+    @classmethod
+    def _spin(cls, v):
+        return _positive_or_none(v, " or null (the default spin of invert at each lam)")
 
     @field_validator("tilt")
     @classmethod

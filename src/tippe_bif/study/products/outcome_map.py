@@ -51,8 +51,8 @@ def _cell_kwargs(study: Study, model: str, delta: float | None) -> list[dict[str
             kw = fixed | {"model": model, m.x.name: xv, m.y.name: yv}
             if "lam" not in kw:
                 kw["lam"] = study.lambdas[0] if study.lambdas else 1.0
-            if "spin" not in kw:  # not an axis: the spin `invert` would use at this lam
-                kw["spin"] = round(float(default_spin("viscous", lam=kw["lam"], alpha=kw["alpha"])), 12)
+            if "spin" not in kw:  # not an axis: outcome_map.spin, or the spin `invert` would use at this lam
+                kw["spin"] = m.spin or round(float(default_spin("viscous", lam=kw["lam"], alpha=kw["alpha"])), 12)
             out.append(kw)
     return out
 
@@ -91,6 +91,10 @@ def theory_lines(study: Study) -> dict[str, Any]:
 
     m, alpha = study.outcome_map, study.top.alpha
     assert m is not None
+    if {m.x.name, m.y.name} == {"alpha", "lam"}:  # the parameter chart's plane: its curves, from the continuation
+        from tippe_bif.study.products.parameter_chart import chart_lines
+
+        return chart_lines(m.x.model_dump(), m.y.model_dump(), top_keywords(study))
     if {m.x.name, m.y.name} != {"lam", "spin"}:
         return {}
     lam_axis = m.x if m.x.name == "lam" else m.y

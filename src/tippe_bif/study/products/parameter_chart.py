@@ -139,6 +139,27 @@ def chart_curves(model: str, *, x: dict, y: dict, L: float | None, fixed: dict) 
     return docs
 
 
+def chart_lines(x: dict, y: dict, top: dict) -> dict[str, Any]:
+    """The chart's L-independent curves in an (alpha, lam) plane as the outcome map's theory lines: {key: {x, y}}
+    (one polyline each: the group borders, and the first piece of each LP-BP locus)."""
+    curves = chart_curves("viscous", x=x, y=y, L=None, fixed={k: v for k, v in top.items() if k not in ("alpha",)})
+    keys = {
+        ("BP0", "L ->"): "group_border_upright",
+        ("BPpi", "L ->"): "group_border_inverted",
+        ("LP-BP", "upright"): "lp_bp_upright",
+        ("LP-BP", "inverted"): "lp_bp_inverted",
+    }
+    out: dict[str, Any] = {}
+    for c in curves:
+        key = next((v for (kind, note), v in keys.items() if c["kind"] == kind and c["note"].startswith(note)), None)
+        if key and key not in out:
+            out[key] = {
+                "x": [round(float(v), 12) for v in c[x["name"]]],
+                "y": [round(float(v), 12) for v in c[y["name"]]],
+            }
+    return out
+
+
 # ------------------------------------------------------------------------------------------ units and task
 def _fixed(study: Study) -> dict[str, float]:
     pc = study.parameter_chart
