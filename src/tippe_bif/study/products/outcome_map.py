@@ -46,7 +46,10 @@ def map_label(model: str, delta: float | None) -> str:
 def _fixed(study: Study, model: str, delta: float | None) -> dict[str, Any]:
     m = study.outcome_map
     assert m is not None
-    return {**top_keywords(study), "eps": study.top.eps_for(model), "tilt": m.tilt, "t_max": m.t_max, "delta": delta}
+    fixed = {**top_keywords(study), "eps": study.top.eps_for(model), "tilt": m.tilt, "t_max": m.t_max, "delta": delta}
+    if m.spin is not None and "spin" not in (m.x.name, m.y.name):  # a fixed launch spin (e.g. an (alpha, lam) map)
+        fixed["spin"] = m.spin
+    return fixed
 
 
 def _unit(fixed: dict[str, Any], model: str, delta: float | None, x: tuple[str, float], y: tuple[str, float]) -> Unit:
@@ -55,7 +58,7 @@ def _unit(fixed: dict[str, Any], model: str, delta: float | None, x: tuple[str, 
     kw = fixed | {"model": model, x[0]: x[1], y[0]: y[1]}
     if "lam" not in kw:
         kw["lam"] = 1.0
-    if "spin" not in kw:  # not an axis: the spin `invert` would use at this lam
+    if "spin" not in kw:  # neither an axis nor outcome_map.spin: the spin `invert` would use at this lam
         kw["spin"] = round(float(default_spin("viscous", lam=kw["lam"], alpha=kw["alpha"])), 12)
     label = f"outcome ({map_label(model, delta)}, lam={kw['lam']:g}, spin={kw['spin']:g}, tilt={kw['tilt']:g})"
     return Unit(outcome_cell, kw, label=label)
@@ -138,6 +141,10 @@ def theory_lines(study: Study) -> dict[str, Any]:
 
     m, alpha = study.outcome_map, study.top.alpha
     assert m is not None
+    if {m.x.name, m.y.name} == {"alpha", "lam"}:  # the parameter chart's plane: its curves, from the continuation
+        from tippe_bif.study.products.parameter_chart import chart_lines
+
+        return chart_lines(m.x.model_dump(), m.y.model_dump(), top_keywords(study))
     if {m.x.name, m.y.name} != {"lam", "spin"}:
         return {}
     lam_axis = m.x if m.x.name == "lam" else m.y
