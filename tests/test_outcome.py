@@ -109,7 +109,7 @@ def test_stick_ratio_is_the_traction_a_stuck_dry_contact_actually_carries():
     from tippe_bif.analysis.sticking import stick_ratio
     from tippe_bif.model.parameters import TopParameters
 
-    r = invert("dry", lam=0.9, eps=0.05, t_max=40.0, n_out=801, stop_when_inverted=False)
+    r = invert("dry", lam=0.9, eps=0.05, t_max=40.0, n_out=801, stop_when_inverted=False, delta=1e-6)
     stuck = r.t > 5.0
     assert r.slip[stuck].max() < 1e-5
     carried = r.slip / np.hypot(r.slip, 1e-6)

@@ -181,3 +181,63 @@ def test_exponent_without_a_dot_is_a_number_in_study_files():
     study = load_study_text(text, "s.yaml")
     assert study.lambdas == [pytest.approx(0.9)]
     assert load_study_text("name: x\nlambdas: [9e-1]\n", "s.yaml").lambdas == [0.9]
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Hertz contact radius from the materials
+# ----------------------------------------------------------------------------------------------------------
+def test_hertz_radius_makes_the_boussinesq_displacement_fit_the_sphere():
+    # Independent of the formula: the surface displacement of the two half-spaces under the Hertz pressure
+    # p0 sqrt(1 - r^2/a^2), total load F, computed by quadrature (Boussinesq, u(s) = 1/(pi E*) int p/dist dA, in polar
+    # coordinates about the field point so the integrand is regular), must equal the gap of a sphere pressed by d:
+    # u(s) = d - s^2/(2R) for every s < a.  That fixes a and d; the closed form must give the same a.
+    from scipy.integrate import dblquad
+
+    from tippe_bif.model.physical import effective_modulus, hertz_contact_radius
+
+    R, F = 0.0125, 0.012 * 9.81
+    e_star = effective_modulus(3.0e9, 0.35, 10.0e9, 0.3)  # plastic top on a hardwood table
+    assert e_star == pytest.approx(1.0 / ((1 - 0.35**2) / 3.0e9 + (1 - 0.3**2) / 10.0e9), rel=1e-15)
+    a = hertz_contact_radius(radius=R, load=F, modulus=e_star)
+    p0 = 3 * F / (2 * np.pi * a**2)
+
+    def displacement(s):
+        def pressure(t, phi):
+            x, y = s + t * np.cos(phi), t * np.sin(phi)
+            return p0 * np.sqrt(max(0.0, 1 - (x * x + y * y) / a**2))
+
+        def reach(phi):  # distance from (s, 0) to the rim along phi
+            c = np.cos(phi)
+            return -s * c + np.sqrt(a * a - s * s * (1 - c * c))
+
+        value, _ = dblquad(pressure, 0.0, 2 * np.pi, 0.0, reach, epsabs=0.0, epsrel=1e-10)
+        return value / (np.pi * e_star)
+
+    offsets = np.array([0.0, 0.3, 0.7]) * a
+    u = np.array([displacement(s) for s in offsets])
+    approach = u + offsets**2 / (2 * R)  # constant (the rigid approach d) iff the pressure fits the sphere
+    assert np.ptp(approach) < 1e-8 * approach[0]
+    assert approach[0] == pytest.approx(a * a / R, rel=1e-8)
+
+
+def test_from_physical_derives_the_contact_radius_from_materials():
+    from tippe_bif.model.physical import from_physical
+
+    base = dict(radius=0.0125, com_offset=0.0022, mass=0.012, A=6.8e-7, C=6.1e-7, friction_coefficient=0.3)
+    top = from_physical(
+        **base, youngs_modulus=3.0e9, poisson_ratio=0.35, table_youngs_modulus=10.0e9, table_poisson_ratio=0.3
+    )
+    same = from_physical(**base, effective_modulus=1.0 / ((1 - 0.35**2) / 3.0e9 + (1 - 0.3**2) / 10.0e9))
+    assert top.contact_radius == pytest.approx(same.contact_radius, rel=1e-14)
+    assert 5e-5 < top.contact_radius < 5e-4  # a tenth of a millimetre: a desk top's contact
+    assert top.rho == pytest.approx(top.contact_radius / 0.0125)
+    assert top.eps_for("contensou_exact") == 0.3
+    assert from_physical(**base).contact_radius is None
+    with pytest.raises(ValueError, match="table_poisson_ratio"):
+        from_physical(**base, youngs_modulus=3.0e9, poisson_ratio=0.35, table_youngs_modulus=10.0e9)
+    with pytest.raises(ValueError, match="poisson_ratio"):
+        from_physical(
+            **base, youngs_modulus=3.0e9, poisson_ratio=0.7, table_youngs_modulus=1e10, table_poisson_ratio=0.3
+        )
+    with pytest.raises(ValueError, match="not both"):
+        from_physical(**base, contact_radius=3e-4, effective_modulus=2e9)

@@ -50,6 +50,8 @@ _EXPORTS = {
     "predicted_final": "tippe_bif.analysis.outcome",
     "slide_stick_ratio": "tippe_bif.analysis.sticking",
     "stick_ratio": "tippe_bif.analysis.sticking",
+    "Phase": "tippe_bif.analysis.stick_slip",
+    "simulate_stick_slip": "tippe_bif.analysis.stick_slip",
 }
 
 if TYPE_CHECKING:
@@ -64,6 +66,7 @@ if TYPE_CHECKING:
     from tippe_bif.analysis.inversion import invert
     from tippe_bif.analysis.outcome import Outcome, outcome, predicted_final
     from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
+    from tippe_bif.analysis.stick_slip import Phase, simulate_stick_slip
     from tippe_bif.analysis.sticking import slide_stick_ratio, stick_ratio
     from tippe_bif.analysis.transitions import boundary_topology, boundary_transitions
     from tippe_bif.analysis.vertical import vertical_thresholds
@@ -125,5 +128,7 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "predicted_final",
     "slide_stick_ratio",
     "stick_ratio",
+    "Phase",
+    "simulate_stick_slip",
     "__version__",
 ]

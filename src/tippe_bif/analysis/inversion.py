@@ -19,7 +19,7 @@ import numpy as np
 
 from tippe_bif.analysis.simulation import NewtonEulerTrajectory, simulate_newton_euler
 from tippe_bif.analysis.vertical import vertical_thresholds
-from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, get_friction_law
+from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.newton_euler import quaternion_from_euler, rotation_matrices
 from tippe_bif.model.parameters import TopParameters
 
@@ -113,11 +113,17 @@ def _drop_first(seg: NewtonEulerTrajectory) -> NewtonEulerTrajectory:
         seg.normal[1:],
         seg.stop_reason,
         seg.params,
+        seg.phases,
     )
 
 
 def _concatenate(parts) -> NewtonEulerTrajectory:
+    from tippe_bif.analysis.stick_slip import join_phases
+
     cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
+    phases: tuple = ()
+    for part in parts:
+        phases = join_phases(phases, part.phases)
     return NewtonEulerTrajectory(
         cat("t"),
         cat("x"),
@@ -128,6 +134,7 @@ def _concatenate(parts) -> NewtonEulerTrajectory:
         cat("normal"),
         parts[-1].stop_reason,
         parts[-1].params,
+        phases,
     )
 
 
@@ -143,7 +150,7 @@ def invert(
     tilt=0.05,
     t_max=None,
     n_out=2001,
-    delta=DEFAULT_SLIP_REGULARISATION,
+    delta=None,
     rtol=1e-9,
     atol=1e-10,
     final_fraction=0.1,
@@ -161,6 +168,9 @@ def invert(
     first window in which theta stayed above pi/2 with mean > inverted_theta.  Without it a Contensou top,
     whose spin the pivot torque keeps slowing down, is seen to fall back once the spin drops below the
     inverted threshold -- a real effect, but not the question "does it turn over".
+
+    delta: None = exact (dry friction: stick-slip with located events, the phase log in `trajectory.phases`; see
+    `tippe_bif.analysis.stick_slip`); a number = the dry law regularised at that delta.
     """
     law = get_friction_law(model)
     params = TopParameters(lam=lam, alpha=alpha, mu=mu, rho=rho, eps=eps)

@@ -39,6 +39,7 @@ from scipy.optimize import brentq
 
 from tippe_bif.analysis.inversion import INVERTED_THETA, contact_slip, initial_state
 from tippe_bif.analysis.simulation import simulate_newton_euler
+from tippe_bif.analysis.stick_slip import join_phases, phase_summary
 from tippe_bif.analysis.vertical import rolling_family_vertical_spins
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, get_friction_law
 from tippe_bif.model.newton_euler import newton_euler_model
@@ -53,6 +54,8 @@ SETTLE_VERTICAL_CHANGE = 0.01  # near a vertical state: largest relative change 
 VERTICAL_RESOLUTION = 1e-4  # rad: a largest tilt below this counts as vertical
 SLIP_DEAD = 1e-4  # contact slip speed below which the contact counts as not slipping
 SAMPLES_PER_WINDOW = 800
+# how the contact was modelled: exact stick-slip (dry, delta None), the dry law regularised at delta, a smooth law
+CONTACT_KINDS = ("stick-slip", "regularised", "smooth")
 DEFAULT_T_MAX_FRICTION_TIMES = 60.0  # t_max = 60/eps by default (the inversions take ~ 5-20 /eps)
 
 
@@ -68,7 +71,7 @@ class Outcome:
     alpha: float
     mu: float
     rho: float
-    delta: float
+    delta: float | None  # None: exact (dry: stick-slip; the other laws their default regularisation)
     final: str  # "upright" | "tilted" | "inverted"
     theta_final: float  # mean theta over the last window
     theta_max: float
@@ -82,6 +85,16 @@ class Outcome:
     jellett_end: float
     energy_start: float
     energy_end: float
+    contact: str = ""  # how the contact was modelled: CONTACT_KINDS
+    phases: tuple = ()  # exact dry runs: the stick-slip phase log (`tippe_bif.analysis.stick_slip.Phase`)
+
+    def __repr__(self) -> str:
+        return (
+            f"Outcome({self.model}, lam={self.lam:g}, spin={self.spin:g}, tilt={self.tilt:g}: {self.final}, "
+            f"theta_final={self.theta_final:.4g}, {self.stop_reason} at t={self.t_end:.6g}, {self.contact}"
+            + (f", {len(self.phases)} phases" if self.phases else "")
+            + ")"
+        )
 
     def as_row(self) -> dict:
         return asdict(self)
@@ -141,7 +154,9 @@ def outcome(
     """Run the full motion from the usual launch until it settles (or t_max) and say where the top ended.
 
     spin: axial angular velocity (units sqrt(mga/A)); tilt: initial angle from upright (rad); t_max: None =
-    60/eps (100 for eps = 0); delta: slip regularisation, None = the default 1e-6.
+    60/eps (100 for eps = 0); delta: slip regularisation, None = exact: for the dry law the event-driven stick-slip
+    motion (`tippe_bif.analysis.stick_slip`; the phase log in `phases`, slip_died / t_stick from the last stick
+    phase), for the Contensou laws their default regularisation 1e-6 of |v| and |omega|.
     """
     law = get_friction_law(model)
     params = TopParameters(lam=lam, alpha=alpha, mu=mu, rho=rho, eps=eps)
@@ -149,9 +164,12 @@ def outcome(
         raise ValueError(f"tilt must be in (0, pi) rad; got {tilt!r}")
     if not np.isfinite(float(spin)):
         raise ValueError(f"spin must be a finite number; got {spin!r}")
-    delta = DEFAULT_SLIP_REGULARISATION if delta is None else float(delta)
-    if not delta > 0:
-        raise ValueError(f"delta must be > 0; got {delta!r}")
+    exact_dry = delta is None and law.name == "dry"
+    if delta is None and not exact_dry:
+        delta = DEFAULT_SLIP_REGULARISATION
+    if delta is not None and not float(delta) > 0:
+        raise ValueError(f"delta must be > 0 or None (exact); got {delta!r}")
+    delta = None if delta is None else float(delta)
     t_max = (DEFAULT_T_MAX_FRICTION_TIMES / eps if eps > 0 else 100.0) if t_max is None else float(t_max)
     if not t_max > 0:
         raise ValueError(f"t_max must be > 0; got {t_max!r}")
@@ -164,6 +182,7 @@ def outcome(
     theta_max, t_half, last_slipping = float(tilt), None, 0.0
     settled, reason = False, "t_max reached"
     e_end, l_end = e0, l0
+    phases: tuple = ()
     while t0 < t_max - 1e-12:
         t1 = min(t0 + window, t_max)
         grid = np.linspace(t0, t1, SAMPLES_PER_WINDOW + 1)
@@ -178,6 +197,7 @@ def outcome(
         if slipping.size:
             last_slipping = float(seg.t[slipping[-1]])
         e_end, l_end = float(seg.energy[-1]), float(seg.jellett[-1])
+        phases = join_phases(phases, seg.phases)
         if seg.stop_reason != "reached end":
             reason = seg.stop_reason
             cur = _window_stats(theta, seg.energy)
@@ -192,6 +212,10 @@ def outcome(
             break
     assert cur is not None
     t_end = t1
+    if exact_dry and phases and phases[-1].kind == "stick":
+        last_slipping = phases[-1].start  # exact: the slip is 0 from the start of the last stick phase on
+    elif exact_dry:
+        last_slipping = t_end
     slip_died = reason in ("settled", "t_max reached") and last_slipping < t_end - window
     return Outcome(
         model=law.name,
@@ -216,6 +240,8 @@ def outcome(
         jellett_end=l_end,
         energy_start=e0,
         energy_end=e_end,
+        contact="stick-slip" if exact_dry else ("regularised" if law.name == "dry" else "smooth"),
+        phases=phases,
     )
 
 
@@ -330,6 +356,9 @@ MAP_COLUMNS = (
     "predicted_with_sticking",
     "agrees",
     "agrees_with_sticking",
+    "contact",
+    "n_phases",
+    "phases",
 )
 
 
@@ -355,9 +384,10 @@ def outcome_cell(
     stick_ratio_launch, stick_ratio_slide (dry only): chi of `sticking.launch_stick_ratio` (the rolling motion from the
     launch attitude, a cheap estimate) and of `sticking.slide_stick_ratio` (the rolling motion entered when the launch
     slide ends; empty if it does not end); predicted_with_sticking: the sliding forecast, except that a dry top with
-    stick_ratio_slide < 1 and delta <= SLIP_DEAD stops sliding at once and stays at its launch class.
+    stick_ratio_slide < 1 (exact, or delta <= SLIP_DEAD) stops sliding and stays in the class of the mean tilt of the
+    rolling motion the slide left it in (`sticking.slide_end`).
     """
-    from tippe_bif.analysis.sticking import launch_stick_ratio, slide_stick_ratio
+    from tippe_bif.analysis.sticking import launch_stick_ratio, slide_end
 
     law = get_friction_law(model)
     o = outcome(law.name, lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, rho=rho, eps=eps, t_max=t_max, delta=delta)
@@ -367,10 +397,11 @@ def outcome_cell(
     with_sticking = predicted
     if law.name == "dry" and eps > 0:
         chi = launch_stick_ratio(lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, eps=eps)
-        chi_slide = slide_stick_ratio(lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, eps=eps)
-        # only near the Coulomb limit: a softened law "sticks" by creeping at a slip ~ delta, which does work
-        if chi_slide < 1 and o.delta <= SLIP_DEAD:
-            with_sticking = classify(tilt)
+        chi_slide, theta_roll = slide_end(lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, eps=eps)
+        # only near the Coulomb limit: a softened law "sticks" by creeping at a slip ~ delta, which does work; the top
+        # then stays where the slide left it (the mean tilt of the rolling motion it entered)
+        if chi_slide < 1 and (o.delta is None or o.delta <= SLIP_DEAD):
+            with_sticking = classify(theta_roll)
     row = o.as_row()
     if law.smooth_at_zero_slip and not law.has_pivot_torque:
         row["delta"] = None  # viscous-like laws do not use the slip regularisation: no delta to report
@@ -387,6 +418,8 @@ def outcome_cell(
         predicted_with_sticking=with_sticking,
         agrees=predicted == observed,
         agrees_with_sticking=with_sticking == observed,
+        n_phases=len(o.phases) if o.phases else None,
+        phases=phase_summary(o.phases) if o.phases else None,
     )
     return {k: row[k] for k in MAP_COLUMNS}
 
@@ -443,4 +476,5 @@ __all__ = [
     "SETTLE_VERTICAL_CHANGE",
     "VERTICAL_RESOLUTION",
     "SLIP_DEAD",
+    "CONTACT_KINDS",
 ]

@@ -29,6 +29,8 @@ class Trajectory:
     normal: np.ndarray
     stop_reason: str = "reached end"
     params: dict = field(default_factory=dict)
+    # the stick-slip phase log of an exact dry run (`tippe_bif.analysis.stick_slip.Phase`); empty otherwise
+    phases: tuple = ()
 
     state_names = STATE_NAMES
 
@@ -186,7 +188,7 @@ def simulate_newton_euler(
     params,
     t_grid,
     *,
-    delta: float = DEFAULT_SLIP_REGULARISATION,
+    delta: float | None = None,
     rtol: float = 1e-11,
     atol: float = 1e-12,
     max_steps: int = 200000,
@@ -198,12 +200,31 @@ def simulate_newton_euler(
     start and at every chunk boundary; the run stops at the last good output with a recorded reason if
     contact is lost (N <= 0), the state stops being finite or the integrator fails.  There is no attitude
     singularity to stop at, so this is the simulator for tops that pass near the vertical.
+
+    delta: the slip regularisation.  None (the default) means exact: for the dry law the event-driven stick-slip
+    integration of `tippe_bif.analysis.stick_slip` (Coulomb's law with a true stick phase; the phase log is in
+    `phases`), for the other laws the default DEFAULT_SLIP_REGULARISATION where they use one (the Contensou laws'
+    |v| and |omega|; viscous friction ignores it).  A number: the dry law regularised at that delta.
+    params["delta"] of the result records which ran (None: exact).
     """
     from tippe_bif.model import newton_euler as ne
 
     nem = ne.newton_euler_model(model)
     t_grid = np.asarray(t_grid, dtype=float)
     pvec, pdict = ne.param_vector(params)
+    if delta is None and nem.law.name == "dry":
+        from tippe_bif.analysis.stick_slip import normal_along, simulate_stick_slip, slip_floor
+
+        xarr, reason, phases = simulate_stick_slip(
+            x0_ne, params, t_grid, rtol=rtol, atol=atol, max_steps=max_steps, chunk=chunk
+        )
+        energy, u, upsilon, jellett, _ = _along(nem, xarr, pvec, DEFAULT_SLIP_REGULARISATION)
+        normal = normal_along(xarr, pvec, t_grid[: len(xarr)], phases, slip_floor(atol, rtol))
+        info = pdict | {"model": "dry", "delta": None}
+        return NewtonEulerTrajectory(
+            t_grid[: len(xarr)], xarr, energy, u, upsilon, jellett, normal, reason, info, phases
+        )
+    delta = DEFAULT_SLIP_REGULARISATION if delta is None else float(delta)
     x, p, d = ne.symbols()
     dae = {"x": x, "p": ca.vertcat(p, d), "ode": nem.rhs(x, p, d)}
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": max_steps}
@@ -219,5 +240,13 @@ def simulate_newton_euler(
     xarr, reason = integrate_in_chunks(dae, opts, x0, np.array(pvec + [delta]), t_grid, chunk, check, normalised)
     energy, u, upsilon, jellett, normal = _along(nem, xarr, pvec, delta)
     return NewtonEulerTrajectory(
-        t_grid[: len(xarr)], xarr, energy, u, upsilon, jellett, normal, reason, pdict | {"model": nem.law.name}
+        t_grid[: len(xarr)],
+        xarr,
+        energy,
+        u,
+        upsilon,
+        jellett,
+        normal,
+        reason,
+        pdict | {"model": nem.law.name, "delta": delta if nem.law.name != "viscous" else None},
     )

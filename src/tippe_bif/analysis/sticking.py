@@ -6,8 +6,8 @@ unit normal force f of `model/friction.py`, |f_req| <= 1.  We call
 
     stick ratio  chi(x) = |f_req(x)|,  f_req: the traction that makes d v_P/dt = 0 at the state x,
 
-computed from the Newton-Euler right-hand side with the traction replaced by a free symbol (the equations are
-rational in it through N; a few symbolic Newton steps from the N-frozen linear solution make it exact).  chi
+computed from the Newton-Euler equations with the contact point held at rest (`rolling_expressions` of
+`tippe_bif.model.newton_euler`: a linear system for the contact force, solved exactly).  chi
 scales like 1/eps.  A Coulomb top whose slip reaches zero where chi < 1 rolls on and, rolling being conservative
 (no slip, no friction work, E and Jellett's L constant), keeps rolling as long as chi stays below 1 along the
 rolling motion.  `rolling_motion` integrates that motion (the full equations with f = f_req(x), the contact held
@@ -22,40 +22,25 @@ import casadi as ca
 import numpy as np
 
 from tippe_bif.analysis.inversion import initial_state
-from tippe_bif.model.friction import FrictionLaw
-from tippe_bif.model.newton_euler import OMEGA, QUATERNION, rhs_expressions, rotation_matrices, symbols, symmetry_axis
+from tippe_bif.model.newton_euler import (
+    OMEGA,
+    QUATERNION,
+    rolling_expressions,
+    rotation_matrices,
+    slip_expression,
+    symbols,
+)
 from tippe_bif.model.parameters import TopParameters
-
-NEWTON_STEPS = 4
-
-
-def _free_traction_law(f):
-    def traction(slip_x, slip_y, spin, rho, delta):
-        return f[0], f[1], 0 * spin
-
-    return FrictionLaw("prescribed", "prescribed traction", traction, has_pivot_torque=False)
 
 
 @lru_cache(maxsize=1)
 def _functions():
-    x, p, delta = symbols()
-    f = ca.SX.sym("f", 2)
-    rhs, _normal, _power = rhs_expressions(_free_traction_law(f), x, p, delta)
-    alpha = p[1]
-    e_zeta = symmetry_axis(x[QUATERNION])
-    omega = x[OMEGA]
-    v_gz = -alpha * ca.cross(omega, e_zeta)[2]
-    v_g = ca.vertcat(x[2], x[3], v_gz)
-    slip = (v_g + ca.cross(omega, alpha * e_zeta - ca.DM([0.0, 0.0, 1.0])))[:2]
-    slip_rate = ca.mtimes(ca.jacobian(slip, x), rhs)  # d v_P/dt at (x, f)
-    g_of_f = ca.Function("g", [x, p, f], [slip_rate, ca.jacobian(slip_rate, f)])
-    fk = ca.SX.zeros(2)
-    for _ in range(NEWTON_STEPS):
-        g, dg = g_of_f(x, p, fk)
-        fk = fk - ca.solve(dg, g)
-    f_req = ca.Function("f_req", [x, p], [fk], ["x", "p"], ["f_req"])
-    rolling_rhs = ca.substitute(rhs, f, fk)
-    return f_req, ca.Function("slip", [x, p], [slip]), {"x": x, "p": p, "ode": ca.substitute(rolling_rhs, delta, 0)}
+    x, p, _delta = symbols()
+    # d v_P/dt = 0 exactly (no constraint stabilisation) for the traction; the stabilised field for the motion
+    _, _, f_req = rolling_expressions(x, p, stabilisation=0.0)
+    rolling_rhs, _, _ = rolling_expressions(x, p)
+    f_req_fn = ca.Function("f_req", [x, p], [f_req], ["x", "p"], ["f_req"])
+    return f_req_fn, ca.Function("slip", [x, p], [slip_expression(x, p)]), {"x": x, "p": p, "ode": rolling_rhs}
 
 
 def required_traction(states, params: TopParameters) -> np.ndarray:
@@ -114,15 +99,16 @@ def contact_inverse_mass(alpha: float, mu: float) -> float:
     return (1 / mu + (1 - alpha) ** 2) / alpha
 
 
-def slide_stick_ratio(*, lam, spin, tilt, alpha=0.2, mu=2.25, eps=0.05, periods=20, slip_dead=1e-4) -> float:
-    """chi of the rolling motion a Coulomb top enters when its launch slide ends; inf if the slide does not end.
+def slide_end(*, lam, spin, tilt, alpha=0.2, mu=2.25, eps=0.05, periods=20) -> tuple[float, float]:
+    """(chi_slide, theta_roll) of the rolling motion a Coulomb top enters when its launch slide ends.
 
-    The slide is integrated with the dry law (delta = 1e-6) up to 3 t_slide + 4 nutation periods, t_slide =
-    v0/(eps K) with v0 = spin sin(tilt) (`contact_inverse_mass`); where the slip first falls below `slip_dead` the
-    state is put exactly on the no-slip set (V_G adjusted) and the rolling motion from there is followed for
-    `periods` nutation periods.  Below 1: the slip dies for good; above 1 (or inf) the top keeps sliding.
+    The slide is integrated with the exact dry law (stick-slip, `tippe_bif.analysis.stick_slip`) up to
+    3 t_slide + 4 nutation periods, t_slide = v0/(eps K) with v0 = spin sin(tilt) (`contact_inverse_mass`); from the
+    first output inside the first stick phase the rolling motion is followed for `periods` nutation periods.
+    chi_slide: its largest chi (inf if the slide does not end in that time); theta_roll: its mean tilt (rad, NaN if
+    the slide does not end) -- the slide moves the axis (towards upright), so this, not the launch tilt, is where a
+    top whose slip dies for good stays.
     """
-    from tippe_bif.analysis.inversion import contact_slip
     from tippe_bif.analysis.simulation import simulate_newton_euler
 
     if not eps > 0:
@@ -131,16 +117,20 @@ def slide_stick_ratio(*, lam, spin, tilt, alpha=0.2, mu=2.25, eps=0.05, periods=
     period = 2 * np.pi / max(lam * abs(spin), 1.0)
     t_slide = abs(spin) * np.sin(tilt) / (eps * contact_inverse_mass(alpha, mu))
     grid = np.linspace(0.0, 3 * t_slide + 4 * period, 2001)
-    seg = simulate_newton_euler("dry", initial_state(float(spin), float(tilt)), params, grid, delta=1e-6)
-    slip = contact_slip(seg, alpha)
-    dead = np.flatnonzero(slip < slip_dead)
-    if not dead.size:
-        return float("inf")
-    x0 = np.array(seg.x[dead[0]], dtype=float)
-    e_zeta = rotation_matrices(x0[QUATERNION])[:, 2]
-    x0[2:4] = -np.cross(x0[OMEGA], alpha * e_zeta - np.array([0.0, 0.0, 1.0]))[:2]
-    roll = rolling_motion(x0, params, np.linspace(0.0, periods * period, 40 * periods + 1))
-    return float(stick_ratio(roll, params).max())
+    seg = simulate_newton_euler("dry", initial_state(float(spin), float(tilt)), params, grid)
+    sticks = [ph for ph in seg.phases if ph.kind == "stick"]
+    inside = np.flatnonzero(seg.t > sticks[0].start) if sticks else np.array([], dtype=int)
+    if not inside.size:
+        return float("inf"), float("nan")
+    roll = rolling_motion(seg.x[inside[0]], params, np.linspace(0.0, periods * period, 40 * periods + 1))
+    e_z = rotation_matrices(roll[:, 4:8])[:, 2, 2]
+    return float(stick_ratio(roll, params).max()), float(np.mean(np.arccos(np.clip(e_z, -1.0, 1.0))))
+
+
+def slide_stick_ratio(*, lam, spin, tilt, alpha=0.2, mu=2.25, eps=0.05, periods=20) -> float:
+    """chi of the rolling motion a Coulomb top enters when its launch slide ends (`slide_end`); inf if the slide
+    does not end.  Below 1: the slip dies for good; above 1 (or inf) the top keeps (or restarts) sliding."""
+    return slide_end(lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, eps=eps, periods=periods)[0]
 
 
 __all__ = [
@@ -150,5 +140,6 @@ __all__ = [
     "rolling_motion",
     "launch_stick_ratio",
     "slide_stick_ratio",
+    "slide_end",
     "contact_inverse_mass",
 ]

@@ -98,6 +98,26 @@ def _contensou_exact(slip_x, slip_y, spin, rho, delta):
     return -force_factor * slip_x, -force_factor * slip_y, -torque_factor * spin
 
 
+def _coulomb_slip(slip_x, slip_y, spin, rho, floor):
+    # exact Coulomb (unit traction against the slip) wherever |v| >= floor; below it the force is saturated to
+    # -v/floor, only so that an integrator that steps past the stick event stays finite (see COULOMB_SLIP)
+    speed = ca.sqrt(ca.fmax(slip_x * slip_x + slip_y * slip_y, floor * floor))
+    return -slip_x / speed, -slip_y / speed, 0 * spin
+
+
+# The slip phase of the exact (set-valued) dry law, for `tippe_bif.analysis.stick_slip`: f = -v/|v| exactly while
+# |v| >= floor (the `delta` argument is the floor there, not a regularisation).  The stick-slip integrator ends the
+# slip phase when |v| reaches the floor, so the saturated branch below it never enters a result.  Not a model name.
+COULOMB_SLIP = FrictionLaw(
+    "dry_slip",
+    "dry (Coulomb), slip phase",
+    _coulomb_slip,
+    has_pivot_torque=False,
+    not_differentiable_at=frozenset({"slip"}),
+    discontinuous_at=frozenset({"slip"}),
+)
+
+
 FRICTION_LAWS: dict[str, FrictionLaw] = {
     "viscous": FrictionLaw("viscous", "viscous", _viscous, has_pivot_torque=False),
     "dry": FrictionLaw(

@@ -67,6 +67,9 @@ OMEGA = slice(8, 11)
 
 # Rate (in 1/time units) at which the radial term restores |q| = 1; it does not touch the physical motion.
 QUATERNION_STABILISATION = 1.0
+# Rate at which the stick phase's constraint stabilisation pulls a numerical slip drift back to 0 (see
+# rolling_expressions); like the quaternion term it vanishes on the exact motion.
+ROLLING_STABILISATION = 1.0
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -152,6 +155,54 @@ def rhs_expressions(law: FrictionLaw, x, p, delta):
     rhs = ca.vertcat(x[2], x[3], d_v[0], d_v[1], dq, d_omega)
     power = (eps / alpha) * normal * (fX * kin.slip[0] + fY * kin.slip[1] + pivot * kin.spin)
     return rhs, normal, power
+
+
+def rolling_expressions(x, p, stabilisation=ROLLING_STABILISATION):
+    """The stick phase of dry friction: (rhs, N, f_req) of the rolling motion, as SX of (x, p).
+
+    The contact point is held at rest and the contact force is whatever that needs.  With the force written as
+    (Phi_X, Phi_Y, N) in units of m g (Phi = eps N f the friction force, f its traction per unit normal force),
+    every acceleration is linear in it:
+
+        mu a_G = (1/alpha) (Phi_X, Phi_Y, N - 1),   I d_omega = (1/alpha) r_GP x (Phi, N) - omega x I omega,
+        d v_P/dt = a_G + d_omega x r_GP + alpha omega x (omega x e_zeta),
+
+    so the three conditions d v_P/dt = -stabilisation (v_PX, v_PY, 0) (the Z row is the height constraint) are a
+    3x3 linear system for (Phi, N), solved exactly (no iteration).  The stabilisation term pulls a numerical drift
+    of v_P back to 0 (Baumgarte); on the constraint (v_P = 0) it vanishes and the motion is the exact rolling one.
+    f_req = Phi/(eps N) is the traction the rolling needs: Coulomb friction can carry it iff |f_req| <= 1.
+    """
+    lam, alpha, mu, _rho, eps = ca.vertsplit(p)
+    e_Z = ca.DM([0.0, 0.0, 1.0])
+    kin = _kinematics(x, alpha)
+    e_zeta, omega = kin.e_zeta, kin.omega
+    force = ca.SX.sym("contact_force", 3)  # (Phi_X, Phi_Y, N), units of m g
+    inertia = ca.DM.eye(3) + (lam - 1) * ca.mtimes(e_zeta, e_zeta.T)
+    inv_inertia = ca.DM.eye(3) + (1 / lam - 1) * ca.mtimes(e_zeta, e_zeta.T)
+    d_omega = ca.mtimes(inv_inertia, ca.cross(kin.r_gp, force) / alpha - ca.cross(omega, ca.mtimes(inertia, omega)))
+    a_g = (force - e_Z) / (mu * alpha)
+    slip_rate = a_g + ca.cross(d_omega, kin.r_gp) + alpha * ca.cross(omega, ca.cross(omega, e_zeta))
+    target = -stabilisation * ca.vertcat(kin.slip[0], kin.slip[1], 0)
+    residual = slip_rate - target  # affine in the force
+    jac = ca.jacobian(residual, force)
+    solved = -ca.solve(jac, ca.substitute(residual, force, ca.DM.zeros(3)))
+    d_omega = ca.substitute(d_omega, force, solved)
+    a_g = ca.substitute(a_g, force, solved)
+    normal = solved[2]
+    traction = solved[:2] / (eps * normal)
+
+    q = x[QUATERNION]
+    qw, qv = q[0], q[1:4]
+    dq = 0.5 * ca.vertcat(-ca.dot(omega, qv), qw * omega + ca.cross(omega, qv))
+    dq = dq + QUATERNION_STABILISATION * (1 - ca.dot(q, q)) * q
+    rhs = ca.vertcat(x[2], x[3], a_g[0], a_g[1], dq, d_omega)
+    return rhs, normal, traction
+
+
+def slip_expression(x, p):
+    """v_P in (X, Y) components: the velocity of the material point of the body at the contact."""
+    kin = _kinematics(x, p[1])
+    return kin.slip[:2]
 
 
 def invariant_expressions(x, p):
@@ -283,6 +334,9 @@ __all__ = [
     "newton_euler_model",
     "rhs_expressions",
     "invariant_expressions",
+    "rolling_expressions",
+    "slip_expression",
+    "ROLLING_STABILISATION",
     "attitude_matrix",
     "symmetry_axis",
     "rotation_matrices",

@@ -85,3 +85,21 @@ class TopParameters:
 
 
 PARAMETER_ORDER = ("lam", "alpha", "mu", "rho", "eps")
+
+
+# The averaged theory (model/averaged.py and everything built on it) is first order in eps: beyond this the package
+# says so once (run.json notes and the console for a study, a warning from `from_physical`).  The seed works at
+# eps = 0.05; at the eps = k = 0.3 of a real dry top the validation's log-amplitude errors reach 10-18.
+AVERAGED_EPS_LIMIT = 0.1
+
+
+def small_eps_note(eps_by_model) -> str | None:
+    """One line when some law's eps exceeds AVERAGED_EPS_LIMIT (else None), pointing to the full-motion tools."""
+    big = {m: float(e) for m, e in eps_by_model.items() if e is not None and float(e) > AVERAGED_EPS_LIMIT}
+    if not big:
+        return None
+    which = ", ".join(f"{m} eps = {e:.3g}" for m, e in big.items())
+    return (
+        f"{which}: well outside the averaged theory's small-eps regime (eps <= {AVERAGED_EPS_LIMIT:g}); its curves "
+        "and forecasts are first order in eps, so for this top trust the full motion (invert, outcome, outcome_map)"
+    )

@@ -28,11 +28,12 @@ seconds and compares with the dimensionless ones.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Literal
 
 from tippe_bif.model.friction import get_friction_law
-from tippe_bif.model.parameters import PARAMETER_RANGES, TopParameters, describe_range
+from tippe_bif.model.parameters import PARAMETER_RANGES, TopParameters, describe_range, small_eps_note
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 STANDARD_GRAVITY = 9.80665
@@ -192,6 +193,59 @@ class PhysicalTop:
         }
 
 
+# ----------------------------------------------------------------------------------------------------------
+# The contact disc from the materials (Hertz)
+# ----------------------------------------------------------------------------------------------------------
+def effective_modulus(
+    youngs_modulus: float, poisson_ratio: float, table_youngs_modulus: float, table_poisson_ratio: float
+) -> float:
+    """E* in Pa of two elastic bodies in contact: 1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2 (Hertz; Johnson, ch. 4)."""
+    e1 = _positive("youngs_modulus", youngs_modulus, "Pa")
+    e2 = _positive("table_youngs_modulus", table_youngs_modulus, "Pa")
+    for name, nu in (("poisson_ratio", poisson_ratio), ("table_poisson_ratio", table_poisson_ratio)):
+        if not (isinstance(nu, (int, float)) and -1.0 < float(nu) < 0.5 + 1e-12):
+            raise ValueError(f"{name} = {nu!r} must be a Poisson ratio in (-1, 0.5]")
+    return 1.0 / ((1.0 - float(poisson_ratio) ** 2) / e1 + (1.0 - float(table_poisson_ratio) ** 2) / e2)
+
+
+def hertz_contact_radius(*, radius: float, load: float, modulus: float) -> float:
+    """Radius a in m of the Hertz contact of a sphere (radius R) pressed on a flat by `load` F (N):
+
+        a = (3 F R / (4 E*))^(1/3),   E* = `modulus` (`effective_modulus`), the pressure p0 sqrt(1 - r^2/a^2),
+        p0 = 3 F / (2 pi a^2), the approach d = a^2 / R.
+
+    For a top standing on its ball the load is its weight m g.  tests/test_physical.py checks it against the
+    Boussinesq displacement of that pressure computed by quadrature (it must match the sphere's gap d - r^2/(2R)).
+    """
+    R = _positive("radius", radius, "m")
+    F = _positive("load", load, "N")
+    E = _positive("effective_modulus", modulus, "Pa")
+    return (3.0 * F * R / (4.0 * E)) ** (1.0 / 3.0)
+
+
+def _contact_radius_from_materials(
+    *, radius, mass, g, youngs_modulus, poisson_ratio, table_youngs_modulus, table_poisson_ratio, modulus
+) -> float | None:
+    """from_physical's contact radius when none is given: Hertz, from E* or from both bodies' materials."""
+    materials = (youngs_modulus, poisson_ratio, table_youngs_modulus, table_poisson_ratio)
+    if modulus is None and all(m is None for m in materials):
+        return None
+    if modulus is not None and any(m is not None for m in materials):
+        raise ValueError("effective_modulus: give either effective_modulus or the four material constants, not both")
+    if modulus is None:
+        missing = [n for n, m in zip(_MATERIAL_KEYS, materials) if m is None]
+        if missing:
+            raise ValueError(
+                f"{missing[0]} is needed with the other material constants ({', '.join(_MATERIAL_KEYS)}) for the "
+                "Hertz contact radius"
+            )
+        modulus = effective_modulus(*materials)
+    return hertz_contact_radius(radius=radius, load=mass * g, modulus=modulus)
+
+
+_MATERIAL_KEYS = ("youngs_modulus", "poisson_ratio", "table_youngs_modulus", "table_poisson_ratio")
+
+
 def _dimensionless_in_range(name: str, value: float, what: str) -> None:
     lo, lo_in, hi, hi_in, meaning = PARAMETER_RANGES[name]
     ok = (value >= lo if lo_in else value > lo) and (value <= hi if hi_in else value < hi)
@@ -213,11 +267,20 @@ def from_physical(
     contact_radius: float | None = None,
     g: float = 9.81,
     moments_about: Literal["centre_of_mass", "sphere_centre"] = "centre_of_mass",
+    youngs_modulus: float | None = None,
+    poisson_ratio: float | None = None,
+    table_youngs_modulus: float | None = None,
+    table_poisson_ratio: float | None = None,
+    effective_modulus: float | None = None,
 ) -> PhysicalTop:
     """A top from SI quantities (see `PhysicalTop`); ValueError naming the quantity and its range otherwise.
 
     A and C are the principal moments about the centre of mass (the seed's convention); with
     moments_about="sphere_centre" they are taken about the sphere's centre and converted (A - m a^2, C).
+
+    Without contact_radius, the Contensou laws' contact disc can come from the materials: the Hertz radius
+    a = (3 m g R / (4 E*))^(1/3) (`hertz_contact_radius`) with E* = effective_modulus [Pa], or from the top's and the
+    table's youngs_modulus [Pa] and poisson_ratio (1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2).
     """
     R = _positive("radius", radius, "m")
     a = _positive("com_offset", com_offset, "m")
@@ -234,6 +297,19 @@ def from_physical(
     k = None if friction_coefficient is None else _positive("friction_coefficient", friction_coefficient, "-")
     e = None if viscous_coefficient is None else _positive("viscous_coefficient", viscous_coefficient, "s/m")
     sigma = None
+    if contact_radius is None:
+        contact_radius = _contact_radius_from_materials(
+            radius=R,
+            mass=m,
+            g=g_,
+            youngs_modulus=youngs_modulus,
+            poisson_ratio=poisson_ratio,
+            table_youngs_modulus=table_youngs_modulus,
+            table_poisson_ratio=table_poisson_ratio,
+            modulus=effective_modulus,
+        )
+    elif effective_modulus is not None or youngs_modulus is not None:
+        raise ValueError("contact_radius: give either contact_radius or the materials (Hertz), not both")
     if contact_radius is not None:
         sigma = _positive("contact_radius", contact_radius, "m")
         if sigma >= R:
@@ -241,4 +317,7 @@ def from_physical(
     top = PhysicalTop(R, a, m, A_, C_, k, e, sigma, g_)
     _dimensionless_in_range("lam", top.lam, f"C/A = {C_:g}/{A_:g}")
     _dimensionless_in_range("mu", top.mu, "m R^2/A")
+    regime = small_eps_note({"Coulomb-type laws": top.eps_coulomb, "viscous": top.eps_viscous})
+    if regime:
+        warnings.warn(regime, UserWarning, stacklevel=2)  # shown once per calling line (Python's default filter)
     return top

@@ -21,7 +21,15 @@ from matplotlib.patches import Patch
 from tippe_bif.stored import ProductFolder
 
 FINAL_COLOURS = {"upright": "#9ecae1", "tilted": "#fdd49e", "inverted": "#a1d99b"}
-AXIS_LABELS = {"lam": "λ = C/A", "spin": "launch spin n", "tilt": "launch tilt (rad)", "eps": "ε", "alpha": "α"}
+AXIS_LABELS = {
+    "lam": "λ = C/A",
+    "spin": "launch spin n",
+    "tilt": "launch tilt (rad)",
+    "eps": "ε",
+    "alpha": "α",
+    "spin_rpm": "launch spin (rpm)",
+    "tilt_deg": "launch tilt (degrees)",
+}
 LINE_STYLES = {
     "upright_threshold": ("k", "-", "upright threshold n0 (unstable above)"),
     "inverted_threshold": ("tab:purple", "--", "launch spin that leaves the inverted state stable"),
@@ -94,6 +102,9 @@ def outcome_map(
     if coulomb_limit and len(xs) > 1 and len(ys) > 1 and np.nanmin(chi) < 1 < np.nanmax(chi):
         ax.contour(xs, ys, chi, levels=[1.0], colors="tab:red", linewidths=1.6)
         handles.append(Line2D([], [], color="tab:red", label="stick ratio after the slide χ = 1 (slip dies below)"))
+    elif coulomb_limit and np.isfinite(chi).any() and np.nanmax(chi) < 1:  # the curve χ = 1 lies outside the map
+        label = f"stick ratio after the slide χ ≤ {np.nanmax(chi):.2g} < 1 in every cell: the slip dies"
+        handles.append(Line2D([], [], color="tab:red", label=label))
     ax.set_xlim(float(x_edges[0]), float(x_edges[-1]))
     ax.set_ylim(float(y_edges[0]), float(y_edges[-1]))
     ax.set_xlabel(AXIS_LABELS[x_name])

@@ -71,6 +71,7 @@ from typing import Any, Literal
 from tippe_bif.execution import ExecutionSettings, Unit, UnitError, UnitProgress, clear_cache, run_units
 from tippe_bif.interrupt import clear as clear_interrupt
 from tippe_bif.interrupt import interrupt_pending
+from tippe_bif.model.parameters import small_eps_note
 from tippe_bif.stored import product_bytes
 from tippe_bif.study import units as unit_results
 from tippe_bif.study.contract import FigureSpec, PhysicsUnavailable, TaskOutput, TaskSpec, resolve_requirement
@@ -293,6 +294,10 @@ def run_study(
         figure_list: list[dict[str, Any]] = []
         timings: list[dict[str, Any]] = []
         notes: list[str] = []
+        regime = small_eps_note({m: study.top.eps_for(m) for m in study.models})
+        if regime:  # said once per run, before the tasks (issue 18)
+            notes.append(regime)
+            log.line(f"note: {regime}")
         total = len(plan)
         for i, (name, spec, model, lam) in enumerate(plan, start=1):
             log.event(ProgressEvent(i, total, name, model, lam, "start"))

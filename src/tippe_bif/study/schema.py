@@ -129,11 +129,21 @@ class PhysicalTopSpec(_Section):
     viscous_coefficient: float | None = None  # s/m, the viscous law f = -e n v_P
     contact_radius: float | None = None  # m, the Contensou laws' contact disc
     g: float = 9.81  # m/s^2
+    # without contact_radius: the Hertz radius from the effective modulus (Pa) or from both bodies' materials
+    effective_modulus: float | None = None
+    youngs_modulus: float | None = None  # Pa, the top
+    poisson_ratio: float | None = None
+    table_youngs_modulus: float | None = None  # Pa
+    table_poisson_ratio: float | None = None
 
     def build(self):
+        import warnings
+
         from tippe_bif.model.physical import from_physical
 
-        return from_physical(**self.model_dump())
+        with warnings.catch_warnings():  # a study says it once itself (run.json notes and the console, runner.py)
+            warnings.simplefilter("ignore", UserWarning)
+            return from_physical(**self.model_dump())
 
 
 _PHYSICAL_KEY = {
@@ -150,6 +160,12 @@ _PHYSICAL_KEY = {
     "viscous_coefficient": "viscous_coefficient",
     "contact_radius": "contact_radius",
     "g": "g",
+    "effective_modulus": "effective_modulus",
+    "youngs_modulus": "youngs_modulus",
+    "poisson_ratio": "poisson_ratio",
+    "table_youngs_modulus": "table_youngs_modulus",
+    "table_poisson_ratio": "table_poisson_ratio",
+    "load": "mass",
 }
 
 
@@ -476,14 +492,15 @@ class Execution(_Section):
         return v
 
 
-MAP_AXIS_NAMES = ("lam", "spin", "tilt", "eps", "alpha")
+MAP_AXIS_NAMES = ("lam", "spin", "tilt", "eps", "alpha", "spin_rpm", "tilt_deg")
+PHYSICAL_AXIS_NAMES = ("spin_rpm", "tilt_deg")  # a top given in SI units (top.physical) only
 MAP_CELLS_LIMIT = 1_000_000
 
 
 class MapAxis(_Section):
     """One axis of an outcome map: `n` evenly spaced values of `name` from `min` to `max` (both included)."""
 
-    name: Literal["lam", "spin", "tilt", "eps", "alpha"]
+    name: Literal["lam", "spin", "tilt", "eps", "alpha", "spin_rpm", "tilt_deg"]
     min: float
     max: float
     n: int
@@ -508,7 +525,11 @@ class MapAxis(_Section):
             raise _KeyError("max", f"must be greater than min = {self.min!r} when n > 1")
         for end in ("min", "max"):
             value = getattr(self, end)
-            if self.name == "spin":
+            if self.name in ("spin", "spin_rpm"):
+                continue
+            if self.name == "tilt_deg":
+                if not 0 < value < 180:
+                    raise _KeyError(end, f"tilt_deg must be in (0, 180) degrees; got {value!r}")
                 continue
             if self.name == "tilt":
                 if not 0 < value < math.pi:
@@ -526,6 +547,10 @@ class MapAxis(_Section):
         return [round(self.min + (self.max - self.min) * i / (self.n - 1), 12) for i in range(self.n)]
 
 
+def _exact_dry() -> list[float | None]:
+    return [None]
+
+
 class OutcomeMap(_Section):
     """The outcome map: two axes (any two of MAP_AXIS_NAMES), the launch tilt, t_max and the dry law's deltas."""
 
@@ -533,7 +558,8 @@ class OutcomeMap(_Section):
     y: MapAxis
     tilt: float = 0.05
     t_max: float | None = None
-    dry_deltas: list[float] = Field(default_factory=lambda: [1e-6], min_length=1)
+    # null: exact Coulomb friction (stick-slip with located events); a number: the dry law regularised at that delta
+    dry_deltas: list[float | None] = Field(default_factory=_exact_dry, min_length=1)
 
     @field_validator("tilt")
     @classmethod
@@ -551,8 +577,10 @@ class OutcomeMap(_Section):
     @classmethod
     def _deltas(cls, v):
         for i, d in enumerate(v):
-            if not (math.isfinite(d) and 0 < d < 1):
-                raise _KeyError(f"[{i}]", f"must be a slip regularisation in (0, 1); got {d!r}", join="")
+            if d is not None and not (math.isfinite(d) and 0 < d < 1):
+                raise _KeyError(
+                    f"[{i}]", f"must be null (exact) or a slip regularisation in (0, 1); got {d!r}", join=""
+                )
             if d in v[:i]:
                 raise _KeyError(f"[{i}]", f"delta {d!r} is listed twice", join="")
         return v
@@ -674,6 +702,14 @@ class Study(_Section):
             raise _KeyError("compute.boundary_topology", "needs 'lambda_range' {min, max, points or step}")
         if resolved["outcome_map"] and self.outcome_map is None:
             raise _KeyError("compute.outcome_map", "needs 'outcome_map' {x: {name, min, max, n}, y: {...}}")
+        if self.outcome_map is not None and phys is None:
+            for axis in ("x", "y"):
+                if getattr(self.outcome_map, axis).name in PHYSICAL_AXIS_NAMES:
+                    raise _KeyError(
+                        f"outcome_map.{axis}.name",
+                        f"{getattr(self.outcome_map, axis).name!r} needs a top in SI units (top.physical); "
+                        "use spin / tilt for a dimensionless top",
+                    )
         if resolved["stability_chart"] and self.lambda_range is None:
             raise _KeyError("compute.stability_chart", "needs 'lambda_range' {min, max, points or step}")
         if self.validation is not None and not resolved["validation"]:

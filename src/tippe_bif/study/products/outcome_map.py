@@ -29,7 +29,8 @@ def _deltas(study: Study, model: str) -> list[float | None]:
 
 
 def map_label(model: str, delta: float | None) -> str:
-    """File label of one map: the model, and for the dry law its delta (``dry_delta1e-06``)."""
+    """File label of one map: the model, and for the regularised dry law its delta (``dry_delta1e-06``; the exact
+    dry law, delta None, is ``dry``)."""
     return model if delta is None else f"{model}_delta{delta:g}"
 
 
@@ -45,16 +46,40 @@ def _cell_kwargs(study: Study, model: str, delta: float | None) -> list[dict[str
         "t_max": m.t_max,
         "delta": delta,
     }
+    phys = study.top.physical_top()
     out = []
     for yv in m.y.values():
         for xv in m.x.values():
-            kw = fixed | {"model": model, m.x.name: xv, m.y.name: yv}
+            kw = fixed | {"model": model} | _dimensionless_axes({m.x.name: xv, m.y.name: yv}, phys)
             if "lam" not in kw:
                 kw["lam"] = study.lambdas[0] if study.lambdas else 1.0
             if "spin" not in kw:  # not an axis: the spin `invert` would use at this lam
                 kw["spin"] = round(float(default_spin("viscous", lam=kw["lam"], alpha=kw["alpha"])), 12)
             out.append(kw)
     return out
+
+
+def _dimensionless_axes(values: dict[str, float], phys) -> dict[str, float]:
+    """Axis values as outcome_cell keywords: spin_rpm -> spin (1/T), tilt_deg -> tilt (rad); the others as given."""
+    out = {}
+    for name, v in values.items():
+        if name == "spin_rpm":
+            out["spin"] = round(phys.spin_dimensionless(rpm=v), 12)
+        elif name == "tilt_deg":
+            out["tilt"] = round(float(np.radians(v)), 12)
+        else:
+            out[name] = v
+    return out
+
+
+def physical_columns(row: dict[str, Any], phys) -> dict[str, Any]:
+    """The row of a top in SI units in its units: launch spin (rpm), tilt (degrees), times (s)."""
+    seconds = {k: (None if row[k] is None else phys.seconds(row[k])) for k in ("t_half", "t_stick", "t_end")}
+    return {
+        "spin_rpm": phys.spin_rpm(row["spin"]),
+        "tilt_deg": float(np.degrees(row["tilt"])),
+        **{f"{k}_s": v for k, v in seconds.items()},
+    }
 
 
 def _units(study: Study, model: str, delta: float | None) -> list[Unit]:
@@ -127,9 +152,13 @@ def task_outcome_map(study: Study, model: str, lam: float | None = None) -> Task
     for delta in _deltas(study, model):
         label = map_label(model, delta)
         cells = [{k: result(u)[k] for k in MAP_COLUMNS} for u in _units(study, model, delta)]
+        phys = study.top.physical_top()
+        if phys is not None:  # a top in SI units: its launch and its times in rpm, degrees and seconds as well
+            cells = [c | physical_columns(c, phys) for c in cells]
         rows += cells
         agree = agreement(cells)
-        title = model_title(model) + ("" if delta is None else f", δ = {delta:g}")
+        exact = model == "dry" and delta is None  # Coulomb's law itself: stick-slip with located events
+        title = model_title(model) + (", exact stick-slip" if exact else "" if delta is None else f", δ = {delta:g}")
         products[f"outcome_map/{label}.json"] = {
             "model": model,
             "title": title,
@@ -137,7 +166,7 @@ def task_outcome_map(study: Study, model: str, lam: float | None = None) -> Task
             "x": m.x.model_dump(),
             "y": m.y.model_dump(),
             "tilt": m.tilt,
-            "coulomb_limit": model == "dry" and delta is not None and delta <= 1e-4,
+            "coulomb_limit": exact or (model == "dry" and delta is not None and delta <= 1e-4),
             # a law with pivot torque is judged on how far it got (it falls back once its spin is drained)
             "colour_by": "max_class" if has_pivot_torque(model) else "final",
             "rows": cells,
