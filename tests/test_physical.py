@@ -241,3 +241,19 @@ def test_from_physical_derives_the_contact_radius_from_materials():
         )
     with pytest.raises(ValueError, match="not both"):
         from_physical(**base, contact_radius=3e-4, effective_modulus=2e9)
+
+
+def test_a_real_friction_coefficient_is_flagged_as_outside_the_averaged_regime():
+    from tippe_bif.model.parameters import small_eps_note
+
+    base = dict(radius=0.0125, com_offset=0.0022, mass=0.012, A=6.8e-7, C=6.1e-7)
+    with pytest.warns(UserWarning, match="small-eps regime.*full motion"):
+        tb.from_physical(**base, friction_coefficient=0.3)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tb.from_physical(**base, friction_coefficient=0.05)  # the seed's regime: no note
+    assert small_eps_note({"viscous": 0.05, "dry": 0.1}) is None
+    note = small_eps_note({"viscous": 0.05, "dry": 0.3})
+    assert note is not None and "dry eps = 0.3" in note and "viscous" not in note.split(":")[0]

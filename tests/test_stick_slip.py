@@ -222,3 +222,30 @@ def test_contensou_force_is_smooth_at_zero_slip_while_the_top_spins(model):
     assert np.abs(runs[0].x - runs[1].x).max() < 1e-6
     slip = contact_slip(runs[1], ALPHA)
     assert slip[1:].min() > 1e-6  # it slips at once and keeps slipping: the force never holds the contact at rest
+
+
+@pytest.mark.parametrize(
+    ("lam", "spin", "which", "tol"),
+    [
+        (0.9, 8.2, "gyroscopic", 0.02),
+        (1.5, 8.2, "gyroscopic", 0.02),
+        (0.9, 1.0, "rigid", 0.03),
+        (1.5, 1.0, "rigid", 0.05),
+    ],
+)
+def test_launch_slide_time_against_the_two_contact_inverse_masses(lam, spin, which, tol):
+    # The exact slide (first slip phase) against v0/(eps K): K of a top at rest (slow spin, the slide much shorter
+    # than a nutation period) or the gyroscopic K_g (fast spin, the slide longer than a nutation period).
+    from tippe_bif.analysis.sticking import contact_inverse_mass, gyroscopic_contact_inverse_mass
+
+    eps, tilt = 0.05, 0.05
+    params = TopParameters(lam=lam, alpha=ALPHA, mu=MU, eps=eps)
+    v0 = spin * np.sin(tilt)
+    k = gyroscopic_contact_inverse_mass(lam, ALPHA, MU) if which == "gyroscopic" else contact_inverse_mass(ALPHA, MU)
+    grid = np.linspace(0.0, 3 * v0 / (eps * contact_inverse_mass(ALPHA, MU)), 61)
+    tr = simulate_newton_euler("dry", initial_state(spin, tilt), params, grid, rtol=1e-10, atol=1e-11)
+    assert tr.phases[0].kind == "slip" and tr.phases[1].kind == "stick"
+    assert abs(tr.phases[0].end / (v0 / (eps * k)) - 1) < tol
+    # v0/(eps K) bounds the fast slide from above only where lam (1 - alpha) < 1
+    if which == "gyroscopic":
+        assert (tr.phases[0].end < v0 / (eps * contact_inverse_mass(ALPHA, MU))) == (lam * (1 - ALPHA) < 1)

@@ -42,6 +42,7 @@ _EXPORTS = {
     "PhysicalTop": "tippe_bif.model.physical",
     "from_physical": "tippe_bif.model.physical",
     "moments_about_centre_of_mass": "tippe_bif.model.physical",
+    "hertz_contact_radius": "tippe_bif.model.physical",
     "boundary_topology": "tippe_bif.analysis.transitions",
     "boundary_transitions": "tippe_bif.analysis.transitions",
     "contact_resultants": "tippe_bif.model.friction",
@@ -74,7 +75,7 @@ if TYPE_CHECKING:
     from tippe_bif.model.equations import STATE_NAMES, launch_state, regular_precession_state
     from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, contact_resultants, get_friction_law
     from tippe_bif.model.parameters import ParameterError, TopParameters
-    from tippe_bif.model.physical import PhysicalTop, from_physical, moments_about_centre_of_mass
+    from tippe_bif.model.physical import PhysicalTop, from_physical, hertz_contact_radius, moments_about_centre_of_mass
 
 
 def __getattr__(name: str) -> Any:
@@ -120,6 +121,7 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "PhysicalTop",
     "from_physical",
     "moments_about_centre_of_mass",
+    "hertz_contact_radius",
     "boundary_topology",
     "boundary_transitions",
     "contact_resultants",

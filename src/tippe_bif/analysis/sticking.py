@@ -99,6 +99,19 @@ def contact_inverse_mass(alpha: float, mu: float) -> float:
     return (1 / mu + (1 - alpha) ** 2) / alpha
 
 
+def gyroscopic_contact_inverse_mass(lam: float, alpha: float, mu: float) -> float:
+    """K_g = (1/mu + (1 - alpha)/lam)/alpha: the slip deceleration per unit traction of a FAST top near upright.
+
+    With angular momentum ~ lam n e_zeta a friction torque tau = r_GP x F/alpha (lever 1 - alpha below G) does not
+    spin the body up about a transverse axis as it does a top at rest (`contact_inverse_mass`, lever counted twice):
+    it tilts the axis, d e_zeta/dt = tau_perp/(lam n), and the spin's share of the slip, n e_zeta x r_GP, changes at
+    (1 - alpha) F/(lam alpha).  The launch slide then lasts about v0/(eps K_g) once it is longer than a nutation period
+    2 pi/(lam n) (the time the gyroscopic response takes to set in).  K_g > K iff lam (1 - alpha) < 1: inside the
+    range where upright spinning can lose stability the fast slide is shorter than v0/(eps K), beyond it longer.
+    """
+    return (1 / mu + (1 - alpha) / lam) / alpha
+
+
 def slide_end(*, lam, spin, tilt, alpha=0.2, mu=2.25, eps=0.05, periods=20) -> tuple[float, float]:
     """(chi_slide, theta_roll) of the rolling motion a Coulomb top enters when its launch slide ends.
 
@@ -142,4 +155,5 @@ __all__ = [
     "slide_stick_ratio",
     "slide_end",
     "contact_inverse_mass",
+    "gyroscopic_contact_inverse_mass",
 ]

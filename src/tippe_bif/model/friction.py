@@ -10,7 +10,9 @@ sqrt(mga/A), lengths in R.  The body then feels the force (eps/alpha) * N * trac
 torque (eps/alpha) * N * pivot about the vertical, where N is the normal force in units of mg
 (the 1/alpha comes from the seed's scaling of eps).
 
-Dry friction is not defined at zero slip.  We regularise |v| by sqrt(|v|^2 + delta^2), with delta
+Dry friction is not defined at zero slip.  The full motion treats it exactly, as slip and stick phases
+(`tippe_bif.analysis.stick_slip`, with COULOMB_SLIP below as the slip phase's law); everywhere else, and in the
+full motion when a delta is given, we regularise |v| by sqrt(|v|^2 + delta^2), with delta
 the `slip_regularisation` (default 1e-6, in velocity units).  With delta > 0 the force is smooth and
 vanishes at zero slip, so exact rolling is a steady motion; a slipping top feels the Coulomb force
 to a relative error delta^2/(2|v|^2).  The averaged theory uses delta = 0, which makes every
