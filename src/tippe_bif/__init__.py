@@ -53,6 +53,7 @@ _EXPORTS = {
     "PhysicalTop": "tippe_bif.model.physical",
     "from_physical": "tippe_bif.model.physical",
     "moments_about_centre_of_mass": "tippe_bif.model.physical",
+    "hertz_contact_radius": "tippe_bif.model.physical",
     "boundary_topology": "tippe_bif.analysis.transitions",
     "boundary_transitions": "tippe_bif.analysis.transitions",
     "contact_resultants": "tippe_bif.model.friction",
@@ -73,6 +74,8 @@ _EXPORTS = {
     "outcome_grid": "tippe_bif.analysis.outcome_grid",
     "CurveList": "tippe_bif.display",
     "write_explorer": "tippe_bif.explorer",
+    "Phase": "tippe_bif.analysis.stick_slip",
+    "simulate_stick_slip": "tippe_bif.analysis.stick_slip",
 }
 
 if TYPE_CHECKING:
@@ -92,6 +95,7 @@ if TYPE_CHECKING:
     from tippe_bif.analysis.parameter_space import ParameterLocus, continuation, locus
     from tippe_bif.analysis.refinement import RefinedGrid, fine_classes, refine_grid
     from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
+    from tippe_bif.analysis.stick_slip import Phase, simulate_stick_slip
     from tippe_bif.analysis.sticking import slide_stick_ratio, stick_ratio
     from tippe_bif.analysis.transitions import boundary_topology, boundary_transitions
     from tippe_bif.analysis.vertical import VerticalThresholds, vertical_thresholds
@@ -102,7 +106,7 @@ if TYPE_CHECKING:
     from tippe_bif.model.equations import STATE_NAMES, launch_state, regular_precession_state
     from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, contact_resultants, get_friction_law
     from tippe_bif.model.parameters import TOP_DEFAULTS, ParameterError, TopParameters, takes_top
-    from tippe_bif.model.physical import PhysicalTop, from_physical, moments_about_centre_of_mass
+    from tippe_bif.model.physical import PhysicalTop, from_physical, hertz_contact_radius, moments_about_centre_of_mass
 
 
 class _Package(types.ModuleType):
@@ -172,6 +176,7 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "PhysicalTop",
     "from_physical",
     "moments_about_centre_of_mass",
+    "hertz_contact_radius",
     "boundary_topology",
     "boundary_transitions",
     "contact_resultants",
@@ -192,5 +197,7 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "outcome_grid",
     "CurveList",
     "write_explorer",
+    "Phase",
+    "simulate_stick_slip",
     "__version__",
 ]

@@ -39,7 +39,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from tippe_bif.analysis.inversion import INVERTED_THETA, initial_state
+from tippe_bif.analysis.inversion import INVERTED_THETA, contact_slip, initial_state
+from tippe_bif.analysis.simulation import simulate_newton_euler
+from tippe_bif.analysis.stick_slip import join_phases, phase_summary
 from tippe_bif.analysis.vertical import rolling_family_vertical_spins
 from tippe_bif.analysis.window_integrator import window_integrator
 from tippe_bif.display import RowDisplay
@@ -60,6 +62,8 @@ SETTLE_VERTICAL_CHANGE = 0.01  # near a vertical state: largest relative change 
 VERTICAL_RESOLUTION = 1e-4  # rad: a largest tilt below this counts as vertical
 SLIP_DEAD = 1e-4  # contact slip speed below which the contact counts as not slipping
 SAMPLES_PER_WINDOW = 800
+# how the contact was modelled: exact stick-slip (dry, delta None), the dry law regularised at delta, a smooth law
+CONTACT_KINDS = ("stick-slip", "regularised", "smooth")
 DEFAULT_T_MAX_FRICTION_TIMES = 60.0  # t_max = 60/eps by default (the inversions take ~ 5-20 /eps)
 
 
@@ -75,7 +79,7 @@ class Outcome(RowDisplay):
     alpha: float
     mu: float
     rho: float
-    delta: float
+    delta: float | None  # None: exact (dry: stick-slip; the other laws their default regularisation)
     final: str  # "upright" | "tilted" | "inverted"
     theta_final: float  # mean theta over the last window
     theta_max: float
@@ -89,6 +93,16 @@ class Outcome(RowDisplay):
     jellett_end: float
     energy_start: float
     energy_end: float
+    contact: str = ""  # how the contact was modelled: CONTACT_KINDS
+    phases: tuple = ()  # exact dry runs: the stick-slip phase log (`tippe_bif.analysis.stick_slip.Phase`)
+
+    def __repr__(self) -> str:
+        return (
+            f"Outcome({self.model}, lam={self.lam:g}, spin={self.spin:g}, tilt={self.tilt:g}: {self.final}, "
+            f"theta_final={self.theta_final:.4g}, {self.stop_reason} at t={self.t_end:.6g}, {self.contact}"
+            + (f", {len(self.phases)} phases" if self.phases else "")
+            + ")"
+        )
 
     def as_row(self) -> dict:
         return asdict(self)
@@ -151,7 +165,9 @@ def outcome(
     """Run the full motion from the usual launch until it settles (or t_max) and say where the top ended.
 
     spin: axial angular velocity (units sqrt(mga/A)); tilt: initial angle from upright (rad); t_max: None =
-    60/eps (100 for eps = 0); delta: slip regularisation, None = the default 1e-6; progress: a bar over the
+    60/eps (100 for eps = 0); delta: slip regularisation, None = exact: for the dry law the event-driven stick-slip
+    motion (`tippe_bif.analysis.stick_slip`; the phase log in `phases`, slip_died / t_stick from the last stick
+    phase), for the Contensou laws their default regularisation 1e-6 of |v| and |omega|; progress: a bar over the
     simulated time (True, False; None: only in Jupyter, see `tippe_bif.progress`).
     """
     law = get_friction_law(model)
@@ -160,9 +176,12 @@ def outcome(
         raise ValueError(f"tilt must be in (0, pi) rad; got {tilt!r}")
     if not np.isfinite(float(spin)):
         raise ValueError(f"spin must be a finite number; got {spin!r}")
-    delta = DEFAULT_SLIP_REGULARISATION if delta is None else float(delta)
-    if not delta > 0:
-        raise ValueError(f"delta must be > 0; got {delta!r}")
+    exact_dry = delta is None and law.name == "dry"
+    if delta is None and not exact_dry:
+        delta = DEFAULT_SLIP_REGULARISATION
+    if delta is not None and not float(delta) > 0:
+        raise ValueError(f"delta must be > 0 or None (exact); got {delta!r}")
+    delta = None if delta is None else float(delta)
     t_max = (DEFAULT_T_MAX_FRICTION_TIMES / eps if eps > 0 else 100.0) if t_max is None else float(t_max)
     if not t_max > 0:
         raise ValueError(f"t_max must be > 0; got {t_max!r}")
@@ -170,24 +189,33 @@ def outcome(
     x = initial_state(float(spin), float(tilt))
     inv = newton_euler_model(law).invariants
     e0, _, _, l0 = (float(v) for v in inv(x, params.vector()))
-    # one compiled integrator per law and tolerances, reused for every window (and every cell of this process)
-    integrator = window_integrator(law, rtol=rtol, atol=atol, samples=SAMPLES_PER_WINDOW)
+    # one compiled integrator per law and tolerances, reused for every window (and every cell of this process); the
+    # exact dry law runs its own event-driven stick-slip integration (analysis/stick_slip.py) instead
+    integrator = None if exact_dry else window_integrator(law, rtol=rtol, atol=atol, samples=SAMPLES_PER_WINDOW)
 
     t0, before, prev, cur = 0.0, None, None, None
     theta_max, t_half, last_slipping = float(tilt), None, 0.0
     settled, reason = False, "t_max reached"
     e_end, l_end = e0, l0
     bar = progress_bar(t_max, f"outcome {law.name} lam={float(lam):g} n={float(spin):g}", progress, unit="τ")
+    phases: tuple = ()
     while t0 < t_max - 1e-12:
         t1 = min(t0 + window, t_max)
-        seg = integrator.run(x, params, delta, t0, t1 - t0)
+        if integrator is None:
+            grid = np.linspace(t0, t1, SAMPLES_PER_WINDOW + 1)
+            seg = simulate_newton_euler(law, x, params, grid, delta=None, rtol=rtol, atol=atol)
+            slip = contact_slip(seg, alpha)
+            phases = join_phases(phases, seg.phases)
+        else:
+            seg = integrator.run(x, params, delta, t0, t1 - t0)
+            slip = seg.slip
         bar.update(t1 - t0)
         theta = seg.theta
         theta_max = max(theta_max, float(theta.max()))
         above = np.flatnonzero(theta > np.pi / 2)
         if t_half is None and above.size:
             t_half = float(seg.t[above[0]])
-        slipping = np.flatnonzero(seg.slip >= SLIP_DEAD)
+        slipping = np.flatnonzero(slip >= SLIP_DEAD)
         if slipping.size:
             last_slipping = float(seg.t[slipping[-1]])
         e_end, l_end = float(seg.energy[-1]), float(seg.jellett[-1])
@@ -209,6 +237,10 @@ def outcome(
     bar.close()
     assert cur is not None
     t_end = t1
+    if exact_dry and phases and phases[-1].kind == "stick":
+        last_slipping = phases[-1].start  # exact: the slip is 0 from the start of the last stick phase on
+    elif exact_dry:
+        last_slipping = t_end
     slip_died = reason in ("settled", "t_max reached") and last_slipping < t_end - window
     return Outcome(
         model=law.name,
@@ -233,6 +265,8 @@ def outcome(
         jellett_end=l_end,
         energy_start=e0,
         energy_end=e_end,
+        contact="stick-slip" if exact_dry else ("regularised" if law.name == "dry" else "smooth"),
+        phases=phases,
     )
 
 
@@ -348,6 +382,9 @@ MAP_COLUMNS = (
     "predicted_with_sticking",
     "agrees",
     "agrees_with_sticking",
+    "contact",
+    "n_phases",
+    "phases",
 )
 
 
@@ -373,9 +410,10 @@ def outcome_cell(
     stick_ratio_launch, stick_ratio_slide (dry only): chi of `sticking.launch_stick_ratio` (the rolling motion from the
     launch attitude, a cheap estimate) and of `sticking.slide_stick_ratio` (the rolling motion entered when the launch
     slide ends; empty if it does not end); predicted_with_sticking: the sliding forecast, except that a dry top with
-    stick_ratio_slide < 1 and delta <= SLIP_DEAD stops sliding at once and stays at its launch class.
+    stick_ratio_slide < 1 (exact, or delta <= SLIP_DEAD) stops sliding and stays in the class of the mean tilt of the
+    rolling motion the slide left it in (`sticking.slide_end`).
     """
-    from tippe_bif.analysis.sticking import launch_stick_ratio, slide_stick_ratio
+    from tippe_bif.analysis.sticking import launch_stick_ratio, slide_end
 
     law = get_friction_law(model)
     o = outcome(law.name, lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, rho=rho, eps=eps, t_max=t_max, delta=delta)
@@ -385,10 +423,11 @@ def outcome_cell(
     with_sticking = predicted
     if law.name == "dry" and eps > 0:
         chi = launch_stick_ratio(lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, eps=eps)
-        chi_slide = slide_stick_ratio(lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, eps=eps)
-        # only near the Coulomb limit: a softened law "sticks" by creeping at a slip ~ delta, which does work
-        if chi_slide < 1 and o.delta <= SLIP_DEAD:
-            with_sticking = classify(tilt)
+        chi_slide, theta_roll = slide_end(lam=lam, spin=spin, tilt=tilt, alpha=alpha, mu=mu, eps=eps)
+        # only near the Coulomb limit: a softened law "sticks" by creeping at a slip ~ delta, which does work; the top
+        # then stays where the slide left it (the mean tilt of the rolling motion it entered)
+        if chi_slide < 1 and (o.delta is None or o.delta <= SLIP_DEAD):
+            with_sticking = classify(theta_roll)
     row = o.as_row()
     if law.smooth_at_zero_slip and not law.has_pivot_torque:
         row["delta"] = None  # viscous-like laws do not use the slip regularisation: no delta to report
@@ -405,6 +444,8 @@ def outcome_cell(
         predicted_with_sticking=with_sticking,
         agrees=predicted == observed,
         agrees_with_sticking=with_sticking == observed,
+        n_phases=len(o.phases) if o.phases else None,
+        phases=phase_summary(o.phases) if o.phases else None,
     )
     return {k: row[k] for k in MAP_COLUMNS}
 
@@ -461,4 +502,5 @@ __all__ = [
     "SETTLE_VERTICAL_CHANGE",
     "VERTICAL_RESOLUTION",
     "SLIP_DEAD",
+    "CONTACT_KINDS",
 ]

@@ -10,7 +10,9 @@ sqrt(mga/A), lengths in R.  The body then feels the force (eps/alpha) * N * trac
 torque (eps/alpha) * N * pivot about the vertical, where N is the normal force in units of mg
 (the 1/alpha comes from the seed's scaling of eps).
 
-Dry friction is not defined at zero slip.  We regularise |v| by sqrt(|v|^2 + delta^2), with delta
+Dry friction is not defined at zero slip.  The full motion treats it exactly, as slip and stick phases
+(`tippe_bif.analysis.stick_slip`, with COULOMB_SLIP below as the slip phase's law); everywhere else, and in the
+full motion when a delta is given, we regularise |v| by sqrt(|v|^2 + delta^2), with delta
 the `slip_regularisation` (default 1e-6, in velocity units).  With delta > 0 the force is smooth and
 vanishes at zero slip, so exact rolling is a steady motion; a slipping top feels the Coulomb force
 to a relative error delta^2/(2|v|^2).  The averaged theory uses delta = 0, which makes every
@@ -97,6 +99,26 @@ def _contensou_exact(slip_x, slip_y, spin, rho, delta):
     # the regularised norms of the Pade law: |v| -> sqrt(|v|^2 + delta^2), |w| -> sqrt(w^2 + delta^2)
     force_factor, torque_factor = disc_law_coefficients(slip_x**2 + slip_y**2 + delta**2, spin**2 + delta**2, rho)
     return -force_factor * slip_x, -force_factor * slip_y, -torque_factor * spin
+
+
+def _coulomb_slip(slip_x, slip_y, spin, rho, floor):
+    # exact Coulomb (unit traction against the slip) wherever |v| >= floor; below it the force is saturated to
+    # -v/floor, only so that an integrator that steps past the stick event stays finite (see COULOMB_SLIP)
+    speed = ca.sqrt(ca.fmax(slip_x * slip_x + slip_y * slip_y, floor * floor))
+    return -slip_x / speed, -slip_y / speed, 0 * spin
+
+
+# The slip phase of the exact (set-valued) dry law, for `tippe_bif.analysis.stick_slip`: f = -v/|v| exactly while
+# |v| >= floor (the `delta` argument is the floor there, not a regularisation).  The stick-slip integrator ends the
+# slip phase when |v| reaches the floor, so the saturated branch below it never enters a result.  Not a model name.
+COULOMB_SLIP = FrictionLaw(
+    "dry_slip",
+    "dry (Coulomb), slip phase",
+    _coulomb_slip,
+    has_pivot_torque=False,
+    not_differentiable_at=frozenset({"slip"}),
+    discontinuous_at=frozenset({"slip"}),
+)
 
 
 FRICTION_LAWS: dict[str, FrictionLaw] = {

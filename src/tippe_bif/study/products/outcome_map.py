@@ -39,7 +39,8 @@ def _deltas(study: Study, model: str) -> list[float | None]:
 
 
 def map_label(model: str, delta: float | None) -> str:
-    """File label of one map: the model, and for the dry law its delta (``dry_delta1e-06``)."""
+    """File label of one map: the model, and for the regularised dry law its delta (``dry_delta1e-06``; the exact
+    dry law, delta None, is ``dry``)."""
     return model if delta is None else f"{model}_delta{delta:g}"
 
 
@@ -52,10 +53,13 @@ def _fixed(study: Study, model: str, delta: float | None) -> dict[str, Any]:
     return fixed
 
 
-def _unit(fixed: dict[str, Any], model: str, delta: float | None, x: tuple[str, float], y: tuple[str, float]) -> Unit:
+def _unit(
+    fixed: dict[str, Any], model: str, delta: float | None, x: tuple[str, float], y: tuple[str, float], phys=None
+) -> Unit:
+    """The work unit of one cell; phys: the study's top in SI units, whose axes (rpm, degrees, m/s) are converted."""
     from tippe_bif.analysis.inversion import default_spin
 
-    kw = fixed | {"model": model, x[0]: x[1], y[0]: y[1]}
+    kw = fixed | {"model": model} | _dimensionless_axes({x[0]: x[1], y[0]: y[1]}, phys)
     if "lam" not in kw:
         kw["lam"] = 1.0
     if "spin" not in kw:  # neither an axis nor outcome_map.spin: the spin `invert` would use at this lam
@@ -64,12 +68,38 @@ def _unit(fixed: dict[str, Any], model: str, delta: float | None, x: tuple[str, 
     return Unit(outcome_cell, kw, label=label)
 
 
+def _dimensionless_axes(values: dict[str, float], phys) -> dict[str, float]:
+    """Axis values as outcome_cell keywords: spin_rpm -> spin (1/T), tilt_deg -> tilt (rad); the others as given."""
+    out = {}
+    for name, v in values.items():
+        if name == "spin_rpm":
+            out["spin"] = round(phys.spin_dimensionless(rpm=v), 12)
+        elif name == "tilt_deg":
+            out["tilt"] = round(float(np.radians(v)), 12)
+        else:
+            out[name] = v
+    return out
+
+
+def physical_columns(row: dict[str, Any], phys) -> dict[str, Any]:
+    """The row of a top in SI units in its units: launch spin (rpm), tilt (degrees), times (s)."""
+    seconds = {k: (None if row[k] is None else phys.seconds(row[k])) for k in ("t_half", "t_stick", "t_end")}
+    return {
+        "spin_rpm": phys.spin_rpm(row["spin"]),
+        "tilt_deg": float(np.degrees(row["tilt"])),
+        **{f"{k}_s": v for k, v in seconds.items()},
+    }
+
+
 def _units(study: Study, model: str, delta: float | None) -> list[Unit]:
     """The cells of a map without refinement, order y then x."""
     m = study.outcome_map
     assert m is not None
     fixed = _fixed(study, model, delta) | ({"lam": study.lambdas[0]} if study.lambdas else {})
-    return [_unit(fixed, model, delta, (m.x.name, xv), (m.y.name, yv)) for yv in m.y.values() for xv in m.x.values()]
+    phys = study.top.physical_top()
+    return [
+        _unit(fixed, model, delta, (m.x.name, xv), (m.y.name, yv), phys) for yv in m.y.values() for xv in m.x.values()
+    ]
 
 
 def _fine_axis(axis, levels: int) -> list[float]:
@@ -93,10 +123,11 @@ def _refined(study: Study, model: str, delta: float | None, results: Callable[[l
     xs, ys = _fine_axis(m.x, levels), _fine_axis(m.y, levels)
     fixed = _fixed(study, model, delta) | ({"lam": study.lambdas[0]} if study.lambdas else {})
     key = colour_key(model)
+    phys = study.top.physical_top()
     units: dict[tuple[int, int], Unit] = {}
 
     def classes_of(nodes, level):
-        batch = [_unit(fixed, model, delta, (m.x.name, xs[i]), (m.y.name, ys[j])) for i, j in nodes]
+        batch = [_unit(fixed, model, delta, (m.x.name, xs[i]), (m.y.name, ys[j]), phys) for i, j in nodes]
         units.update(zip(nodes, batch))
         got = results(batch)
         return None if got is None else [r[key] for r in got]
@@ -219,9 +250,13 @@ def task_outcome_map(study: Study, model: str, lam: float | None = None) -> Task
                 f"outcome map {label}: {grid.computed} cells computed of the {grid.fine_nodes} of the full fine grid "
                 f"({grid.computed / grid.fine_nodes:.1%}, refined {m.refine.levels} levels)"
             )
+        phys = study.top.physical_top()
+        if phys is not None:  # a top in SI units: its launch and its times in rpm, degrees and seconds as well
+            cells = [c | physical_columns(c, phys) for c in cells]
         rows += cells
         agree = agreement(cells)
-        title = model_title(model) + ("" if delta is None else f", δ = {delta:g}")
+        exact = model == "dry" and delta is None  # Coulomb's law itself: stick-slip with located events
+        title = model_title(model) + (", exact stick-slip" if exact else "" if delta is None else f", δ = {delta:g}")
         products[f"outcome_map/{label}.json"] = {
             "model": model,
             "title": title,
@@ -229,7 +264,7 @@ def task_outcome_map(study: Study, model: str, lam: float | None = None) -> Task
             "x": m.x.model_dump(),
             "y": m.y.model_dump(),
             "tilt": m.tilt,
-            "coulomb_limit": model == "dry" and delta is not None and delta <= 1e-4,
+            "coulomb_limit": exact or (model == "dry" and delta is not None and delta <= 1e-4),
             # a law with pivot torque is judged on how far it got (it falls back once its spin is drained)
             "colour_by": colour_key(model),
             "rows": cells,
