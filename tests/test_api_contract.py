@@ -219,7 +219,13 @@ def test_the_readme_python_examples_run_and_print_what_the_readme_says():
     documented = [0.176, 2.757, 0.897, 0.024, 0.3, 0.0512]  # the README's comment on that print
     assert [round(v, len(str(d).split(".")[1])) for v, d in zip(desk[0], documented, strict=True)] == documented
     assert [round(v) for v in desk[1]] == [301, 935]
-    api = outputs[1].splitlines()
+    # the desk top launched at 2000 rpm: exact Coulomb friction sticks and rolls, the Hertz disc inverts it
+    launch = outputs[1].splitlines()
+    assert abs(float(launch[0].split()[4]) - 8.05e-05) < 5e-8  # the Hertz contact radius, m
+    assert launch[1].startswith("dry upright ") and launch[1].endswith(" None")
+    assert launch[2].startswith("contensou_exact inverted ")
+    assert abs(float(launch[2].split()[-1]) - 0.577) < 5e-4  # seconds to pass the horizontal
+    api = outputs[2].splitlines()
     assert api[0].startswith("-3.32") and api[0].endswith("['LP', 'LP']")
     assert api[1].startswith("[('BP', 1.0417), ('BP', 1.1719)] VerticalThresholds(upright=2.3094")
 
