@@ -25,3 +25,20 @@ def slow_power(x: float, delay: float, marks: str | None = None) -> float:
 
 def fails(x: float) -> float:
     raise ArithmeticError(f"no result at x={x}")
+
+
+def dies_once(x: float, marker: str, signum: int = 9) -> float:
+    """x**2, but the first call (no file `marker` yet) creates the marker and kills its own process with `signum`:
+    a worker lost to the OOM killer or a segfault mid-unit."""
+    if not os.path.exists(marker):
+        Path(marker).write_text(str(os.getpid()))
+        os.kill(os.getpid(), signum)
+        time.sleep(10)  # (the signal is delivered at once; never reached)
+    return float(x) ** 2
+
+
+def always_dies(x: float) -> float:
+    """Kills its own process every time (SIGKILL)."""
+    os.kill(os.getpid(), 9)
+    time.sleep(10)
+    return float(x)

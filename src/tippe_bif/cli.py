@@ -183,14 +183,16 @@ def _print_notes(notes) -> None:
 
 
 def _cmd_run(args) -> int:
-    from tippe_bif.execution import ExecutionSettings
+    from dataclasses import replace
+
     from tippe_bif.study import load_study, run_study
     from tippe_bif.study.runner import study_execution
 
     study = load_study(args.study)
     settings = study_execution(study)
     if args.workers is not None or args.scheduler is not None:
-        settings = ExecutionSettings(
+        settings = replace(  # (the study's retries stay)
+            settings,
             workers=args.workers if args.workers is not None else settings.workers,
             scheduler=args.scheduler if args.scheduler is not None else (None if args.workers else settings.scheduler),
         )

@@ -17,16 +17,28 @@ API
   None, lists/tuples, dicts with str keys).  Its `key` is a hash of the function's qualified name, the kwargs
   and the package's code version (a hash of its source files), so a changed input or changed code never reuses
   a stored result.  Units with equal keys are computed once.
-* `ExecutionSettings`: ``workers=1`` runs in this process (serial), ``workers=N`` on N local processes
-  (``concurrent.futures.ProcessPoolExecutor``, 'forkserver' start method on Linux, else 'spawn'), ``workers=None``
-  on all cores; ``scheduler="tcp://host:8786"`` sends the units to an existing Dask distributed cluster
-  (``dask scheduler`` / ``dask worker``) through ``dask.distributed.Client``.
+* `ExecutionSettings`: ``workers=1`` runs in this process (serial), ``workers=N`` on N local processes (loky's
+  reusable process pool: workers are fresh interpreters started by this process, kept for `IDLE_SECONDS` so that
+  the next call -- a study's figures -- reuses them), ``workers=None`` on all cores;
+  ``scheduler="tcp://host:8786"`` sends the units to an existing Dask distributed cluster (``dask scheduler`` /
+  ``dask worker``) through ``dask.distributed.Client``.  ``retries`` (default 1): see "a worker dies".
+* A worker ends with the run: a thread in it waits on the run's process (a pidfd) and ends the worker when it is
+  gone, even killed by SIGKILL; a unit in progress is abandoned (its result would have no reader).
+* A worker dies (SIGKILL, the OOM killer, a segfault): every worker notes the unit it is running (a file of its
+  pid in a scratch folder), so the parent knows which units were on a worker; those units are run again on a
+  fresh pool, up to ``retries`` times each, then `WorkerDied` "a worker died (signal 9) while running one of:
+  <labels>".  The results are those of an undisturbed run; `UnitsReport.worker_deaths` says what happened.  On
+  Dask the scheduler reschedules the units of a lost worker itself; ``retries`` is passed to ``Client.submit``
+  (so a unit that raised is also run again), and Dask's KilledWorker becomes `WorkerDied`.
+* Memory: a unit's result goes to the parent (and the cache) as it finishes, so units return small results (an
+  atlas cell: one row); each returns beside its result its worker's peak RSS (`UnitsReport.workers`).
 * ``cache_dir``: every finished unit is stored there at once (pickle, atomically: temp file + rename), under
   its key.  A run that is killed (even SIGKILL) and started again loads the stored units and computes only the
   missing ones.  The caller deletes the folder when its run has succeeded (`clear_cache`).
 * ``progress(UnitProgress)`` is called after every finished unit (done / total, elapsed, ETA, last label).
-* Ctrl-C: pending units are cancelled, local worker processes terminated (cluster futures cancelled, the client
-  closed) and KeyboardInterrupt re-raised; units already stored stay in the cache.
+* Ctrl-C: pending units are cancelled, local worker processes killed (cluster futures cancelled, the client
+  closed) and KeyboardInterrupt re-raised; units already stored stay in the cache.  The workers ignore SIGINT
+  (it is blocked while they are forked), so a Ctrl-C of the terminal reaches the parent only.
 * An exception raised by a unit's function is re-raised here as `UnitError` (label and original exception);
   the other pending units are cancelled.
 
@@ -55,6 +67,8 @@ __all__ = [
     "UnitError",
     "UnitProgress",
     "UnitsReport",
+    "WorkerDied",
+    "WorkerUsage",
     "clear_cache",
     "code_version",
     "default_workers",
@@ -118,10 +132,12 @@ class UnitError(RuntimeError):
 
 @dataclass(frozen=True)
 class ExecutionSettings:
-    """Where units run: workers=1 in-process, N local processes, None all cores; scheduler: a Dask cluster."""
+    """Where units run: workers=1 in-process, N local processes, None all cores; scheduler: a Dask cluster.
+    retries: how many times a unit is run again after its worker died (Dask: also after it raised)."""
 
     workers: int | None = None
     scheduler: str | None = None
+    retries: int = 1
 
     def describe(self) -> str:
         if self.scheduler:
@@ -158,9 +174,19 @@ class UnitProgress:
         return self.elapsed / computed * (self.total - self.done)
 
 
+@dataclass(frozen=True)
+class WorkerUsage:
+    """One worker process ("host:pid"): the units it computed in this call and its peak resident memory (MB)."""
+
+    worker: str
+    units: int
+    peak_rss_mb: float
+
+
 @dataclass
 class UnitsReport:
-    """Results in the order of the units, the compute time of each (0 if loaded), and whether it was stored."""
+    """Results in the order of the units, the compute time of each (0 if loaded), and whether it was stored;
+    the workers that computed them, and a line for each worker death that was survived (units run again)."""
 
     results: list[Any]
     seconds: list[float]
@@ -169,6 +195,8 @@ class UnitsReport:
     executor: str
     distinct: int = 0  # units after merging equal keys
     computed: int = 0  # distinct units computed by this call (the others were loaded from the cache)
+    workers: list[WorkerUsage] = field(default_factory=list)
+    worker_deaths: list[str] = field(default_factory=list)
 
 
 # ------------------------------------------------------------------------------------------------ the cache
@@ -231,11 +259,37 @@ def clear_cache(cache_dir: str | os.PathLike) -> None:
 
 
 # ------------------------------------------------------------------------------------------------ executors
-def _execute(fn: Callable[..., Any], kwargs: Mapping[str, Any]) -> tuple[Any, float]:
-    """What a worker runs: the unit and its compute time."""
+def _worker_name() -> str:
+    import socket
+
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def _peak_rss_mb() -> float:
+    """This process's peak resident memory so far, in MB (ru_maxrss is in KiB on Linux, bytes on macOS)."""
+    import resource
+
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 2**20 if sys.platform == "darwin" else peak / 1024
+
+
+def _claim(claims: str, key: str) -> None:
+    """Note in <claims>/<pid> which unit this worker is running: if the worker dies, the parent reads it there."""
+    path = os.path.join(claims, str(os.getpid()))
+    with open(path + ".tmp", "w") as fh:
+        fh.write(key)
+    os.replace(path + ".tmp", path)  # atomic: the parent never reads half a key
+
+
+def _execute(
+    fn: Callable[..., Any], kwargs: Mapping[str, Any], key: str = "", claims: str | None = None
+) -> tuple[Any, float, str, float]:
+    """What a worker runs: the unit; its compute time, the worker's name and the worker's peak RSS (MB) so far."""
+    if claims is not None:
+        _claim(claims, key)
     t0 = time.perf_counter()
     result = fn(**kwargs)
-    return result, time.perf_counter() - t0
+    return result, time.perf_counter() - t0, _worker_name(), _peak_rss_mb()
 
 
 def _check_interrupt() -> None:
@@ -250,9 +304,15 @@ def run_units(
     *,
     cache_dir: str | os.PathLike | None = None,
     progress: Callable[[UnitProgress], None] | None = None,
+    retries: int | None = None,
 ) -> UnitsReport:
-    """Run the units (see the module docstring); results in the order of `units`."""
+    """Run the units (see the module docstring); results in the order of `units`.
+
+    retries: how many times a unit whose worker died is run again (default: ``settings.retries``)."""
     settings = settings or ExecutionSettings()
+    retries = settings.retries if retries is None else retries
+    if retries < 0:
+        raise ValueError(f"retries must be an integer >= 0; got {retries!r}")
     folder = Path(cache_dir) if cache_dir is not None else None
     if folder is not None:
         folder.mkdir(parents=True, exist_ok=True)
@@ -274,25 +334,31 @@ def run_units(
         else:
             pending.append((key, unit))
     total = len(distinct)
+    workers: dict[str, WorkerUsage] = {}
 
-    def finished(key: str, unit: Unit, value: Any, dt: float) -> None:
+    def finished(key: str, unit: Unit, value: Any, dt: float, worker: str, rss_mb: float) -> None:
         _store(folder, key, value, dt)
         results[key], seconds[key] = value, dt
+        seen = workers.get(worker)
+        workers[worker] = WorkerUsage(
+            worker, (seen.units if seen else 0) + 1, max(rss_mb, seen.peak_rss_mb if seen else 0.0)
+        )
         if progress is not None:
             progress(UnitProgress(len(results), total, len(cached), time.perf_counter() - t0, unit.label))
 
     if progress is not None and cached:
         progress(UnitProgress(len(results), total, len(cached), 0.0, "stored results"))
     executor = settings.describe()
+    deaths: list[str] = []
     try:
         if settings.scheduler:
-            _run_dask(pending, settings.scheduler, finished)
+            _run_dask(pending, settings.scheduler, finished, retries)
         elif settings.resolved_workers() == 1 or len(pending) <= 1:
             if len(pending) <= 1 and settings.resolved_workers() > 1:
                 executor = "in-process (a single unit to compute)"
             _run_serial(pending, finished)
         else:
-            _run_processes(pending, min(settings.resolved_workers(), len(pending)), finished)
+            deaths = _run_processes(pending, min(settings.resolved_workers(), len(pending)), finished, retries)
     except BaseException:
         _sweep_partial(folder)
         raise
@@ -304,105 +370,185 @@ def run_units(
         executor,
         total,
         total - len(cached),
+        list(workers.values()),
+        deaths,
     )
 
 
-Finished = Callable[[str, Unit, Any, float], None]
+Finished = Callable[[str, Unit, Any, float, str, float], None]
+
+
+def _label(unit: Unit) -> str:
+    return unit.label or _qualified(unit.fn)
 
 
 def _run_serial(pending: Sequence[tuple[str, Unit]], finished: Finished) -> None:
     for key, unit in pending:
         _check_interrupt()
         try:
-            value, dt = _execute(unit.fn, unit.kwargs)
+            done = _execute(unit.fn, unit.kwargs)
         except (KeyboardInterrupt, UnitError):
             raise
         except Exception as exc:
-            raise UnitError(unit.label or _qualified(unit.fn), exc) from exc
-        finished(key, unit, value, dt)
+            raise UnitError(_label(unit), exc) from exc
+        finished(key, unit, *done)
 
 
-def _mp_context():
-    import multiprocessing as mp
-
-    method = "forkserver" if sys.platform.startswith("linux") else "spawn"
-    ctx = mp.get_context(method)
-    if method == "forkserver":
-        # the server imports the package once; each worker is forked from it with numpy and CasADi loaded
-        ctx.set_forkserver_preload(["tippe_bif.study.products"])
-    return ctx
+# ------------------------------------------------------------------------------------------------ local processes
+IDLE_SECONDS = 10.0  # an idle worker exits after this long; a study's second pool (its figures) reuses the first's
 
 
-def _worker_start(ready: Any) -> None:
-    """Worker initializer: Ctrl-C is the parent's business (it cancels and terminates the workers); say "ready"."""
-    import signal
+def _run_processes(pending: Sequence[tuple[str, Unit]], workers: int, finished: Finished, retries: int) -> list[str]:
+    """Run the units on `workers` loky processes; a worker that dies costs its unit a retry.  Returns what died."""
+    import shutil
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    ready.put(os.getpid())
-
-
-def _noop() -> None:
-    return None
-
-
-def _wait_until_started(ready: Any, expected: int, warmups: list, timeout: float = 300.0) -> None:
-    """Wait for every worker's "ready"; a worker that dies while starting breaks the pool: raise, never hang."""
-    received, t_end = 0, time.monotonic() + timeout
-    while received < expected:
-        if not ready.empty():
-            ready.get()
-            received += 1
-            continue
-        for fut in warmups:
-            if fut.done() and fut.exception() is not None:
-                raise RuntimeError(f"a worker process could not start: {fut.exception()}")
-        if time.monotonic() > t_end:
-            raise RuntimeError(f"worker processes did not start within {timeout:.0f} s")
-        time.sleep(0.01)
-    for fut in warmups:
-        fut.result()
-
-
-def _run_processes(pending: Sequence[tuple[str, Unit]], workers: int, finished: Finished) -> None:
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-
-    ctx = _mp_context()
-    ready = ctx.SimpleQueue()
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_start, initargs=(ready,))
-    futures: dict[Any, tuple[str, Unit]] = {}
+    claims = tempfile.mkdtemp(prefix="tippe-bif-claims-")
+    died: dict[str, int] = {}  # key -> times a worker died while running it
+    deaths: list[str] = []
+    todo = list(pending)
     try:
-        # A SIGINT while a worker is half-started would leave it orphaned (and printing a traceback): it is held
-        # back until every worker has started (a second or two), then handled at once.
+        while todo:
+            outcome = _run_on_pool(todo, workers, finished, claims)
+            if outcome is None:
+                return deaths
+            cause, lost = outcome
+            running = _claimed(claims, {key for key, _ in lost})
+            # the units that were on a worker (none noted: it died between units; all of them pay)
+            suspects = [(key, unit) for key, unit in lost if key in running] or lost
+            for key, _ in suspects:
+                died[key] = died.get(key, 0) + 1
+            labels = [_label(unit) for _, unit in suspects]
+            if any(died[key] > retries for key, _ in suspects):
+                raise WorkerDied(cause, labels, retries)
+            deaths.append(f"{WorkerDied(cause, labels, retries)}; run again")
+            todo = lost
+        return deaths
+    finally:
+        shutil.rmtree(claims, ignore_errors=True)
+
+
+def _claimed(claims: str, keys: set[str]) -> set[str]:
+    """The keys among `keys` that a worker noted as running (see `_claim`)."""
+    found = set()
+    for path in Path(claims).iterdir():
+        if not path.name.endswith(".tmp"):
+            try:
+                found.add(path.read_text())
+            except OSError:
+                pass
+    return found & keys
+
+
+def _run_on_pool(
+    todo: Sequence[tuple[str, Unit]], workers: int, finished: Finished, claims: str
+) -> tuple[str, list[tuple[str, Unit]]] | None:
+    """Submit `todo` to the (reusable) loky pool and collect the results in submission order among the finished.
+
+    None when every unit finished; (cause, the units left) when a worker died: loky then fails every pending
+    future, stops the other workers and makes a fresh pool at the next call."""
+    from multiprocessing import resource_tracker
+
+    from loky import FIRST_COMPLETED, get_reusable_executor, wait
+    from loky.process_executor import TerminatedWorkerError
+
+    # the standard library's resource tracker unblocks SIGINT when it starts (in submit): start it beforehand
+    resource_tracker.ensure_running()
+    futures: dict[Any, tuple[str, Unit]] = {}
+    with _DeferredSigint():  # workers are forked here and in submit: with SIGINT held back and blocked (see there)
+        executor = get_reusable_executor(
+            max_workers=workers, timeout=IDLE_SECONDS, initializer=_worker_start, initargs=(os.getpid(),)
+        )
+    try:
         with _DeferredSigint():
-            warmups = [pool.submit(_noop) for _ in range(workers)]  # starts every worker now
-            _wait_until_started(ready, len(getattr(pool, "_processes", None) or {}), warmups)
-            futures = {pool.submit(_execute, unit.fn, unit.kwargs): (key, unit) for key, unit in pending}
-        order = {key: i for i, (key, _) in enumerate(pending)}
+            futures = {executor.submit(_execute, unit.fn, unit.kwargs, key, claims): (key, unit) for key, unit in todo}
+        order = {fut: i for i, fut in enumerate(futures)}
         not_done = set(futures)
+        lost: list[tuple[str, Unit]] = []
+        cause = ""
         while not_done:
             done, not_done = wait(not_done, timeout=0.5, return_when=FIRST_COMPLETED)
             _check_interrupt()
-            # store in submission order among the finished ones: deterministic cache writes
-            for fut in sorted(done, key=lambda f: order[futures[f][0]]):
+            for fut in sorted(done, key=order.__getitem__):  # deterministic cache writes
                 key, unit = futures[fut]
-                try:
-                    value, dt = fut.result()
-                except Exception as exc:
-                    raise UnitError(unit.label or _qualified(unit.fn), exc) from exc
-                finished(key, unit, value, dt)
+                exc = fut.exception()
+                if exc is None:
+                    finished(key, unit, *fut.result())
+                elif isinstance(exc, TerminatedWorkerError):
+                    cause = cause or _exit_cause(exc)
+                    lost.append((key, unit))
+                else:
+                    raise UnitError(_label(unit), exc) from exc
+        position = {key: i for i, (key, _) in enumerate(todo)}
+        return (cause, sorted(lost, key=lambda item: position[item[0]])) if lost else None
     except BaseException:
-        for fut in futures:
-            fut.cancel()
-        _terminate(pool)
+        # a unit may run for minutes: kill, do not wait (loky fails the pending futures itself; cancelling them
+        # first would make its manager thread trip over their state)
+        executor.shutdown(wait=True, kill_workers=True)
         raise
-    pool.shutdown(wait=True)
+
+
+def _exit_cause(exc: BaseException) -> str:
+    """ "signal 9" / "exit status 3" from loky's report of a terminated worker (its exit codes, e.g. {SIGKILL(-9)})."""
+    import re
+
+    codes = [int(c) for c in re.findall(r"\((-?\d+)\)", str(exc))]
+    if not codes:
+        return "cause unknown"
+    return ", ".join(f"signal {-c}" if c < 0 else f"exit status {c}" for c in codes)
+
+
+class WorkerDied(RuntimeError):
+    """A worker process died (killed by a signal, e.g. the OOM killer, or a crash) more often than retried."""
+
+    def __init__(self, cause: str, labels: Sequence[str], retries: int):
+        shown = ", ".join(labels[:10]) + (f" and {len(labels) - 10} more" if len(labels) > 10 else "")
+        super().__init__(f"a worker died ({cause}) while running one of: {shown}")
+        self.cause, self.labels, self.retries = cause, list(labels), retries
+
+
+def _worker_start(parent: int) -> None:
+    """Worker initializer: Ctrl-C is the parent's business (it cancels and kills the workers); the worker ends
+    with the parent, even killed by SIGKILL (its OS parent may be another process: a death signal will not do)."""
+    import signal
+    import threading
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_with, args=(parent,), name="tippe-bif: ends with the run", daemon=True).start()
+
+
+def _exit_with(parent: int) -> None:
+    """Block until process `parent` has ended, then end this process at once (a result would have no reader)."""
+    import select
+
+    try:
+        handle = os.pidfd_open(parent)
+    except ProcessLookupError:
+        os._exit(1)
+    except (AttributeError, OSError):  # pragma: no cover - no pidfd (not Linux >= 5.3): look once a second
+        while _alive(parent):
+            time.sleep(1.0)
+        os._exit(1)
+    select.select([handle], [], [])  # a pidfd becomes readable when its process ends
+    os._exit(1)
+
+
+def _alive(pid: int) -> bool:  # pragma: no cover - the fallback of _exit_with
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 class _DeferredSigint:
-    """Context: a SIGINT arriving inside is remembered and acted on (by the previous handler) on exit.
+    """Context: a SIGINT arriving inside is remembered and acted on (by the previous handler) on exit; inside,
+    this thread blocks SIGINT, so that processes forked here start with it blocked (a Ctrl-C of the terminal,
+    sent to every process of the group, then cannot print a traceback from a half-started worker).
 
-    (Blocking the signal with pthread_sigmask is not enough: the kernel then delivers it to another thread,
-    e.g. a BLAS worker, and Python still raises KeyboardInterrupt in the main thread at once.)
+    (Blocking alone is not enough for this process: the kernel then delivers the signal to another thread, e.g.
+    a BLAS worker, and Python still raises KeyboardInterrupt in the main thread at once.)
     """
 
     def __enter__(self) -> _DeferredSigint:
@@ -413,6 +559,7 @@ class _DeferredSigint:
         self.previous: Any = None
         if threading.current_thread() is threading.main_thread():
             self.previous = signal.signal(signal.SIGINT, self._remember)
+            self.mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         return self
 
     def _remember(self, signum: int, frame: Any) -> None:
@@ -423,45 +570,40 @@ class _DeferredSigint:
 
         if self.previous is None:
             return
-        signal.signal(signal.SIGINT, self.previous)
+        signal.pthread_sigmask(signal.SIG_SETMASK, self.mask)
+        signal.signal(signal.SIGINT, self.previous)  # (runs a pending handler first: _remember)
         if self.caught and exc[0] is None:
             if callable(self.previous):
                 self.previous(signal.SIGINT, None)  # the usual handler: raises KeyboardInterrupt
             raise KeyboardInterrupt
 
 
-def _terminate(pool: Any) -> None:
-    """Stop the workers now (a unit may run for minutes; shutdown alone would wait for it)."""
-    processes = list((getattr(pool, "_processes", None) or {}).values())  # no public handle on them
-    pool.shutdown(wait=False, cancel_futures=True)  # (this forgets the processes: take them first)
-    for proc in processes:
-        if proc.is_alive():
-            proc.terminate()
-    for proc in processes:
-        proc.join(timeout=5)
-
-
-def _run_dask(pending: Sequence[tuple[str, Unit]], address: str, finished: Finished) -> None:
+# ------------------------------------------------------------------------------------------------ Dask
+def _run_dask(pending: Sequence[tuple[str, Unit]], address: str, finished: Finished, retries: int) -> None:
     try:
-        from dask.distributed import Client, as_completed
+        from dask.distributed import Client, KilledWorker, as_completed
     except ImportError as exc:  # pragma: no cover - a dependency of the package
         raise RuntimeError(f"--scheduler needs dask.distributed: {exc}") from None
     client = Client(address, timeout="10s", set_as_default=False)
     futures = []
     try:
-        # pure=False: never let Dask merge two units; the keys carry our hash for readable dashboards
+        # pure=False: never let Dask merge two units; the keys carry our hash for readable dashboards.  A unit whose
+        # worker dies is rescheduled by Dask on another; retries also reruns a unit that raised (e.g. MemoryError)
         futures = [
-            client.submit(_execute, unit.fn, unit.kwargs, key=f"tippe-{key}", pure=False) for key, unit in pending
+            client.submit(_execute, unit.fn, unit.kwargs, key=f"tippe-{key}", pure=False, retries=retries)
+            for key, unit in pending
         ]
         by_key = {fut.key: (key, unit) for fut, (key, unit) in zip(futures, pending)}
         for fut in as_completed(futures, loop=client.loop):
             _check_interrupt()
             key, unit = by_key[fut.key]
             try:
-                value, dt = fut.result()
+                done = fut.result()
+            except KilledWorker as exc:  # the scheduler gave up: its workers died on this unit again and again
+                raise WorkerDied(f"Dask: {type(exc).__name__}", [_label(unit)], retries) from exc
             except Exception as exc:
-                raise UnitError(unit.label or _qualified(unit.fn), exc) from exc
-            finished(key, unit, value, dt)
+                raise UnitError(_label(unit), exc) from exc
+            finished(key, unit, *done)
     except BaseException:
         if futures:
             client.cancel(futures)

@@ -68,7 +68,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Literal
 
-from tippe_bif.execution import ExecutionSettings, Unit, UnitError, UnitProgress, clear_cache, run_units
+from tippe_bif.execution import ExecutionSettings, Unit, UnitError, UnitProgress, WorkerDied, clear_cache, run_units
 from tippe_bif.interrupt import clear as clear_interrupt
 from tippe_bif.interrupt import interrupt_pending
 from tippe_bif.stored import product_bytes
@@ -284,6 +284,8 @@ def run_study(
                     clear_interrupt()
                     raise KeyboardInterrupt from exc
                 raise TaskError(exc.label, exc.original) from exc.original
+            except WorkerDied as exc:  # more often than the study's execution.retries
+                raise TaskError("work units", exc) from None
             unit_results.provide(all_units, report.results)
         unit_seconds = _first_seen_seconds(units_of, all_units, report)
 
@@ -344,6 +346,13 @@ def run_study(
                 "units_computed": report.computed if report else 0,
                 "units_from_cache": (report.distinct - report.computed) if report else 0,
                 "units_seconds": round(report.elapsed, 6) if report else 0.0,
+                "retries": settings.retries,
+                # each process that computed units: how many, and its peak resident memory (getrusage, MB)
+                "workers": [
+                    {"worker": w.worker, "units": w.units, "peak_rss_mb": round(w.peak_rss_mb, 1)}
+                    for w in (report.workers if report else [])
+                ],
+                "worker_deaths": report.worker_deaths if report else [],  # survived: the units were run again
             },
             "files": files + ["run.log", "run.json"],
             "tables": {t: len(r) for t, r in sorted(tables.items())},
@@ -385,7 +394,7 @@ def study_execution(study: Study) -> ExecutionSettings:
     section = getattr(study, "execution", None)
     if section is None:
         return ExecutionSettings()
-    return ExecutionSettings(workers=section.workers, scheduler=section.scheduler)
+    return ExecutionSettings(workers=section.workers, scheduler=section.scheduler, retries=section.retries)
 
 
 class _task_errors:

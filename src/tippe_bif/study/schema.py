@@ -26,7 +26,8 @@ unless marked)::
     output: {folder: results, formats: [png, pdf], dpi: 150}
     execution: {workers: 2, scheduler: "tcp://host:8786"}   # optional: where the work units run (default:
                                 # all local cores; workers: 1 = in-process; scheduler: a Dask cluster);
-                                # the command line's --workers / --scheduler take precedence
+                                # the command line's --workers / --scheduler take precedence; retries: 1
+                                # (default) = a unit whose worker process died is run once more
 
 At least one of ``lambdas`` and ``lambda_range`` is required.  ``compute`` lists the outputs;
 items left unset get a default that depends on what the study provides:
@@ -460,6 +461,14 @@ class Execution(_Section):
 
     workers: int | None = None
     scheduler: str | None = None
+    retries: int = 1  # times a work unit is run again after its worker process died (Dask: also after it raised)
+
+    @field_validator("retries")
+    @classmethod
+    def _retries(cls, v):
+        if v < 0:
+            raise ValueError(f"must be an integer >= 0 (0 = a dead worker fails the run); got {v!r}")
+        return v
 
     @field_validator("workers")
     @classmethod
