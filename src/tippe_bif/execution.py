@@ -18,8 +18,8 @@ API
   and the package's code version (a hash of its source files), so a changed input or changed code never reuses
   a stored result.  Units with equal keys are computed once.
 * `ExecutionSettings`: ``workers=1`` runs in this process (serial), ``workers=N`` on N local processes (loky's
-  reusable process pool: workers are fresh interpreters started by this process, kept for `IDLE_SECONDS` so that
-  the next call -- a study's figures -- reuses them), ``workers=None`` on all cores;
+  reusable process pool; on Linux its workers are forked from a forkserver that has imported the package once;
+  idle workers are kept for `IDLE_SECONDS`, so that the next call -- a study's figures -- reuses them), ``workers=None`` on all cores;
   ``scheduler="tcp://host:8786"`` sends the units to an existing Dask distributed cluster (``dask scheduler`` /
   ``dask worker``) through ``dask.distributed.Client``.  ``retries`` (default 1): see "a worker dies".
 * A worker ends with the run: a thread in it waits on the run's process (a pidfd) and ends the worker when it is
@@ -456,7 +456,11 @@ def _run_on_pool(
     futures: dict[Any, tuple[str, Unit]] = {}
     with _DeferredSigint():  # workers are forked here and in submit: with SIGINT held back and blocked (see there)
         executor = get_reusable_executor(
-            max_workers=workers, timeout=IDLE_SECONDS, initializer=_worker_start, initargs=(os.getpid(),)
+            max_workers=workers,
+            context=_mp_context(),
+            timeout=IDLE_SECONDS,
+            initializer=_worker_start,
+            initargs=(os.getpid(),),
         )
     try:
         with _DeferredSigint():
@@ -485,6 +489,21 @@ def _run_on_pool(
         # first would make its manager thread trip over their state)
         executor.shutdown(wait=True, kill_workers=True)
         raise
+
+
+def _mp_context() -> Any:
+    """Linux: the forkserver, which imports the package once; each worker is forked from it with numpy and CasADi
+    loaded (a fresh interpreter per worker costs an import each: 1.6x the start-up wall time on 2 busy cores).
+    Elsewhere loky's own start method (a fresh interpreter)."""
+    import multiprocessing as mp
+
+    if not sys.platform.startswith("linux"):
+        from loky.backend.context import get_context
+
+        return get_context("loky")
+    ctx = mp.get_context("forkserver")
+    ctx.set_forkserver_preload(["tippe_bif.study.products"])
+    return ctx
 
 
 def _exit_cause(exc: BaseException) -> str:
