@@ -259,6 +259,7 @@ def test_a_study_whose_worker_dies_writes_the_files_of_an_undisturbed_run(tmp_pa
     record = json.loads((tmp_path / "hit" / "mini" / "run.json").read_text())["execution"]
     assert [d.split(" while")[0] for d in record["worker_deaths"]] == ["a worker died (signal 9)"]
     assert record["retries"] == 1 and record["workers"] and all(w["peak_rss_mb"] > 10 for w in record["workers"])
+    assert "a worker died (signal 9) while running one of: " in (tmp_path / "hit" / "mini" / "run.log").read_text()
     calm = _data_files(tmp_path / "calm" / "mini")
     assert "equilibria.csv" in calm and any(k.endswith(".npz") for k in calm)
     assert _data_files(tmp_path / "hit" / "mini") == calm

@@ -428,14 +428,16 @@ def _run_processes(pending: Sequence[tuple[str, Unit]], workers: int, finished: 
 
 
 def _claimed(claims: str, keys: set[str]) -> set[str]:
-    """The keys among `keys` that a worker noted as running (see `_claim`)."""
+    """The keys among `keys` that a worker noted as running (see `_claim`); the notes are then deleted (the
+    workers of this pool are gone: the next pool's deaths are judged by its own notes)."""
     found = set()
     for path in Path(claims).iterdir():
-        if not path.name.endswith(".tmp"):
-            try:
+        try:
+            if not path.name.endswith(".tmp"):
                 found.add(path.read_text())
-            except OSError:
-                pass
+            path.unlink()
+        except OSError:
+            pass
     return found & keys
 
 

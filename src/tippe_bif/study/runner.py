@@ -286,6 +286,8 @@ def run_study(
                 raise TaskError(exc.label, exc.original) from exc.original
             except WorkerDied as exc:  # more often than the study's execution.retries
                 raise TaskError("work units", exc) from None
+            for death in report.worker_deaths:
+                log.line(death)
             unit_results.provide(all_units, report.results)
         unit_seconds = _first_seen_seconds(units_of, all_units, report)
 
