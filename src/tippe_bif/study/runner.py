@@ -79,6 +79,7 @@ from tippe_bif.execution import (
     UnitError,
     UnitProgress,
     UnitsReport,
+    WorkerDied,
     clear_cache,
     run_units,
 )
@@ -342,6 +343,10 @@ def run_study(
                     clear_interrupt()
                     raise KeyboardInterrupt from exc
                 raise TaskError(exc.label, exc.original) from exc.original
+            except WorkerDied as exc:  # more often than the study's execution.retries
+                raise TaskError("work units", exc) from None
+            for death in done.worker_deaths:
+                log.line(death)
             unit_results.provide(batch, done.results)
             report = done if report is None else _merged(report, done)
             # a staged task (an adaptive map) plans its next units from the results provided so far
@@ -411,6 +416,10 @@ def run_study(
                 "units_from_cache": (report.distinct - report.computed) if report else 0,
                 "units_seconds": round(report.elapsed, 6) if report else 0.0,
                 **_throughput(report),
+                "retries": settings.retries,
+                # each process that computed units (over all batches): how many, its peak resident memory (MB)
+                "workers": _worker_usage(report),
+                "worker_deaths": report.worker_deaths if report else [],  # survived: the units were run again
             },
             "files": files + ["run.log", "timings.json", "run.json"],
             "tables": {t: len(r) for t, r in sorted(tables.items())},
@@ -463,7 +472,7 @@ def study_execution(study: Study) -> ExecutionSettings:
     section = getattr(study, "execution", None)
     if section is None:
         return ExecutionSettings()
-    return ExecutionSettings(workers=section.workers, scheduler=section.scheduler)
+    return ExecutionSettings(workers=section.workers, scheduler=section.scheduler, retries=section.retries)
 
 
 class _task_errors:
@@ -512,6 +521,17 @@ def _next_batch(plan, study: Study, units_of: list[list[Unit]], seen: set[str]) 
                 units_of[k].append(unit)
                 batch.append(unit)
     return batch
+
+
+def _worker_usage(report: UnitsReport | None) -> list[dict[str, Any]]:
+    """The report's workers, one entry per process however many batches it ran (units added, peak RSS the largest;
+    getrusage's peak in the worker, MB)."""
+    usage: dict[Any, dict[str, Any]] = {}
+    for w in report.workers if report else []:
+        u = usage.setdefault(w.worker, {"worker": w.worker, "units": 0, "peak_rss_mb": 0.0})
+        u["units"] += w.units
+        u["peak_rss_mb"] = max(u["peak_rss_mb"], round(w.peak_rss_mb, 1))
+    return list(usage.values())
 
 
 def _merged(first: UnitsReport, then: UnitsReport) -> UnitsReport:
