@@ -36,6 +36,8 @@ def test_curve_table_is_the_study_csv():
     assert list(frame["label"]) == [r["label"] for r in stored]
     html = eq._repr_html_()
     assert "<img src='data:image/png;base64," in html and "LP" in html
+    one = eq[1].to_frame()  # a single curve: the rows of its branch
+    assert len(one) == len(eq[1]) and "<img" in eq[1]._repr_html_() and eq[1].plot().axes
 
 
 def test_lambda_family_and_chart_tables_are_the_study_csvs():
@@ -58,6 +60,7 @@ def test_lambda_family_and_chart_tables_are_the_study_csvs():
     assert list(frame["stop_reason"]) == [r["stop_reason"] for r in stored]
     fig = chart.plot()
     assert fig.axes and "<img" in chart._repr_html_()
+    assert len(loci[0].to_frame()) == sum(r["locus_id"] == "0" for r in stored) and "<img" in loci[0]._repr_html_()
 
 
 def test_outcome_row_is_the_atlas_csv_row():

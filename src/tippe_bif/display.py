@@ -12,6 +12,7 @@ has no value for (``eps`` of the curve tables: the averaged curves are per unit 
   ``lambda_continuation.csv``.
 * `ChartResult`: what ``stability_chart`` returns, still the pair ``(loci, points)``; table as
   ``stability_chart.csv``.
+* `CurveDisplay`, `LocusDisplay`: one ``CurveBranch`` or ``Locus`` shows itself as a list or chart of one.
 * `RowDisplay`: a frozen dataclass result with ``as_row()`` (``Outcome``): one-row table as ``outcome_map.csv``.
 """
 
@@ -213,3 +214,29 @@ class RowDisplay:
     def _repr_html_(self) -> str:
         row = self.as_row()
         return f"<div><p>{type(self).__name__}</p>{_table_html(list(row.items()), ['field', 'value'])}</div>"
+
+
+class CurveDisplay:
+    """One traced curve (``CurveBranch``): displayed, drawn and tabulated as a `CurveList` of one."""
+
+    def to_frame(self) -> Any:
+        return CurveList([self]).to_frame()
+
+    def plot(self, ax=None) -> Any:
+        return CurveList([self]).plot(ax)
+
+    def _repr_html_(self) -> str:
+        return CurveList([self])._repr_html_()
+
+
+class LocusDisplay:
+    """One locus of the (λ, L) chart (``Locus``): displayed, drawn and tabulated as a chart of one."""
+
+    def to_frame(self) -> Any:
+        return ChartResult([self], []).to_frame()
+
+    def plot(self, ax=None) -> Any:
+        return ChartResult([self], []).plot(ax)
+
+    def _repr_html_(self) -> str:
+        return ChartResult([self], [])._repr_html_()

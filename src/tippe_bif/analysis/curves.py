@@ -42,7 +42,7 @@ from tippe_bif.continuation import (
     continue_branch,
     find_curve_components,
 )
-from tippe_bif.display import ChartResult, CurveList
+from tippe_bif.display import ChartResult, CurveDisplay, CurveList, LocusDisplay
 from tippe_bif.model.averaged import VERTICAL_GUARD  # |sin Theta| below which rates are rounding noise
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import TopParameters
@@ -67,7 +67,7 @@ class CurvePoint:
 
 
 @dataclass
-class CurveBranch:
+class CurveBranch(CurveDisplay):
     """One traced curve of the slow plane (or of the lam-continuation) with per-point stability."""
 
     kind: str
@@ -537,7 +537,7 @@ def _family_seeds(sf, L, lo, hi, n_theta, n_lam, W_max):
 
 
 @dataclass
-class Locus:
+class Locus(LocusDisplay):
     """A curve of special points in the (lam, L) plane, with the (W, Theta) it passes through."""
 
     label: str
