@@ -94,6 +94,27 @@ def test_portrait_views_carry_the_stored_numbers(run_with_page):
             assert labels == stored - {"EP"}  # LP/BP/HB labelled, end points not
 
 
+def test_the_laws_side_by_side_one_legend_group_per_law(run_with_page):
+    root, folder = run_with_page
+    data = page_data((folder / "index.html").read_text(encoding="utf-8"))
+    (overlay,) = [s for s in data["sections"] if s["title"].startswith("The friction laws")]
+    assert set(overlay["views"]) == {"0.9", "1.1"}
+    products = ProductFolder(folder)
+    for x, view in overlay["views"].items():
+        groups = {t["legendgroup"] for t in view["data"]}
+        assert groups == {"viscous", "dry"}  # a legend click switches a whole law
+        for model in ("viscous", "dry"):
+            meta = products.json(f"portraits/{model}_lam{x}")
+            n_bnd = sum(int(np.isfinite(b.W).sum()) for b in curves_from_data(meta["boundaries"]))
+            drawn = sum(
+                v is not None
+                for t in view["data"]
+                if t["legendgroup"] == model and t["name"].endswith("boundary")
+                for v in t["x"]
+            )
+            assert drawn == n_bnd  # every stored boundary point, nothing else
+
+
 def test_render_html_uses_only_the_products_and_is_deterministic(run_with_page, monkeypatch):
     import tippe_bif
     import tippe_bif.analysis.curves as curves

@@ -293,18 +293,42 @@ def _models_in_order(models: Iterable[str]) -> list[str]:
     return sorted(set(models), key=lambda m: (order.index(m) if m in order else len(order), m))
 
 
+def overlay_view(metas: Sequence[Mapping[str, Any]], lam: float) -> dict[str, Any]:
+    """The laws' nutation boundaries and rolling precessions at one λ, a colour per law (legend: a law on/off)."""
+    data: list[dict[str, Any]] = []
+    window = None
+    for k, meta in enumerate(
+        sorted(metas, key=lambda m: _models_in_order([x["model"] for x in metas]).index(m["model"]))
+    ):
+        colour, title = _colour(meta["model"], k), str(meta.get("model_title", meta["model"]))
+        window = window or meta.get("window")
+        bnd = line_traces(curves_from_data(meta.get("boundaries", [])), colour=colour, name=f"{title}: boundary",
+                          width=1.6, hover=f"{title}: nutation boundary")  # fmt: skip
+        for t in bnd:
+            t["legendgroup"] = meta["model"]
+        data += bnd
+        eq = curves_from_data(meta.get("equilibria", []))
+        for t in branch_traces(eq, "W", "theta", colour=colour, name=f"{title}: rolling", group=meta["model"]):
+            t["legendgroup"] = meta["model"]
+            data.append(t)
+    layout: dict[str, Any] = {"title": {"text": f"the laws side by side at λ = {lam:g}"}}
+    if window:
+        layout["xaxis"], layout["yaxis"] = _axis(W_LABEL, window[:2]), _axis(THETA_LABEL, window[2:4])
+    return {"data": data, "layout": layout}
+
+
 @section("portraits", order=10)
-def portraits_section(products: ProductFolder, names: list[str]) -> Section | None:
+def portraits_section(products: ProductFolder, names: list[str]) -> list[Section]:
     metas = {n: products.json(n) for n in names if (products.root / f"{n}.json").is_file()}
     if not metas:
-        return None
+        return []
     models = _models_in_order(m["model"] for m in metas.values())
     lams = sorted({float(m["lam"]) for m in metas.values()})
     titles = {m["model"]: str(m.get("model_title", m["model"])) for m in metas.values()}
     views = {}
     for name, meta in metas.items():
         views[view_key(meta["model"], float(meta["lam"]))] = portrait_view(meta, products.arrays(name))
-    return Section(
+    single = Section(
         title="Phase portraits of the slow (W, Θ) dynamics",
         text="Black: rolling precessions (solid stable, dashed unstable; LP fold, BP branch point). Amber: where "
         "the nutation amplitude c grows, bounded by the nutation boundaries (purple). Grey: level curves of "
@@ -317,6 +341,22 @@ def portraits_section(products: ProductFolder, names: list[str]) -> Section | No
         layout=dict(BASE_LAYOUT),
         views=views,
     )
+    out = [single]
+    if len(models) > 1:
+        by_lam: dict[float, list[Mapping[str, Any]]] = {}
+        for meta in metas.values():
+            by_lam.setdefault(float(meta["lam"]), []).append(meta)
+        out.append(
+            Section(
+                title="The friction laws side by side",
+                text="Nutation boundaries and rolling precessions of every law at one λ, a colour per law: click a "
+                "law in the legend to switch it off or on (double-click: that law alone).",
+                controls=[Control("lam", "λ", lams, [_lam_label(v) for v in lams], kind="slider")],
+                layout=dict(BASE_LAYOUT, height=600),
+                views={view_key(lam): overlay_view(group, lam) for lam, group in by_lam.items()},
+            )
+        )
+    return out
 
 
 # ------------------------------------------------------------------------------------ λ-continuation
