@@ -12,6 +12,7 @@ has no value for (``eps`` of the curve tables: the averaged curves are per unit 
   ``lambda_continuation.csv``.
 * `ChartDisplay`: the mixin of ``StabilityChart``, what ``stability_chart`` returns (it still unpacks as
   ``(loci, points)``); table as ``stability_chart.csv``.
+* `CurveDisplay`, `LocusDisplay`: one ``CurveBranch`` or ``Locus`` shows itself as a list or chart of one.
 * `RowDisplay`: a frozen dataclass result with ``as_row()`` (``Outcome``): one-row table as ``outcome_map.csv``.
 """
 
@@ -21,6 +22,7 @@ import base64
 import html
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 CURVE_COLUMNS = ("model", "lam", "L", "alpha", "mu", "rho", "eps", "amplitude", "kind", "branch", "point", "W",
@@ -202,3 +204,42 @@ class RowDisplay:
     def _repr_html_(self) -> str:
         row = self.as_row()
         return f"<div><p>{type(self).__name__}</p>{_table_html(list(row.items()), ['field', 'value'])}</div>"
+
+
+class CurveDisplay:
+    """One traced curve (``CurveBranch``): displayed, drawn and tabulated as a `CurveList` of one."""
+
+    def to_frame(self) -> Any:
+        return CurveList([self]).to_frame()
+
+    def plot(self, ax=None) -> Any:
+        return CurveList([self]).plot(ax)
+
+    def _repr_html_(self) -> str:
+        return CurveList([self])._repr_html_()
+
+
+@dataclass(frozen=True)
+class _ChartOfOne(ChartDisplay):
+    """A chart holding one locus and no points (what a single `Locus` shows itself as)."""
+
+    law: str
+    loci: list
+    points: list
+    params: Mapping[str, Any]
+
+
+class LocusDisplay:
+    """One locus of the (λ, L) chart (``Locus``): displayed, drawn and tabulated as a chart of one."""
+
+    def _chart(self) -> _ChartOfOne:
+        return _ChartOfOne("", [self], [], {})
+
+    def to_frame(self) -> Any:
+        return self._chart().to_frame()
+
+    def plot(self, ax=None) -> Any:
+        return self._chart().plot(ax)
+
+    def _repr_html_(self) -> str:
+        return self._chart()._repr_html_()

@@ -43,7 +43,7 @@ from tippe_bif.continuation import (
     continue_branch,
     find_curve_components,
 )
-from tippe_bif.display import ChartDisplay, CurveList
+from tippe_bif.display import ChartDisplay, CurveDisplay, CurveList, LocusDisplay
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.averaged import VERTICAL_GUARD  # |sin Theta| below which rates are rounding noise
 from tippe_bif.model.friction import get_friction_law
@@ -74,7 +74,7 @@ def _span(values) -> str:
 
 
 @dataclass(repr=False)
-class CurveBranch:
+class CurveBranch(CurveDisplay):
     """One traced curve of the slow plane (or of the lam-continuation) with per-point stability."""
 
     kind: str
@@ -575,7 +575,7 @@ def _family_seeds(sf, L, lo, hi, n_theta, n_lam, W_max):
 
 
 @dataclass(repr=False)
-class Locus:
+class Locus(LocusDisplay):
     """A curve of special points in the (lam, L) plane, with the (W, Theta) it passes through."""
 
     label: str

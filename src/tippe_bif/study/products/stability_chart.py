@@ -70,7 +70,7 @@ def chart_loci(
 
 def locus_rows(loci: list[dict], model: str, top: dict) -> tuple[list[dict], int]:
     """The rows of ``stability_chart.csv`` of stored loci (as `chart_loci` returns them) and the number of
-    non-finite points dropped; also `tippe_bif.display.ChartResult.to_frame`."""
+    non-finite points dropped; also `tippe_bif.display.ChartDisplay.to_frame`."""
     rows, dropped = [], 0
     for i, lc in enumerate(loci):
         arrs = [np.asarray(lc[a], dtype=float) for a in ("lam", "L", "W", "theta")]
