@@ -267,7 +267,7 @@ def render_study(
     if page:
         from tippe_bif.explorer import explorer_page
 
-        text = explorer_page(folder, record)  # before run.json changes: a failure here leaves the run as it was
+        text = explorer_page(folder, record)  # before run.json is written: a failure here leaves the record as it was
     write_json_atomic(record_path, record)
     if text is not None:
         write_text_atomic(folder / INDEX, text)
