@@ -274,7 +274,7 @@ def render_study(
     if page:
         from tippe_bif.explorer import explorer_page
 
-        text = explorer_page(folder, record)  # before run.json changes: a failure here leaves the run as it was
+        text = explorer_page(folder, record)  # before run.json is written: a failure here leaves the record as it was
     stable, _ = split_run_record(record)  # a record written before the split keeps its timings no longer
     try:
         volatile = json.loads((folder / TIMINGS_FILE).read_text(encoding="utf-8"))
