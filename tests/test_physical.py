@@ -20,6 +20,9 @@ from scipy.integrate import solve_ivp
 import tippe_bif as tb
 from tippe_bif.model.equations import full_model
 
+# the example top has the real eps = k = 0.3, which from_physical flags (tested below); not noise for every test
+pytestmark = pytest.mark.filterwarnings("ignore:.*small-eps regime:UserWarning")
+
 DESK_TOP = dict(radius=0.015, com_offset=0.003, mass=0.015, A=1.5e-6, C=1.35e-6)
 
 

@@ -19,7 +19,9 @@ final: theta_final (the mean of theta over the last window) below UPRIGHT_THETA 
 INVERTED_THETA -> "inverted", otherwise "tilted".  slip_died: the contact slip speed stayed below SLIP_DEAD
 from some time t_stick on, and t_stick lies before the last window (so the no-slip motion was watched for at
 least one whole window).  With the regularised dry law the "stuck" contact creeps at a slip of order delta,
-so SLIP_DEAD (1e-4) counts as died only for delta well below it.
+so SLIP_DEAD (1e-4) counts as died only for delta well below it.  The dry law with delta = None (the default) is
+Coulomb's law itself, run as slip and stick phases (`tippe_bif.analysis.stick_slip`): the phase log is `phases`,
+and slip_died / t_stick come from the last stick phase (the slip is exactly 0 there).
 
 The theory's forecast (`predicted_final`): for the laws without pivot torque Jellett's L is conserved by the full
 motion, so the top can only end in a steady state with the launch's L: upright spinning at n = L/(lam(1 - alpha))
