@@ -87,11 +87,13 @@ RUNNER = textwrap.dedent(
 )
 
 
-def _start(tmp_path, *, n, delay, workers):
+def _start(tmp_path, *, n, delay, workers, new_session=False):
     marks, cache = tmp_path / "marks", tmp_path / "cache"
     marks.mkdir(exist_ok=True)
     script = RUNNER.format(tests=str(TESTS), delay=delay, marks=str(marks), n=n, workers=workers, cache=str(cache))
-    proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script], stderr=subprocess.PIPE, text=True, start_new_session=new_session
+    )
     return proc, marks, cache
 
 
@@ -119,12 +121,17 @@ def test_sigkill_then_restart_computes_only_the_missing_units(tmp_path):
 
 
 @pytest.mark.slow
-def test_ctrl_c_stops_the_workers_promptly(tmp_path):
-    proc, marks, _ = _start(tmp_path, n=6, delay=120.0, workers=2)
+@pytest.mark.parametrize("to_group", [False, True])
+def test_ctrl_c_stops_the_workers_promptly(tmp_path, to_group):
+    """SIGINT to the run, or (as a terminal's Ctrl-C does) to its whole process group, workers included."""
+    proc, marks, _ = _start(tmp_path, n=6, delay=120.0, workers=2, new_session=to_group)
     _wait_for(lambda: len(list(marks.glob("*.pid"))) >= 2)  # both workers are inside a 2-minute unit
     pids = [int(p.read_text()) for p in marks.glob("*.pid")]
     t0 = time.monotonic()
-    proc.send_signal(signal.SIGINT)
+    if to_group:
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(signal.SIGINT)
     try:
         _out, err = proc.communicate(timeout=20)
     except subprocess.TimeoutExpired:
