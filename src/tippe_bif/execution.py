@@ -276,9 +276,12 @@ def _peak_rss_mb() -> float:
 def _claim(claims: str, key: str) -> None:
     """Note in <claims>/<pid> which unit this worker is running: if the worker dies, the parent reads it there."""
     path = os.path.join(claims, str(os.getpid()))
-    with open(path + ".tmp", "w") as fh:
-        fh.write(key)
-    os.replace(path + ".tmp", path)  # atomic: the parent never reads half a key
+    try:
+        with open(path + ".tmp", "w") as fh:
+            fh.write(key)
+        os.replace(path + ".tmp", path)  # atomic: the parent never reads half a key
+    except OSError:  # (folder gone or full: a death is then blamed on every unit in flight, not this one alone)
+        pass
 
 
 def _execute(
@@ -358,7 +361,8 @@ def run_units(
                 executor = "in-process (a single unit to compute)"
             _run_serial(pending, finished)
         else:
-            deaths = _run_processes(pending, min(settings.resolved_workers(), len(pending)), finished, retries)
+            n = min(settings.resolved_workers(), len(pending))
+            deaths = _run_processes(pending, n, finished, retries, folder)
     except BaseException:
         _sweep_partial(folder)
         raise
@@ -398,11 +402,16 @@ def _run_serial(pending: Sequence[tuple[str, Unit]], finished: Finished) -> None
 IDLE_SECONDS = 10.0  # an idle worker exits after this long; a study's second pool (its figures) reuses the first's
 
 
-def _run_processes(pending: Sequence[tuple[str, Unit]], workers: int, finished: Finished, retries: int) -> list[str]:
-    """Run the units on `workers` loky processes; a worker that dies costs its unit a retry.  Returns what died."""
+def _run_processes(
+    pending: Sequence[tuple[str, Unit]], workers: int, finished: Finished, retries: int, cache_dir: Path | None
+) -> list[str]:
+    """Run the units on `workers` loky processes; a worker that dies costs its unit a retry.  Returns what died.
+
+    The workers' notes go to a scratch folder inside the cache (if any: a run killed by SIGKILL leaves it there,
+    and `clear_cache` takes it with the rest), else in the system's temporary folder."""
     import shutil
 
-    claims = tempfile.mkdtemp(prefix="tippe-bif-claims-")
+    claims = tempfile.mkdtemp(prefix=".claims-" if cache_dir else "tippe-bif-claims-", dir=cache_dir)
     died: dict[str, int] = {}  # key -> times a worker died while running it
     deaths: list[str] = []
     todo = list(pending)
