@@ -69,6 +69,7 @@ def close(measured, predicted):
 
 @pytest.mark.parametrize("lam", SEED_LAMBDAS)
 @pytest.mark.parametrize("model", MODELS)
+@pytest.mark.slow  # a full simulation or end-to-end run: CI tier (pytest -m slow)
 def test_averaged_rates_match_full_simulation(model, lam):
     points = sample_points(model, lam)
     assert len(points) == 8

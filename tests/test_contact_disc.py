@@ -70,6 +70,7 @@ def quadrature_along_lines(s, n_directions=4000):
 
 @pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")  # at s = 1: met to 1e-15 nonetheless
 @pytest.mark.parametrize("s", [0.3, 0.9, 1.0, 1.05, 1.5, 3.0, 10.0])
+@pytest.mark.slow  # a full simulation or end-to-end run: CI tier (pytest -m slow)
 def test_closed_form_matches_adaptive_quadrature(s):
     f, m = disc_resultants(s)
     qf, qm = quadrature_about_the_centre(s)

@@ -23,6 +23,7 @@ def test_fast_top_inverts_inside_the_window(model, lam):
 
 
 @pytest.mark.parametrize("lam", (0.9, 1.1))
+@pytest.mark.slow  # a full simulation or end-to-end run: CI tier (pytest -m slow)
 def test_dry_top_locks_into_rolling_and_stays_up(lam):
     # Coulomb friction (delta = 1e-6): the initial slip spin*sin(tilt) is killed in a few time units, before the
     # top has risen; a rolling top feels no friction work, and the instability of the upright state grows at
@@ -43,6 +44,7 @@ def test_dry_top_inverts_when_the_regularisation_leaves_it_sliding(lam):
 
 @pytest.mark.parametrize("model", ("viscous", "dry", "contensou"))
 @pytest.mark.parametrize("lam", (0.6, 1.5))
+@pytest.mark.slow  # a full simulation or end-to-end run: CI tier (pytest -m slow)
 def test_top_outside_the_window_does_not_invert(model, lam):
     r = invert(model, lam=lam, eps=0.05, t_max=600.0)
     assert r.stop_reason == "reached end"

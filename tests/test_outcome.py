@@ -59,6 +59,7 @@ def test_viscous_top_ends_on_the_rolling_precession_with_its_launch_jellett_cons
 
 
 @pytest.mark.parametrize("lam", [0.9, 1.1])
+@pytest.mark.slow  # a full simulation or end-to-end run: CI tier (pytest -m slow)
 def test_viscous_fast_top_inverts_and_spins_at_the_speed_jellett_leaves_it(lam):
     spin = {0.9: 9.55, 1.1: 6.93}[lam]
     l0 = launch_jellett(lam, spin, 0.05)
@@ -71,6 +72,7 @@ def test_viscous_fast_top_inverts_and_spins_at_the_speed_jellett_leaves_it(lam):
     assert o.energy_end == pytest.approx(lam * n_inverted**2 / 2 + 1, rel=2e-3)
 
 
+@pytest.mark.slow  # a full simulation or end-to-end run: CI tier (pytest -m slow)
 def test_a_top_that_passes_the_horizontal_and_stalls_is_tilted_not_inverted():
     # lam = 1.1, spin 3: upright unstable (3 > 2.31), inverted spinning with that L below its threshold (2.0 < 2.12),
     # so the top passes pi/2 and stops on the rolling precession near Theta = 2.42.
@@ -84,6 +86,7 @@ def test_a_top_that_passes_the_horizontal_and_stalls_is_tilted_not_inverted():
 
 
 @pytest.mark.parametrize("lam", [0.9, 1.1])
+@pytest.mark.slow  # a full simulation or end-to-end run: CI tier (pytest -m slow)
 def test_dry_top_stops_slipping_and_stays_up_unless_the_law_is_softened(lam):
     spin = {0.9: 9.55, 1.1: 6.93}[lam]
     stiff = outcome("dry", lam=lam, spin=spin, eps=0.3)
@@ -122,6 +125,7 @@ def test_stick_ratio_is_the_traction_a_stuck_dry_contact_actually_carries():
     ("lam", "spin", "tilt", "eps"),
     [(0.9, 9.55, 0.05, 0.05), (1.1, 6.93, 0.5, 0.05), (0.9, 9.55, 0.5, 0.05), (0.6, 10.0, 0.05, 0.3)],
 )
+@pytest.mark.slow  # a full simulation or end-to-end run: CI tier (pytest -m slow)
 def test_slide_stick_ratio_tells_which_coulomb_tops_stop_sliding_and_never_rise(lam, spin, tilt, eps):
     # chi of the rolling motion entered when the launch slide ends: below 1 the top rolls on at no more than its
     # launch tilt for the whole run; otherwise it keeps sliding and rises (the last two launches).

@@ -99,6 +99,7 @@ def test_render_refuses_other_studies_and_missing_results(stored_run, tmp_path):
     assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1 and "run the study first" in proc.stderr
 
 
+@pytest.mark.slow  # a full simulation or end-to-end run: CI tier (pytest -m slow)
 def test_render_after_run_on_the_command_line(tmp_path):
     """`tippe-bif render` gives the set of figure files `tippe-bif run` gave (the smoke study)."""
     (tmp_path / "smoke.yaml").write_text((REPO / "studies" / "smoke.yaml").read_text())

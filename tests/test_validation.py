@@ -19,6 +19,7 @@ STARTS = {"viscous": (-2.6, 0.35, 0.05), "dry": (-0.7, 1.25, 0.05), "contensou":
 
 
 @pytest.mark.parametrize("model", ["viscous", "dry", "contensou"])
+@pytest.mark.slow  # a full simulation or end-to-end run: CI tier (pytest -m slow)
 def test_averaged_solution_follows_full_motion(model):
     eps = 1e-3
     row = validate_averaging(model, lam=LAM, eps=eps, starts=[STARTS[model]], t_max=1 / eps).rows[0]
@@ -32,6 +33,7 @@ def test_averaged_solution_follows_full_motion(model):
     assert row["max_dlnc_resolved"] <= 0.035
 
 
+@pytest.mark.slow  # a full simulation or end-to-end run: CI tier (pytest -m slow)
 def test_error_scales_with_eps_viscous():
     """Halving eps halves the O(eps) error; the remaining (W, Theta) gap is the O(c^2) drift correction.
 
@@ -73,6 +75,7 @@ def test_integrate_averaged_conserves_jellett(model, start):
         assert np.all(sol.W[-10:] == sol.W[-1])
 
 
+@pytest.mark.slow  # a full simulation or end-to-end run: CI tier (pytest -m slow)
 def test_validate_averaging_defaults_finite():
     # the slowest default start nutates with omega0 ~ 0.9: t_max = 40 gives it ~5 periods
     res = validate_averaging("viscous", lam=LAM, eps=0.05, t_max=40.0)

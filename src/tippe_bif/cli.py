@@ -278,6 +278,9 @@ def _run_command(args) -> int:
     try:
         return handler(args)
     except KeyboardInterrupt:
+        from tippe_bif.interrupt import clear
+
+        clear()  # acted on: stderr (`_SilentWhileInterrupted`) speaks again
         if debug:
             traceback.print_exc()
         print("tippe-bif: interrupted; existing results were left unchanged", file=sys.stderr)
