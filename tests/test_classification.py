@@ -3,7 +3,7 @@ forecast and full simulations.  Closed forms as in tests/test_parameter_space.py
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, example, given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
@@ -21,8 +21,16 @@ def expected_group(lam, alpha):
 
 
 @hsettings(max_examples=25, deadline=None)
+@example(alpha=0.31640625, lam=0.759765625)  # next to the border lam = 1/(1 + alpha): L_inverted at W = 79
 @given(alpha=st.floats(0.01, 0.5), lam=st.floats(0.6, 1.6))
 def test_classification_matches_closed_forms(alpha, lam):
+    # next to a group border L_upright / L_inverted are ill-conditioned (relative rounding ~ 1e-16 / distance, in the
+    # closed form as in the code), and within 1e-11 the vertical state is met beyond W = 1e6, where classify stops
+    assume(min(abs(lam - 1 / (1 - alpha)), abs(lam - 1 / (1 + alpha))) > 1e-6)
+    # a fold closer than ~1e-8 in cos Theta to a vertical state is below classify's END_OFFSET = 1e-4 rad
+    if lam > 1 / (1 - alpha**2):
+        x_fold = (lam * alpha - np.sqrt((lam * (1 - alpha**2) - 1) / 3)) / (lam - 1)
+        assume(abs(abs(x_fold) - 1) > 1e-7)
     c = tb.classify("viscous", lam=lam, alpha=alpha)
     assert c.ueda_group == expected_group(lam, alpha)
     if lam < 1 / (1 - alpha):

@@ -74,9 +74,10 @@ def test_vary_mu_moves_only_the_nutation():
     for b in brs:
         assert np.ptp(b.W) < 1e-12 and np.ptp(b.theta) < 1e-12  # the rolling family does not depend on mu
         assert b.values.min() == pytest.approx(0.5) and b.values.max() == pytest.approx(10.0)
-        for sp in (p for p in b.special_points if p.label == "HB"):
-            rate = tb.averaged_rates("viscous", sp.W, sp.theta, lam=1.1, mu=sp.parameters["mu"])["c"]
-            assert abs(float(rate)) < 1e-8
+        for k in np.linspace(0, len(b) - 1, 5).astype(int):  # the growth rate it carries is that at its own mu
+            rate = tb.averaged_rates("viscous", b.W[k], b.theta[k], lam=1.1, mu=b.values[k])["c"]
+            assert b.indicators["growth"][k] == pytest.approx(float(rate), rel=1e-10)
+        assert len({round(float(g), 6) for g in b.indicators["growth"]}) > 10  # it does change with mu
 
 
 def test_bad_input_and_contensou():

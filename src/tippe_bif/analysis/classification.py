@@ -3,8 +3,9 @@
 `classify` continues the rolling precessions (W > 0; W -> -W is their mirror image) in Jellett's L at the
 top's lam (`parameter_space.continuation(vary="L")`) and reads the classification off the branch:
 
-  L_upright, L_inverted  the L of its BP ends: upright spinning is unstable above L_upright, inverted spinning
-                         stable above L_inverted (None where the family does not reach that vertical state)
+  L_upright, L_inverted  the L of its BP ends (root finding on the vertical state, so found at any W up to
+                         HANGING_W): upright spinning is unstable above L_upright, inverted spinning stable above
+                         L_inverted (None where the family does not reach that vertical state)
   ueda_group             "I" (no L_upright: upright spinning stable at every spin, the top cannot invert),
                          "II" (both: it inverts above a spin threshold), "III" (no L_inverted: inverted spinning
                          is never stable, a fast top ends hanging at an angle)
@@ -36,7 +37,7 @@ import casadi as ca
 import numpy as np
 
 from tippe_bif.analysis.parameter_space import continuation
-from tippe_bif.analysis.slow_functions import free_slow_functions
+from tippe_bif.analysis.slow_functions import fold_expression, free_slow_functions
 from tippe_bif.analysis.vertical import vertical_thresholds
 from tippe_bif.model.averaged import averaged_rates
 from tippe_bif.model.evolutionary import jellett_from_cos, precession_from_momenta, rolling_residual_from_cos
@@ -49,6 +50,7 @@ END_STATES = ("upright", "tilted", "inverted")
 CLASSIFY_W_MAX = 20.0  # the branch is traced up to |W| = 20, far enough to see its stability settle
 CLASSIFY_L_RANGE = (0.0, 200.0)
 HANGING_W = 1e6
+END_OFFSET = 1e-4  # rad from a vertical state where the family's stability at that end is read
 # coarser steps than the default: the branch only has to show where sigma changes sign, and its BP and LP are located
 # by the core to its tolerance whatever the step (4x fewer points, for the charts' thousands of tops)
 CLASSIFY_STEPS = {"initial_step": 0.05, "max_step": 0.2}
@@ -180,6 +182,47 @@ def _rolling_state_with(L0, W_guess, x_guess, lam, alpha):
     return W, x
 
 
+def _vertical_end(x_v, lam, alpha) -> tuple[float, float] | None:
+    """(W, L) where the family meets the vertical state x_v = +-1, by CasADi's Newton rootfinder on
+    rolling(W, x_v) / W = 0 in u = 1/W^2 (in which it is linear and decreasing, so Newton is exact and free of the
+    cancellation of the W^2 terms next to a group border); None where the root has u <= 1/HANGING_W^2, i.e. W
+    beyond HANGING_W or no meeting at all (the family does not reach that vertical state)."""
+    u = ca.SX.sym("u")
+    W = 1 / ca.sqrt(u)
+    r = ca.Function("r", [u], [rolling_residual_from_cos(W, x_v, lam, alpha) / W])
+    u0 = 1 / HANGING_W**2
+    if not float(r(u0)) > 0:  # r decreases in u: no root with u > u0
+        return None
+    root = float(ca.rootfinder("vertical", "newton", r, {"abstol": 1e-15})(u0))
+    W_root = 1 / np.sqrt(root)
+    return float(W_root), float(jellett_from_cos(W_root, x_v, alpha))
+
+
+def _sigma_near_vertical(x_v, W_v, top, sf) -> float:
+    """sigma on the family END_OFFSET rad from the vertical state x_v (where sigma itself vanishes like
+    sin^2 Theta): its sign is the family's stability at that end, whatever the continuation's step."""
+    theta = END_OFFSET if x_v > 0 else np.pi - END_OFFSET
+    w = ca.SX.sym("w")
+    r = ca.Function("r", [w], [rolling_residual_from_cos(w, np.cos(theta), top.lam, top.alpha)])
+    W = float(ca.rootfinder("near_vertical", "newton", r, {"abstol": 1e-14})(W_v))
+    return float(sf["sigma"]([W, theta, top.lam, top.alpha, top.mu, top.rho]))
+
+
+def _fold_near(W0, x0, lam, alpha) -> Fold | None:
+    """The fold (rolling = 0, fold = 0) by Newton from (W0, cos Theta = x0); None if it does not converge onto the
+    family (|cos Theta| <= 1)."""
+    v = ca.SX.sym("v", 2)
+    g = ca.vertcat(rolling_residual_from_cos(v[0], v[1], lam, alpha), fold_expression(v[0], v[1], lam, alpha))
+    try:
+        W, x = (float(c) for c in np.asarray(ca.rootfinder("fold", "newton", ca.Function("g", [v], [g]),
+                                                           {"abstol": 1e-13})([W0, x0])).ravel())  # fmt: skip
+    except RuntimeError:
+        return None
+    if not (abs(x) <= 1 and W > 0):
+        return None
+    return Fold(float(jellett_from_cos(W, x, alpha)), W, float(np.arccos(x)))
+
+
 def _hanging_cos(x_guess, lam, alpha) -> float:
     """cos Theta of the family as W -> infinity: rolling(W, x)/W = (x - 1/W^2)/lam - (x - alpha) = 0 at W = HANGING_W."""
     x = ca.SX.sym("x")
@@ -212,31 +255,31 @@ def classify(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05) -> Classific
     if len(positive) != 1:
         raise RuntimeError(f"expected one rolling family with W > 0 at lam = {top.lam:g}, found {len(positive)}")
     br = positive[0]
-    up = inv = None
-    folds = []
-    for sp in br.special_points:
-        if sp.label == "BP":
-            if sp.theta < 0.5:
-                up = sp.L
-            else:
-                inv = sp.L
-        elif sp.label == "LP":
-            folds.append(Fold(float(sp.L), sp.W, sp.theta))
+    # the BP ends by root finding on the vertical states: near a group border they lie beyond the traced W_max
+    ends = {x_v: _vertical_end(x_v, top.lam, top.alpha) for x_v in (1.0, -1.0)}
+    up = None if ends[1.0] is None else ends[1.0][1]
+    inv = None if ends[-1.0] is None else ends[-1.0][1]
     sigma = br.indicators["sigma"]
-    defined = np.isfinite(sigma)
-    stable = sigma[defined] < 0
-    if stable.all():
-        family = "all stable"
-    elif not stable.any():
-        family = "all unstable"
-    else:
-        family = "one fold"
+    sf = free_slow_functions(law.name)
+    # sigma changes sign only at the (at most one) fold, so the stability at the two ends decides the family;
+    # at a vertical end it is read next to the vertical state, so that a fold arbitrarily close to it counts
+    end_sigma = [_sigma_near_vertical(x_v, e[0], top, sf) for x_v, e in ends.items() if e is not None]
+    if len(end_sigma) < 2:  # the other end runs to W -> infinity: the branch's point of largest W
+        end_sigma.append(float(sigma[int(np.nanargmax(br.W))]))
+    stable_ends = [v < 0 for v in end_sigma]
+    family = "all stable" if all(stable_ends) else "all unstable" if not any(stable_ends) else "one fold"
+    folds = [Fold(float(sp.L), sp.W, sp.theta) for sp in br.special_points if sp.label == "LP"]
     note = ""
-    if family == "one fold" and len(folds) != 1:
-        note = f"{len(folds)} folds located on a family whose stability changes"
+    if family == "one fold" and not folds:  # the fold lies between the last traced point and a vertical end
+        seeds = [(e[0], x_v * (1 - 1e-6)) for x_v, e in ends.items() if e is not None]
+        folds = [f for f in (_fold_near(W0, x0, top.lam, top.alpha) for W0, x0 in seeds) if f is not None][:1]
+        if not folds:
+            note = "the family's stability changes, but its fold (next to a vertical state) was not located"
+    elif family != "one fold" and folds:
+        note = f"{len(folds)} fold(s) located on a family of one stability"
     hanging = None
     if inv is None:
-        end = int(np.argmax(br.W))
+        end = int(np.nanargmax(br.W))
         if sigma[end] < 0:
             hanging = float(np.arccos(np.clip(_hanging_cos(np.cos(br.theta[end]), top.lam, top.alpha), -1, 1)))
     return Classification(
