@@ -263,7 +263,7 @@ def test_a_study_whose_worker_dies_writes_the_files_of_an_undisturbed_run(tmp_pa
     run_study(study, out_dir=tmp_path / "calm", tasks=tasks, execution=ExecutionSettings(workers=2))
     marker.unlink()
     run_study(study, out_dir=tmp_path / "hit", tasks=tasks, execution=ExecutionSettings(workers=2))
-    record = json.loads((tmp_path / "hit" / "mini" / "run.json").read_text())["execution"]
+    record = json.loads((tmp_path / "hit" / "mini" / "timings.json").read_text())["execution"]
     assert [d.split(" while")[0] for d in record["worker_deaths"]] == ["a worker died (signal 9)"]
     assert record["retries"] == 1 and record["workers"] and all(w["peak_rss_mb"] > 10 for w in record["workers"])
     assert "a worker died (signal 9) while running one of: " in (tmp_path / "hit" / "mini" / "run.log").read_text()

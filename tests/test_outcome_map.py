@@ -174,7 +174,7 @@ def test_a_killed_adaptive_run_resumes_from_its_stored_cells(tmp_path):
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert _adaptive(out) == _adaptive(tmp_path / "ref")
-    record = json.loads((out / "ci_adaptive" / "run.json").read_text())
+    record = json.loads((out / "ci_adaptive" / "timings.json").read_text())
     assert record["execution"]["units_from_cache"] == stored
     assert record["execution"]["units_computed"] == total - stored
 
