@@ -56,6 +56,9 @@ PHYSICS = [
     "outcome",
     "predicted_final",
     "slide_stick_ratio",
+    "classify",
+    "continuation",
+    "locus",
 ]
 SEED = {"alpha": 0.2, "mu": 2.25, "rho": 0.07, "eps": 0.05}  # the seed's top (paper, section 5), written here by hand
 
@@ -94,6 +97,9 @@ def test_top_and_keywords_give_the_same_results():
     assert tb.predicted_final("viscous", spin=5.0, top=top) == tb.predicted_final(
         "viscous", lam=1.1, spin=5.0, alpha=0.25, mu=2.0
     )
+    assert tb.classify("dry", top=top) == tb.classify("dry", **kw)
+    fam = dict(vary="L", range=(0.5, 5.0), lam=1.1)  # lam stays explicit: it is often the varied parameter
+    assert _same(tb.continuation("viscous", **fam, top=top), tb.continuation("viscous", **fam, alpha=0.25, mu=2.0))
     F1, M1 = tb.contact_resultants("contensou", 0.3, 2.0, top=top)
     F2, M2 = tb.contact_resultants("contensou", 0.3, 2.0, rho=0.1)
     assert F1 == F2 and M1 == M2

@@ -42,7 +42,7 @@ from tippe_bif.analysis.vertical import vertical_thresholds
 from tippe_bif.model.averaged import averaged_rates
 from tippe_bif.model.evolutionary import jellett_from_cos, precession_from_momenta, rolling_residual_from_cos
 from tippe_bif.model.friction import get_friction_law
-from tippe_bif.model.parameters import TopParameters
+from tippe_bif.model.parameters import TopParameters, takes_top
 
 UEDA_GROUPS = ("I", "II", "III")
 TILTED_FAMILY = ("all stable", "one fold", "all unstable")
@@ -231,7 +231,8 @@ def _hanging_cos(x_guess, lam, alpha) -> float:
     return float(solve(x_guess))
 
 
-def classify(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05) -> Classification:
+@takes_top
+def classify(model, *, lam, alpha, mu, rho, eps) -> Classification:
     """The top's place in the (alpha, lam) classification (module docstring).  eps is used only by a law with
     pivot torque (Contensou), whose vertical thresholds depend on it; viscous and dry friction share one
     classification (their rolling precessions and their stability in the slow flow are the same)."""

@@ -44,7 +44,7 @@ from tippe_bif.analysis.slow_functions import fold_expression, free_slow_functio
 from tippe_bif.continuation import ContinuationProblem, continue_branch
 from tippe_bif.model.evolutionary import jellett_from_cos, rolling_residual_from_cos
 from tippe_bif.model.friction import get_friction_law
-from tippe_bif.model.parameters import check_parameter
+from tippe_bif.model.parameters import check_parameter, takes_top
 
 FAMILY_PARAMETERS = ("lam", "alpha", "mu", "rho", "L")  # what the rolling family can be continued in
 TOP_PARAMETERS = ("lam", "alpha", "mu", "rho")
@@ -185,6 +185,7 @@ def _top_rows(W, theta, params: dict[str, np.ndarray]) -> np.ndarray:
     return np.column_stack([W, theta] + [np.broadcast_to(np.asarray(params[k], float), (n,)) for k in TOP_PARAMETERS])
 
 
+@takes_top
 def continuation(
     model,
     *,
@@ -192,9 +193,9 @@ def continuation(
     range=None,
     L=None,
     lam=None,
-    alpha=0.2,
-    mu=2.25,
-    rho=0.07,
+    alpha,
+    mu,
+    rho,
     W_max=20.0,
     amplitude="paper",
     seeds_per_value=61,
@@ -409,6 +410,7 @@ def _vertical_lp_bp_seeds(vary, lo, hi, fixed, x_v, W_max, n=401):
     return seeds
 
 
+@takes_top
 def locus(
     model,
     kind,
@@ -417,9 +419,9 @@ def locus(
     ranges=None,
     L=None,
     lam=None,
-    alpha=0.2,
-    mu=2.25,
-    rho=0.07,
+    alpha,
+    mu,
+    rho,
     W_max=20.0,
     amplitude="paper",
     continuation=None,
