@@ -567,10 +567,14 @@ def _chart_view(meta: Mapping[str, Any]) -> dict[str, Any]:
 # ----------------------------------------------------------------------------------------- outcome map
 @section("outcome_map", order=40)
 def outcome_map_section(products: ProductFolder, names: list[str]) -> Section | None:
-    metas = {n.split("/", 1)[1]: products.json(n) for n in names}
+    # the maps' JSON products; an adaptive map's ``<label>_fine`` (npz) holds the class of every fine-grid node
+    maps = [n for n in names if (products.root / f"{n}.json").exists()]
+    metas = {n.split("/", 1)[1]: products.json(n) for n in maps}
     if not metas:
         return None
-    views = {label: _outcome_view(m) for label, m in metas.items()}
+    views = {
+        label: _outcome_view(m, products.arrays(m["fine"]) if m.get("fine") else None) for label, m in metas.items()
+    }
     order = _models_in_order(m["model"] for m in metas.values())
     labels = sorted(metas, key=lambda k: (order.index(metas[k]["model"]), k))
     return Section(
@@ -584,17 +588,23 @@ def outcome_map_section(products: ProductFolder, names: list[str]) -> Section | 
     )
 
 
-def _outcome_view(meta: Mapping[str, Any]) -> dict[str, Any]:
+def _outcome_view(meta: Mapping[str, Any], fine: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """One map: its cells (an adaptive map: the classes of its whole fine grid, with the computed cells' readouts)."""
     rows = meta["rows"]
     xn, yn = meta["x"]["name"], meta["y"]["name"]
     colour_by = meta.get("colour_by", "final")
-    xs = sorted({float(r[xn]) for r in rows})
-    ys = sorted({float(r[yn]) for r in rows})
     order = list(FINAL_COLOURS)
-    z: list[list[float | None]] = [[None] * len(xs) for _ in ys]
+    if fine is not None:  # classes indexed as FINALS (upright, tilted, inverted), the order of FINAL_COLOURS
+        xs = [float(v) for v in fine["x"]]
+        ys = [float(v) for v in fine["y"]]
+        z: list[list[float | None]] = [[float(c) for c in row] for row in fine["classes"]]
+    else:
+        xs = sorted({float(r[xn]) for r in rows})
+        ys = sorted({float(r[yn]) for r in rows})
+        z = [[None] * len(xs) for _ in ys]
     custom: list[list[Any]] = [[None] * len(xs) for _ in ys]
     for r in rows:
-        i, j = ys.index(float(r[yn])), xs.index(float(r[xn]))
+        i, j = _nearest(ys, float(r[yn])), _nearest(xs, float(r[xn]))
         z[i][j] = order.index(r[colour_by])
         t_half = r.get("t_half")
         custom[i][j] = [
@@ -675,6 +685,11 @@ def _outcome_view(meta: Mapping[str, Any]) -> dict[str, Any]:
             "yaxis": _axis(ay, [ys[0] - dy, ys[-1] + dy]),
         },
     }
+
+
+def _nearest(values: list[float], v: float) -> int:
+    """The index of the grid value nearest to v (a cell's coordinate on its map's axis)."""
+    return min(range(len(values)), key=lambda k: abs(values[k] - v))
 
 
 def _fmt(v: Any) -> str:
