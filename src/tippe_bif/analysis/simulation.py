@@ -12,7 +12,9 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from tippe_bif.interrupt import check_interrupt, honour_interrupts
+from tippe_bif.analysis.chunks import integrate_in_chunks
+from tippe_bif.analysis.stick_slip import normal_along, simulate_stick_slip, slip_floor
+from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.equations import N_STATE, STATE_NAMES, full_model, symbols
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION
 from tippe_bif.model.parameters import TopParameters
@@ -126,39 +128,6 @@ def contact_check(normal_fn, pvec, delta, other_ok, other_reason):
     return check
 
 
-def integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check, renormalise=None):
-    """CVODES over t_grid in chunks of `chunk` outputs, checking the domain after each chunk.
-
-    check(out) -> (index of the first bad row or None, reason); renormalise(x) is applied to the last state of
-    each chunk before the next starts (e.g. a quaternion's norm).  Returns (states, stop reason): the states
-    up to the last good output, so a run that leaves the domain stops there and says why.
-    """
-    xs = [x0 if renormalise is None else renormalise(x0)]
-    reason = "reached end"
-    i = 0
-    while i < len(t_grid) - 1:
-        check_interrupt()
-        j = min(i + chunk, len(t_grid) - 1)
-        sub = t_grid[i : j + 1]
-        integ = ca.integrator("sim", "cvodes", dae, float(sub[0]), list(sub[1:]), opts)
-        try:
-            out = np.array(integ(x0=xs[-1], p=pvec)["xf"]).T
-        except RuntimeError as exc:
-            check_interrupt()  # an interrupt inside CVODES arrives as RuntimeError
-            reason = f"integrator failed: {str(exc).splitlines()[0][:120]}"
-            break
-        bad, why = check(out)
-        if bad is not None:
-            xs.extend(out[:bad])
-            reason = why
-            break
-        if renormalise is not None:
-            out[-1] = renormalise(out[-1])
-        xs.extend(out)
-        i = j
-    return np.array(xs), reason
-
-
 @honour_interrupts()
 def simulate(
     model: str,
@@ -241,8 +210,6 @@ def simulate_newton_euler(
     nem = ne.newton_euler_model(model)
     pvec, pdict = ne.param_vector(params)
     if delta is None and nem.law.name == "dry":
-        from tippe_bif.analysis.stick_slip import normal_along, simulate_stick_slip, slip_floor
-
         xarr, reason, phases = simulate_stick_slip(
             x0_ne, params, t_grid, rtol=rtol, atol=atol, max_steps=max_steps, chunk=chunk
         )

@@ -39,6 +39,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
+from tippe_bif.analysis.chunks import integrate_in_chunks
 from tippe_bif.model import newton_euler as ne
 from tippe_bif.model.friction import COULOMB_SLIP
 
@@ -283,7 +284,6 @@ def simulate_stick_slip(
     The states are the grid's, up to the last good one if the run stops early (contact lost, integrator failure,
     more than max_phases phases: Zeno-like chattering is not resolved, it stops the run with that reason).
     """
-    from tippe_bif.analysis.simulation import integrate_in_chunks
 
     pvec, _ = ne.param_vector(params)
     t_grid = np.asarray(t_grid, dtype=float)
