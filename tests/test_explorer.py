@@ -184,7 +184,7 @@ def test_a_product_kind_plugs_in_with_one_function(tmp_path):
         SECTIONS.pop("foo")
 
 
-@pytest.mark.parametrize("name", ["lambda_sweep", "inversion_atlas", "validate"])
+@pytest.mark.parametrize("name", ["lambda_sweep", "inversion_atlas", "validate", "classification", "big_atlas"])
 def test_the_shipped_products_build_sections(name):
     """Every interactive section of the shipped kinds builds from the stored results, views for every control."""
     sections = build_sections(REPO / "results" / name)
@@ -203,6 +203,24 @@ def test_the_shipped_products_build_sections(name):
         assert len(cells) == len(stored["rows"]) and sorted(c[0] for c in cells) == sorted(
             r["final"] for r in stored["rows"]
         )
+    if name == "big_atlas":  # an adaptive map: its whole fine grid is coloured, every computed cell has a readout
+        (maps,) = sections
+        folder = REPO / "results" / name / "products" / "outcome_map"
+        stored = json.loads((folder / "viscous.json").read_text())
+        with np.load(folder / "viscous_fine.npz") as fine:
+            classes = fine["classes"]
+        heat = maps.views["viscous"]["data"][0]
+        assert np.array_equal(np.array(heat["z"], dtype=float), classes.astype(float))
+        cells = [c for row in heat["customdata"] for c in row if c is not None]
+        assert len(cells) == len(stored["rows"])
+    if name == "classification":  # the regions are the stored node classes; every stored curve is drawn
+        (chart,) = sections
+        stored = json.loads((REPO / "results" / name / "products" / "parameter_chart" / "viscous.json").read_text())
+        data = chart.views["viscous"]["data"]
+        assert np.array_equal(np.array(data[0]["z"], dtype=float), np.array(stored["region_codes"], dtype=float))
+        assert {tuple(d["x"][:3]) for d in data[1:-1]} == {
+            tuple(float(f"{v:.7g}") for v in c["x"][:3]) for c in stored["curves"]
+        }
 
 
 def test_the_explorer_imports_no_physics():

@@ -7,6 +7,8 @@ lambda_continuation the rolling family against λ at each stored L, a colour per
 stability_chart     the (λ, L) chart per law (BP/LP loci, codimension-2 points, vertical thresholds) and the
                     nutation boundaries over the study's dense λ family (slider)
 outcome_map         the categorical end-state map per law with hover readouts of each cell and the theory lines
+parameter_chart     the classification of tops over two parameters: regions with hover (parameters, region), the
+                    bounding curves from the two-parameter continuation, the study's tops marked
 boundary_topology   the lobe-tip curves against λ with the topology changes marked, and their table
 validation          full against averaged motion, ϑ(τ) and Θ(τ), per law, λ and start
 
@@ -24,6 +26,7 @@ import numpy as np
 from tippe_bif.explorer import Control, Section, section, view_key
 from tippe_bif.plots._common import L_LABEL, LAMBDA_LABEL, MODEL_COLORS, THETA_LABEL, TIME_LABEL, W_LABEL
 from tippe_bif.plots.outcome_map import AXIS_LABELS, FINAL_COLOURS
+from tippe_bif.plots.parameter_chart import REGION_COLORS, curve_style
 from tippe_bif.stored import ProductFolder, StoredCurve, curves_from_data
 
 GROWTH_FILL = "rgba(243,217,164,0.75)"  # the static figures' pale amber (_GROW_FACE)
@@ -683,6 +686,91 @@ def _outcome_view(meta: Mapping[str, Any], fine: Mapping[str, Any] | None = None
             "title": {"text": str(meta.get("title", meta.get("model", "")))},
             "xaxis": _axis(ax, [xs[0] - dx, xs[-1] + dx]),
             "yaxis": _axis(ay, [ys[0] - dy, ys[-1] + dy]),
+        },
+    }
+
+
+# ------------------------------------------------------------------------------------- parameter chart
+PLOTLY_DASH = {"-": "solid", "--": "dash", "-.": "dashdot", ":": "dot"}
+
+
+@section("parameter_chart", order=45)
+def parameter_chart_section(products: ProductFolder, names: list[str]) -> Section | None:
+    metas = {n.split("/", 1)[1]: products.json(n) for n in names if (products.root / f"{n}.json").exists()}
+    if not metas:
+        return None
+    labels = sorted(metas)
+    return Section(
+        title="Which tops invert: the parameter chart",
+        text="Each node is one top, classified by the analyser (Ueda group I: cannot invert, II: inverts above a "
+        "spin threshold, III: ends hanging at an angle; and the stability of its tilted rolling precessions). "
+        "The curves are the two-parameter continuation of the special points; hover for a node's region.",
+        controls=[Control("chart", "law", labels, [str(metas[k].get("model_title", k)) for k in labels])],
+        layout=dict(BASE_LAYOUT),
+        views={label: _chart_plane_view(metas[label]) for label in labels},
+    )
+
+
+def _chart_plane_view(meta: Mapping[str, Any]) -> dict[str, Any]:
+    xs, ys = meta["x"]["values"], meta["y"]["values"]
+    xn, yn = meta["x"]["name"], meta["y"]["name"]
+    regions = list(meta["regions"])
+    n = max(len(regions), 1)
+    scale: list[list[Any]] = []
+    for k, r in enumerate(regions):
+        colour = REGION_COLORS.get(r, "#DDDDDD")
+        scale += [[k / n, colour], [(k + 1) / n, colour]]
+    codes = np.asarray(meta["region_codes"], dtype=float)
+    names = [[regions[int(c)] if math.isfinite(c) else "" for c in row] for row in codes]
+    ax, ay = AXIS_LABELS.get(xn, xn), AXIS_LABELS.get(yn, yn)
+    data: list[dict[str, Any]] = [
+        {
+            "type": "heatmap",
+            "x": nums(xs),
+            "y": nums(ys),
+            "z": grid(codes),
+            "zmin": -0.5,
+            "zmax": n - 0.5,
+            "colorscale": scale,
+            "showscale": False,
+            "customdata": names,
+            "name": "tops",
+            "hovertemplate": f"{xn} %{{x:.4g}}<br>{yn} %{{y:.4g}}<br>%{{customdata}}<extra></extra>",
+        }
+    ]
+    for curve in meta.get("curves", []):
+        _, (colour, dash, width, label) = curve_style(curve)
+        data.append(
+            {
+                "type": "scatter",
+                "mode": "lines",
+                "x": nums(curve["x"]),
+                "y": nums(curve["y"]),
+                "line": {"color": colour, "dash": PLOTLY_DASH.get(dash, "solid"), "width": width + 0.4},
+                "name": label,
+                "legendgroup": label,
+                "hovertemplate": f"{curve['kind']}<br>{xn} %{{x:.5g}}<br>{yn} %{{y:.5g}}<extra></extra>",
+            }
+        )
+    marks = meta.get("marks", [])
+    if marks:
+        data.append(
+            {
+                "type": "scatter",
+                "mode": "markers",
+                "x": nums([m["x"] for m in marks]),
+                "y": nums([m["y"] for m in marks]),
+                "marker": {"symbol": "star", "size": 12, "color": "black"},
+                "name": "the study's tops",
+                "hovertemplate": f"study top<br>{xn} %{{x:.4g}}<br>{yn} %{{y:.4g}}<extra></extra>",
+            }
+        )
+    return {
+        "data": data,
+        "layout": {
+            "title": {"text": f"{meta.get('model_title', meta.get('model', ''))}: classification of tops"},
+            "xaxis": _axis(ax, [xs[0], xs[-1]]),
+            "yaxis": _axis(ay, [ys[0], ys[-1]]),
         },
     }
 

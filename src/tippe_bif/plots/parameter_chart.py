@@ -40,7 +40,8 @@ CURVE_STYLES = {  # (kind, note prefix) -> colour, line style, width, legend tex
 }
 
 
-def _style(curve):
+def curve_style(curve):
+    """(key, (colour, line style, width, legend text)) of a chart curve, by its kind and note."""
     key = f"{curve['kind']} {curve['note']}"
     for prefix, style in CURVE_STYLES.items():
         if key.startswith(prefix):
@@ -71,7 +72,7 @@ def parameter_chart(meta) -> Figure:
     seen: set = set()
     for c in meta["curves"]:
         cx, cy = np.asarray(c["x"], float), np.asarray(c["y"], float)
-        key, (color, ls, lw, text) = _style(c)
+        key, (color, ls, lw, text) = curve_style(c)
         ax.plot(cx, cy, color=color, ls=ls, lw=lw)
         for sp in c["special_points"]:
             ax.plot(sp["x"], sp["y"], ls="none", marker="s" if sp["label"] == "LP" else "o", ms=4, mfc="white",
