@@ -18,4 +18,4 @@ outcome_map:
   t_max: null
   dry_deltas: [1.0e-6, 1.0e-2]
   refine: {levels: 3}
-output: {formats: [png]}
+output: {formats: [png, html]}

@@ -13,4 +13,4 @@ parameter_chart:
   x: {name: alpha, min: 0.005, max: 0.5, n: 67}
   y: {name: lam, min: 0.6, max: 1.6, n: 81}
   L: 3.0
-output: {formats: [png]}
+output: {formats: [png, html]}

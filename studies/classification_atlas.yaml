@@ -12,4 +12,4 @@ outcome_map:
   y: {name: lam, min: 0.7, max: 1.5, n: 9}
   spin: 5.0
   tilt: 0.05
-output: {formats: [png]}
+output: {formats: [png, html]}

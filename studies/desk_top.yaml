@@ -29,5 +29,5 @@ outcome_map:
   y: {name: tilt_deg, min: 3.0, max: 30.0, n: 3}
   t_max: null
   dry_deltas: [null]
-output: {formats: [png]}
+output: {formats: [png, html]}
 execution: {workers: 2}

@@ -12,5 +12,5 @@ compute: [phase_portraits, comparison, friction_models]
 numerics:
   grid: [121, 81]
 output:
-  formats: [png]
+  formats: [png, html]
   dpi: 150

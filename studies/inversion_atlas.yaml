@@ -13,5 +13,5 @@ outcome_map:
   tilt: 0.05
   t_max: null
   dry_deltas: [null, 1.0e-2]       # null: Coulomb's law exactly (stick-slip with located events)
-output: {formats: [png]}
+output: {formats: [png, html]}
 execution: {workers: 2}

@@ -30,5 +30,5 @@ compute: [lambda_continuation, stability_chart, boundary_topology]
 lambda_continuation:
   jellett_L: [1.0, 2.1, 2.6, 3.0]
 output:
-  formats: [png, pdf]
+  formats: [png, pdf, html]
   dpi: 150

@@ -16,5 +16,5 @@ numerics:
   grid: [81, 81]
   amplitude: paper
 output:
-  formats: [png, pdf]
+  formats: [png, pdf, html]
   dpi: 150

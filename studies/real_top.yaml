@@ -23,5 +23,5 @@ models: [viscous, dry, contensou]
 lambda_range: {min: 0.6, max: 1.5, step: 0.02}
 compute: [phase_portraits, equilibria, comparison, stability_chart, validation]
 output:
-  formats: [png]
+  formats: [png, html]
   dpi: 150

@@ -8,5 +8,5 @@ compute: [phase_portraits, equilibria]
 numerics:
   grid: [21, 21]
 output:
-  formats: [png]
+  formats: [png, html]
   dpi: 80

@@ -6,4 +6,4 @@ models: [viscous, dry, contensou]
 lambdas: [0.6, 0.9, 1.1, 1.5]
 compute: [validation]
 output:
-  formats: [png]
+  formats: [png, html]

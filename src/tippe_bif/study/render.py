@@ -260,10 +260,12 @@ def render_study(
     tail = ("run.log", TIMINGS_FILE, "run.json")
     others = [f for f in record.get("files", []) if not f.startswith("figures/") and f not in tail]
     page = html or wants_page(study)
+    others = [f for f in others if f != INDEX]
+    # the order a run writes its files in (`run_study`): the explorer page last
+    record["files"] = others + written + [f for f in tail if f == "run.json" or f in record.get("files", [])]
     if page:
         written.append(INDEX)
-    others = [f for f in others if f != INDEX]
-    record["files"] = others + written + [f for f in tail if f == "run.json" or f in record.get("files", [])]
+        record["files"].append(INDEX)
     record.setdefault("study", {})["output"] = study.normalised()["output"]
     rendered = {
         "at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
