@@ -227,7 +227,7 @@ def _cmd_render(args) -> int:
     from tippe_bif.study import load_study, render_study
 
     study = load_study(args.study)
-    result = render_study(study, out_dir=args.out, html=args.html)
+    result = render_study(study, out_dir=args.out, html=args.html, study_file=args.study)
     if not args.quiet:
         figures = [f for f in result.files if f.startswith("figures/")]
         print(f"tippe-bif: redrew {len(figures)} figure files in {os.fspath(result.out_dir)} in {result.seconds:.1f} s")

@@ -207,9 +207,12 @@ def render_study(
     on_figure: Callable[[int, int, str], None] | None = None,
     workers: int | None = None,
     html: bool = False,
+    study_file: str | os.PathLike | None = None,
 ) -> RenderResult:
     """Redraw the figures of <root>/<study.name>/ from its stored products (see the module docstring); with
-    `html` (or ``html`` among the study's formats) write its explorer page index.html too."""
+    `html` (or ``html`` among the study's formats) write its explorer page index.html too.  study_file: the file
+    the study was read from; the record then names it and its hash, as a run does (its output section may have
+    changed)."""
     root = Path(out_dir if out_dir is not None else study.output.folder)
     folder = root / study.name
     record_path = folder / "run.json"
@@ -267,6 +270,14 @@ def render_study(
         written.append(INDEX)
         record["files"].append(INDEX)
     record.setdefault("study", {})["output"] = study.normalised()["output"]
+    if study_file is not None:
+        import hashlib
+
+        record["study_file"] = os.fspath(study_file)
+        try:
+            record["study_sha256"] = hashlib.sha256(Path(study_file).read_bytes()).hexdigest()
+        except OSError:
+            pass
     rendered = {
         "at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "seconds": round(seconds, 6),
