@@ -26,6 +26,7 @@ EXPECTED = [
     "equilibria.csv",
     "equilibria_branches.csv",
     "equilibria_special_points.csv",
+    "index.html",  # the explorer page: smoke.yaml has html among its formats
     "phase_portraits.csv",
     "phase_portraits_branches.csv",
     "phase_portraits_special_points.csv",
