@@ -517,22 +517,42 @@ def _rolling_family_functions(law_name, alpha, mu, rho, amplitude):
     return F, tests
 
 
-def _trace_new_branches(
-    problem, seeds, traced, scale=(1.0, 0.2, 0.2), cover=0.05, hold=None, settings=LAMBDA_CONTINUATION_SETTINGS
-):
-    """Trace each seed not already within `cover` (scaled) of a branch in `traced`; `traced` grows in place.
+def trace_from_seeds(problem, seeds, settings, *, near, cover, traced, hold=None, correct_first=False):
+    """Trace each seed not already within `cover` of a branch in `traced` (which grows in place); yields
+    (branch, the seed it started from).
 
-    hold: a coordinate kept fixed while the seed is corrected onto the curve (see `continue_branch`)."""
+    near(Y, seed): the seed's distance from the points Y of a traced branch, in the caller's scaling.
+    hold: a coordinate kept fixed while the seed is corrected onto the curve (see `continue_branch`).
+    correct_first: correct the seed onto the curve by one step and test it again before tracing (seeds that are
+    interpolated, and so lie off the curve by more than a step)."""
+    one_step = settings.replace(max_points=1) if correct_first else None
     for seed in seeds:
-        if any(np.min(np.linalg.norm((Y - seed) / np.asarray(scale), axis=1)) < cover for Y in traced):
+        if any(near(Y, seed) < cover for Y in traced):
             continue
         try:
+            if one_step is not None:
+                seed = continue_branch(problem, seed, one_step, hold=hold).x[0]
+                if any(near(Y, seed) < cover for Y in traced):
+                    continue
             br = continue_branch(problem, seed, settings, both_directions=True, hold=hold)
         except ValueError:
             continue  # the seed could not be corrected onto the curve: nothing to trace from it
         if len(br) < 2:
             continue
         traced.append(br.x)
+        yield br, seed
+
+
+def _trace_new_branches(
+    problem, seeds, traced, scale=(1.0, 0.2, 0.2), cover=0.05, hold=None, settings=LAMBDA_CONTINUATION_SETTINGS
+):
+    """Trace each seed not already within `cover` (scaled by `scale`) of a branch in `traced`; `traced` grows."""
+    div = np.asarray(scale)
+
+    def near(Y, seed):
+        return np.min(np.linalg.norm((Y - seed) / div, axis=1))
+
+    for br, _ in trace_from_seeds(problem, seeds, settings, near=near, cover=cover, traced=traced, hold=hold):
         yield br
 
 

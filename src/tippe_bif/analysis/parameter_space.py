@@ -38,10 +38,11 @@ from tippe_bif.analysis.curves import (
     _stable_flags,
     family_special_points,
     lambda_continuation,
+    trace_from_seeds,
     with_step_control,
 )
 from tippe_bif.analysis.slow_functions import fold_expression, free_slow_functions
-from tippe_bif.continuation import ContinuationProblem, continue_branch
+from tippe_bif.continuation import ContinuationProblem
 from tippe_bif.model.evolutionary import jellett_from_cos, rolling_residual_from_cos
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import check_parameter, takes_top
@@ -153,24 +154,15 @@ def _family_seeds(vary, lo, hi, fixed, W_max, n_values, n_theta):
 
 def _trace_families(problem, seeds, scale, settings, cover=0.25):
     """Trace every seed not already on a traced branch.  The seeds are interpolated, so near W -> infinity they
-    lie off the curve by more than a step: the distance is measured with W relative to max(1, |W|), in which two
-    distinct families at one value of q (the W -> -W mirror, or another Theta) stay far apart."""
-    traced: list[np.ndarray] = []
+    lie off the curve by more than a step: each is corrected onto the curve first, and the distance is measured
+    with W relative to max(1, |W|), in which two distinct families at one value of q (the W -> -W mirror, or
+    another Theta) stay far apart."""
     hold = len(seeds[0]) - 1 if seeds else None
-    one_step = settings.replace(max_points=1)
-    for seed in seeds:
-        if any(_near(Y, seed, scale) < cover for Y in traced):
-            continue
-        try:  # the seed corrected onto the curve (at its value of q), then checked again
-            seed = continue_branch(problem, seed, one_step, hold=hold).x[0]
-            if any(_near(Y, seed, scale) < cover for Y in traced):
-                continue
-            br = continue_branch(problem, seed, settings, both_directions=True, hold=hold)
-        except ValueError:
-            continue  # the seed could not be corrected onto the curve: nothing to trace from it
-        if len(br) < 2:
-            continue
-        traced.append(br.x)
+    near = functools.partial(_near, scale=scale)
+    traced: list[np.ndarray] = []
+    for br, _ in trace_from_seeds(
+        problem, seeds, settings, near=near, cover=cover, traced=traced, hold=hold, correct_first=True
+    ):
         yield br
 
 
@@ -495,18 +487,10 @@ def _locus_start(law_name, kind, vary, range1, start_values, x_v, W_max, amplitu
 
 
 def _trace_loci(problem, seeds, scale, settings, cover=0.05):
-    traced: list[np.ndarray] = []
-    for seed in seeds:
-        if any(_near(Y, seed, scale) < cover for Y in traced):
-            continue  # this located point lies on a locus already traced
-        try:
-            br = continue_branch(problem, seed, settings, both_directions=True, hold=len(seed) - 1)
-        except ValueError:
-            continue
-        if len(br) < 2:
-            continue
-        traced.append(br.x)
-        yield br, seed
+    """(locus branch, the located point it started from) for each point not on a locus already traced."""
+    hold = len(seeds[0]) - 1 if seeds else None
+    near = functools.partial(_near, scale=scale)
+    yield from trace_from_seeds(problem, seeds, settings, near=near, cover=cover, traced=[], hold=hold)
 
 
 def _as_locus(kind, vary, br, start, x_v, fixed, problem) -> ParameterLocus:
