@@ -61,6 +61,8 @@ from functools import cache, cached_property
 from pathlib import Path
 from typing import Any
 
+from tippe_bif.atomic import write_bytes_atomic
+
 __all__ = [
     "ExecutionSettings",
     "Unit",
@@ -219,21 +221,10 @@ def _store(cache_dir: Path | None, key: str, result: Any, seconds: float) -> Non
     if cache_dir is None:
         return
     data = pickle.dumps({"result": result, "seconds": seconds}, protocol=pickle.HIGHEST_PROTOCOL)
-    tmp = None
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{key}{_PARTIAL}", dir=cache_dir)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, _cache_path(cache_dir, key))
-    except BaseException:
-        if tmp is not None:
-            _unlink(Path(tmp))
-        raise
+    write_bytes_atomic(_cache_path(cache_dir, key), data)  # a half-written temporary has _PARTIAL in its name
 
 
-_PARTIAL = ".tmp-"  # the infix of a cache file being written
+_PARTIAL = ".tmp-"  # the infix of a cache file being written (tippe_bif.atomic's temporaries)
 
 
 def _unlink(path: Path) -> None:

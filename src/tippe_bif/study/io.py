@@ -1,6 +1,6 @@
 """Atomic file output: nothing is ever half-written.
 
-Every writer here writes to a temporary file in the destination folder, flushes and fsyncs it,
+Every writer here writes (through `tippe_bif.atomic.write_bytes_atomic`, the package's one atomic writer) to a temporary file in the destination folder, flushes and fsyncs it,
 then `os.replace`s it onto the final name (atomic on POSIX and on Windows within one volume) and
 fsyncs the folder.  A crash leaves either the old file or the new one, plus at worst a hidden
 ``.<name>.tmp-*`` file that is never mistaken for a result.
@@ -29,51 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from tippe_bif.atomic import write_bytes_atomic
 from tippe_bif.study.loader import OutputFolderError
-
-
-def _current_umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-_UMASK = _current_umask()
-
-
-def _fsync_dir(folder: Path) -> None:
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
-    """Write data to path atomically (temp file in the same folder, fsync, os.replace)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", dir=path.parent)
-    try:
-        if hasattr(os, "fchmod"):  # mkstemp makes 0600; results are ordinary files (0666 minus the umask)
-            os.fchmod(fd, 0o666 & ~_UMASK)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    _fsync_dir(path.parent)
-    return path
 
 
 def write_text_atomic(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> Path:

@@ -28,9 +28,9 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
+from tippe_bif.atomic import fsync_dir
 from tippe_bif.study.io import (
     TIMINGS_FILE,
-    _fsync_dir,
     split_run_record,
     write_bytes_atomic,
     write_json_atomic,
@@ -253,7 +253,7 @@ def render_study(
             if old.exists():
                 os.rename(old, current)
             raise
-        _fsync_dir(folder)
+        fsync_dir(folder)
         shutil.rmtree(old, ignore_errors=True)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

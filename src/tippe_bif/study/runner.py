@@ -73,6 +73,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Literal
 
+from tippe_bif.atomic import fsync_dir
 from tippe_bif.execution import (
     ExecutionSettings,
     Unit,
@@ -90,7 +91,6 @@ from tippe_bif.stored import product_bytes
 from tippe_bif.study import units as unit_results
 from tippe_bif.study.contract import FigureSpec, PhysicsUnavailable, TaskOutput, TaskSpec, resolve_requirement
 from tippe_bif.study.io import (
-    _fsync_dir,
     ordered_columns,
     prepare_output_root,
     write_bytes_atomic,
@@ -240,7 +240,7 @@ def _swap_in(tmp: Path, final: Path) -> None:
         if old is not None:
             os.rename(old, final)
         raise
-    _fsync_dir(final.parent)
+    fsync_dir(final.parent)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
 
