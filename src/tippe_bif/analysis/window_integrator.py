@@ -58,7 +58,7 @@ def _diagnostics(nem, law_name: str) -> ca.Function:
     e_zeta = ne.symmetry_axis(x[ne.QUATERNION])
     theta = ca.atan2(ca.sqrt(e_zeta[0] ** 2 + e_zeta[1] ** 2), e_zeta[2])
     energy, _, _, jellett = nem.invariants(x, p)
-    slip = ne._kinematics(x, p[1]).slip
+    slip = ne.slip_expression(x, p)  # v_P in (X, Y)
     outputs = [theta, energy, jellett, nem.normal(x, p, d), ca.sqrt(slip[0] ** 2 + slip[1] ** 2)]
     return ca.Function(f"window_diag_{law_name}", [x, p, d], outputs)
 
