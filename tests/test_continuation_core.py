@@ -8,7 +8,7 @@ from hypothesis import given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
-from tippe_bif.continuation import (
+from tippe_bif.numerics import (
     STOP_REASONS,
     Branch,
     ContinuationProblem,

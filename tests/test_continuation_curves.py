@@ -4,8 +4,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tippe_bif.continuation import StopReason, find_curve_components
-from tippe_bif.continuation.curves import _distance_to_polyline, sample_grid
+from tippe_bif.numerics import StopReason, find_curve_components
+from tippe_bif.numerics.curves import _distance_to_polyline, sample_grid
 
 Z = ca.SX.sym("z", 2)
 X, Y = Z[0], Z[1]

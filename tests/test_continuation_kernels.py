@@ -14,8 +14,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tippe_bif.continuation import ContinuationProblem, ContinuationSettings, continue_branch
-from tippe_bif.continuation.problem import pivoted_solve
+from tippe_bif.numerics import ContinuationProblem, ContinuationSettings, continue_branch
+from tippe_bif.numerics.problem import pivoted_solve
 
 RNG = np.random.default_rng(20261216)
 

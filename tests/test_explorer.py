@@ -234,7 +234,7 @@ def test_the_explorer_imports_no_physics():
             elif isinstance(node, ast.ImportFrom) and node.module:
                 names = [node.module]
             for n in names:
-                assert not n.startswith(("tippe_bif.model", "tippe_bif.analysis", "tippe_bif.continuation")), (
+                assert not n.startswith(("tippe_bif.model", "tippe_bif.analysis", "tippe_bif.numerics")), (
                     path.name,
                     n,
                 )

@@ -214,8 +214,8 @@ def test_continuation_stops_at_the_next_step_after_a_swallowed_interrupt(sigint_
     import casadi as ca
     import numpy as np
 
-    from tippe_bif.continuation import ContinuationProblem, ContinuationSettings, continue_branch
     from tippe_bif.interrupt import clear, install
+    from tippe_bif.numerics import ContinuationProblem, ContinuationSettings, continue_branch
 
     install()
     x = ca.SX.sym("x", 2)

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from tippe_bif import compiled, logs
-from tippe_bif.continuation import problem
+from tippe_bif.numerics import problem
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -72,7 +72,7 @@ def test_lean_function_keeps_a_function_that_does_not_expand_and_says_so_once(fr
         assert problem.lean_function(fn) is fn
         assert problem.as_sx(fn) is None
         assert problem.lean_function(fn) is fn
-    messages = [r.getMessage() for r in caplog.records if r.name == "tippe_bif.continuation.problem"]
+    messages = [r.getMessage() for r in caplog.records if r.name == "tippe_bif.numerics.problem"]
     assert len(messages) == 2 and all("not_expandable does not expand" in m for m in messages)
 
 
@@ -98,6 +98,6 @@ def test_cli_verbosity(tmp_path, flags, info, debug):
     )
     assert done.returncode == 0, done.stderr
     assert ("INFO tippe_bif.study.runner: smoke: 2 calls" in done.stderr) == info
-    assert ("DEBUG tippe_bif.continuation.tracer: forward direction:" in done.stderr) == debug
+    assert ("DEBUG tippe_bif.numerics.tracer: forward direction:" in done.stderr) == debug
     if debug:  # a trace of the corrector: rejected steps and step-size changes
         assert "rejected" in done.stderr and "Newton iterations, step" in done.stderr

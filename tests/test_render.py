@@ -129,7 +129,7 @@ def _imports(path: Path) -> set[str]:
 
 
 def test_plots_never_import_the_physics():
-    forbidden = ("tippe_bif.model", "tippe_bif.analysis", "tippe_bif.continuation", "tippe_bif.study", "casadi")
+    forbidden = ("tippe_bif.model", "tippe_bif.analysis", "tippe_bif.numerics", "tippe_bif.study", "casadi")
     files = sorted((SRC / "plots").glob("*.py"))
     assert len(files) >= 7
     for path in files:

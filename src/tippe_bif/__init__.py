@@ -2,7 +2,7 @@
 
 Layers, importing downward only:
   model/         parameters, friction laws, full equations, evolutionary variables, averaged fields (CasADi, no I/O)
-  continuation/  a continuation core that knows nothing of tops
+  numerics/      a continuation core that knows nothing of tops
   analysis/      the top's curves and simulations, built from the two above
   plots, study/, cli   figures, study files, data files, the command line
 
@@ -16,8 +16,6 @@ as top=TopParameters(...), with the defaults of TopParameters (`takes_top`, tipp
 """
 
 import logging
-import sys
-import types
 from typing import TYPE_CHECKING, Any
 
 # The public names are imported on first use (PEP 562): `import tippe_bif` and the command line start without
@@ -107,21 +105,6 @@ if TYPE_CHECKING:
     from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, contact_resultants, get_friction_law
     from tippe_bif.model.parameters import TOP_DEFAULTS, ParameterError, TopParameters, takes_top
     from tippe_bif.model.physical import PhysicalTop, from_physical, hertz_contact_radius, moments_about_centre_of_mass
-
-
-class _Package(types.ModuleType):
-    """The package's module type: importing the subpackage tippe_bif.continuation (the continuation core) must not
-    replace the public function `tippe_bif.continuation` (the import system sets a subpackage as an attribute of
-    its parent).  `from tippe_bif.continuation import ...` still reaches the subpackage through sys.modules."""
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if name in _SHADOWED_SUBPACKAGES and isinstance(value, types.ModuleType):
-            return
-        super().__setattr__(name, value)
-
-
-_SHADOWED_SUBPACKAGES = ("continuation",)
-sys.modules[__name__].__class__ = _Package
 
 
 def __getattr__(name: str) -> Any:

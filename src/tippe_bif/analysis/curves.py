@@ -1,6 +1,6 @@
 """The curves of the averaged system: equilibria, nutation boundaries, lam-continuation and the (lam, L) chart.
 
-Built on the generic continuation core (tippe_bif.continuation) with the slow functions of
+Built on the generic continuation core (tippe_bif.numerics) with the slow functions of
 `slow_functions`.  What each curve is:
 
 * equilibria (viscous, dry): the rolling precessions U = 0.  Stability on every point from the transverse
@@ -36,18 +36,18 @@ import casadi as ca
 import numpy as np
 
 from tippe_bif.analysis.slow_functions import SlowFunctions, slow_functions, vertical_chart_functions
-from tippe_bif.continuation import (
+from tippe_bif.display import ChartDisplay, CurveDisplay, CurveList, LocusDisplay
+from tippe_bif.interrupt import honour_interrupts
+from tippe_bif.model.averaged import VERTICAL_GUARD  # |sin Theta| below which rates are rounding noise
+from tippe_bif.model.friction import get_friction_law
+from tippe_bif.model.parameters import DEFAULT_WINDOW, TopParameters, takes_top
+from tippe_bif.numerics import (
     DEFAULT_CURVE_SETTINGS,
     ContinuationProblem,
     ContinuationSettings,
     continue_branch,
     find_curve_components,
 )
-from tippe_bif.display import ChartDisplay, CurveDisplay, CurveList, LocusDisplay
-from tippe_bif.interrupt import honour_interrupts
-from tippe_bif.model.averaged import VERTICAL_GUARD  # |sin Theta| below which rates are rounding noise
-from tippe_bif.model.friction import get_friction_law
-from tippe_bif.model.parameters import DEFAULT_WINDOW, TopParameters, takes_top
 
 DEFAULT_GRID = (81, 81)
 

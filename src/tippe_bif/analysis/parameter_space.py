@@ -42,10 +42,10 @@ from tippe_bif.analysis.curves import (
     with_step_control,
 )
 from tippe_bif.analysis.slow_functions import fold_expression, free_slow_functions
-from tippe_bif.continuation import ContinuationProblem
 from tippe_bif.model.evolutionary import jellett_from_cos, rolling_residual_from_cos
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import check_parameter, takes_top
+from tippe_bif.numerics import ContinuationProblem
 
 FAMILY_PARAMETERS = ("lam", "alpha", "mu", "rho", "L")  # what the rolling family can be continued in
 TOP_PARAMETERS = ("lam", "alpha", "mu", "rho")

@@ -26,7 +26,7 @@ since the last accepted point: any non-finite F/J -> "left the domain (F
 undefined)", else any singular system -> "singular Jacobian", else "step below
 minimum".
 
-Logging (logger ``tippe_bif.continuation.tracer``, DEBUG): every rejected step with its cause, every change of
+Logging (logger ``tippe_bif.numerics.tracer``, DEBUG): every rejected step with its cause, every change of
 the step size, and the end of each traced direction with its stop reason: a trace of the corrector as
 BifurcationKit's ``verbosity`` gives (``tippe-bif run -vv``, or ``logging.basicConfig(level=logging.DEBUG)``).
 """
