@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 from test_study_helpers import REPO, run_cli
+from tippe_bif.curve import curves_from_docs
 from tippe_bif.execution import ExecutionSettings
 from tippe_bif.explorer import Control, Section, build_sections, explorer_page, section, view_key
-from tippe_bif.stored import ProductFolder, curves_from_data
+from tippe_bif.stored import ProductFolder
 from tippe_bif.study import load_study_text, render_study, run_study
 
 SMALL = """\
@@ -84,13 +85,13 @@ def test_portrait_views_carry_the_stored_numbers(run_with_page):
                     for px, py, cd in zip(t["x"], t["y"], t["customdata"]):
                         if px is not None and cd[0] == ("stable" if want else "unstable"):
                             drawn[want].append((px, py))
-            for br in curves_from_data(meta["equilibria"]):
+            for br in curves_from_docs(meta["equilibria"]):
                 for W, T, st in zip(br.W, br.theta, br.stable):
                     if np.isfinite(W):
                         pts = np.array(drawn[bool(st)], float).reshape(-1, 2)
                         assert len(pts) and np.min(np.hypot(pts[:, 0] - W, pts[:, 1] - T)) < 1e-5 * (1 + abs(W))
             labels = {lab for t in view["data"] for lab in t.get("text", [])}
-            stored = {sp.label for br in curves_from_data(meta["equilibria"]) for sp in br.special_points}
+            stored = {sp.label for br in curves_from_docs(meta["equilibria"]) for sp in br.special_points}
             assert labels == stored - {"EP"}  # LP/BP/HB labelled, end points not
 
 
@@ -105,7 +106,7 @@ def test_the_laws_side_by_side_one_legend_group_per_law(run_with_page):
         assert groups == {"viscous", "dry"}  # a legend click switches a whole law
         for model in ("viscous", "dry"):
             meta = products.json(f"portraits/{model}_lam{x}")
-            n_bnd = sum(int(np.isfinite(b.W).sum()) for b in curves_from_data(meta["boundaries"]))
+            n_bnd = sum(int(np.isfinite(b.W).sum()) for b in curves_from_docs(meta["boundaries"]))
             drawn = sum(
                 v is not None
                 for t in view["data"]
@@ -117,7 +118,7 @@ def test_the_laws_side_by_side_one_legend_group_per_law(run_with_page):
 
 def test_render_html_uses_only_the_products_and_is_deterministic(run_with_page, monkeypatch):
     import tippe_bif
-    import tippe_bif.analysis.curves as curves
+    import tippe_bif.analysis.plane_curves as curves  # where the plane curves are computed
     import tippe_bif.model.averaged as averaged
 
     root, folder = run_with_page

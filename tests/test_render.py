@@ -44,7 +44,7 @@ def _figures(folder: Path) -> dict[str, bytes]:
 
 def test_render_redraws_the_same_figures_without_the_physics(stored_run, monkeypatch):
     import tippe_bif
-    import tippe_bif.analysis.curves as curves
+    import tippe_bif.analysis.plane_curves as curves  # where the plane curves are computed
     import tippe_bif.model.averaged as averaged
     from tippe_bif.study.products import _common, portraits
 

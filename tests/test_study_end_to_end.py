@@ -124,18 +124,19 @@ def test_two_runs_give_byte_identical_csvs(smoke_runs):
 
 @dataclass
 class FakePoint:
-    """TEST DOUBLE of analysis.curves.CurvePoint."""
+    """TEST DOUBLE of tippe_bif.curve.CurvePoint."""
 
     label: str
     W: float
     theta: float
+    index: int
     test_value: float = 0.0
     note: str = ""
 
 
 @dataclass
 class FakeCurve:
-    """TEST DOUBLE of analysis.curves.CurveBranch (only what curve_rows reads)."""
+    """TEST DOUBLE of tippe_bif.curve.Curve (only what curve_rows reads)."""
 
     kind: str
     W: np.ndarray
@@ -157,7 +158,7 @@ def test_curve_rows_drop_non_finite_points_and_label_special_points():
         W,
         th,
         np.array([True, False, True, True]),
-        [FakePoint("EP", 0.0, 1.0), FakePoint("LP", 0.5, 1.1, float("nan")), FakePoint("HB", np.nan, 1.2)],
+        [FakePoint("EP", 0.0, 1.0, 0), FakePoint("LP", 0.5, 1.1, 1, float("nan")), FakePoint("HB", np.nan, 1.2, 2)],
     )
     null = FakeCurve("nullcline dW=0", np.array([1.0, 2.0]), np.array([0.5, 0.6]), np.zeros(2, bool))
     points, specials, ends, notes = study_tasks.curve_rows([br, null], {"model": "viscous", "lam": 0.9})

@@ -23,13 +23,15 @@ from typing import TYPE_CHECKING, Any
 # imports below, for type checkers and editors).
 _EXPORTS = {
     "DEFAULT_WINDOW": "tippe_bif.defaults",
-    "equilibrium_branches": "tippe_bif.analysis.curves",
-    "lambda_continuation": "tippe_bif.analysis.curves",
-    "nutation_boundaries": "tippe_bif.analysis.curves",
-    "organising_curves": "tippe_bif.analysis.curves",
-    "stability_chart": "tippe_bif.analysis.curves",
-    "StabilityChart": "tippe_bif.analysis.curves",
-    "CurveBranch": "tippe_bif.analysis.curves",
+    "equilibrium_branches": "tippe_bif.analysis.plane_curves",
+    "lambda_continuation": "tippe_bif.analysis.lambda_family",
+    "nutation_boundaries": "tippe_bif.analysis.plane_curves",
+    "organising_curves": "tippe_bif.analysis.plane_curves",
+    "stability_chart": "tippe_bif.analysis.stability_chart",
+    "StabilityChart": "tippe_bif.analysis.stability_chart",
+    "CurveBranch": "tippe_bif.display",
+    "CurvePoint": "tippe_bif.curve",
+    "Curve": "tippe_bif.curve",
     "invert": "tippe_bif.analysis.inversion",
     "simulate": "tippe_bif.analysis.simulation",
     "simulate_newton_euler": "tippe_bif.analysis.simulation",
@@ -78,27 +80,22 @@ _EXPORTS = {
 
 if TYPE_CHECKING:
     from tippe_bif.analysis.classification import Classification, classify
-    from tippe_bif.analysis.curves import (
-        CurveBranch,
-        StabilityChart,
-        equilibrium_branches,
-        lambda_continuation,
-        nutation_boundaries,
-        organising_curves,
-        stability_chart,
-    )
     from tippe_bif.analysis.inversion import invert
+    from tippe_bif.analysis.lambda_family import lambda_continuation
     from tippe_bif.analysis.outcome import Outcome, outcome, predicted_final
     from tippe_bif.analysis.outcome_grid import OutcomeGrid, outcome_grid
     from tippe_bif.analysis.parameter_space import ParameterLocus, continuation, locus
+    from tippe_bif.analysis.plane_curves import equilibrium_branches, nutation_boundaries, organising_curves
     from tippe_bif.analysis.refinement import RefinedGrid, fine_classes, refine_grid
     from tippe_bif.analysis.simulation import simulate, simulate_newton_euler
+    from tippe_bif.analysis.stability_chart import StabilityChart, stability_chart
     from tippe_bif.analysis.stick_slip import Phase, simulate_stick_slip
     from tippe_bif.analysis.sticking import slide_stick_ratio, stick_ratio
     from tippe_bif.analysis.transitions import boundary_topology, boundary_transitions
     from tippe_bif.analysis.vertical import VerticalThresholds, vertical_thresholds
+    from tippe_bif.curve import Curve, CurvePoint
     from tippe_bif.defaults import DEFAULT_WINDOW
-    from tippe_bif.display import CurveList
+    from tippe_bif.display import CurveBranch, CurveList
     from tippe_bif.explorer import write_explorer
     from tippe_bif.model.averaged import AMPLITUDE_MEASURES, AveragedRates, averaged_rates
     from tippe_bif.model.equations import STATE_NAMES, launch_state, regular_precession_state
@@ -138,6 +135,8 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "stability_chart",
     "StabilityChart",
     "CurveBranch",
+    "CurvePoint",
+    "Curve",
     "invert",
     "simulate",
     "simulate_newton_euler",

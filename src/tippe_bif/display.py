@@ -1,7 +1,7 @@
 """How result objects show themselves in a notebook: ``_repr_html_``, ``.plot(ax=None)`` and ``.to_frame()``.
 
-The result types of the API inherit these mixins (or are these list/tuple types); this module imports nothing of
-the package when it is imported, so the physics layers can use it without importing the edges.  What is drawn
+The result types of the API inherit these mixins (or are these list/tuple types); this module imports only the
+curve type (`tippe_bif.curve`) when it is imported, so the physics layers can use it without importing the edges.  What is drawn
 comes from the figure functions of `tippe_bif.plots` (imported when called: the same styles as the studies'
 figures); ``.to_frame()`` builds a pandas DataFrame (pandas: the optional extra ``frame``) with the columns and
 units of the study's CSV of the same result (rows from the same row functions), less the columns an API call
@@ -13,6 +13,7 @@ has no value for (``eps`` of the curve tables: the averaged curves are per unit 
 * `ChartDisplay`: the mixin of ``StabilityChart``, what ``stability_chart`` returns (it still unpacks as
   ``(loci, points)``); table as ``stability_chart.csv``.
 * `CurveDisplay`, `LocusDisplay`: one ``CurveBranch`` or ``Locus`` shows itself as a list or chart of one.
+* `CurveBranch`: the curve type `tippe_bif.curve.Curve` with `CurveDisplay`, what the analyses build.
 * `RowDisplay`: a frozen dataclass result with ``as_row()`` (``Outcome``): one-row table as ``outcome_map.csv``.
 """
 
@@ -24,6 +25,8 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
+
+from tippe_bif.curve import Curve
 
 CURVE_COLUMNS = ("model", "lam", "L", "alpha", "mu", "rho", "eps", "amplitude", "kind", "branch", "point", "W",
                  "theta", "stable", "label")  # fmt: skip
@@ -42,7 +45,7 @@ def pandas():
 
 def figure_html(fig: Any, dpi: int = 90) -> str:
     """A Figure as an inline PNG <img> (for _repr_html_)."""
-    from tippe_bif.study.render import figure_bytes
+    from tippe_bif.plots.figure_files import figure_bytes
 
     data = base64.b64encode(figure_bytes(fig, "png", dpi)).decode("ascii")
     return f"<img src='data:image/png;base64,{data}' alt='figure'/>"
@@ -87,7 +90,7 @@ class CurveList(list):
 
     def rows(self) -> list[dict[str, Any]]:
         """The tidy rows of every point, as the study's curve tables (``equilibria.csv``, ...)."""
-        from tippe_bif.study.products._common import curve_rows
+        from tippe_bif.curve_tables import curve_rows
 
         out: list[dict[str, Any]] = []
         counters: dict = {}
@@ -145,7 +148,7 @@ class CurveList(list):
 
 
 class ChartDisplay:
-    """For the result of ``stability_chart`` (`tippe_bif.analysis.curves.StabilityChart`, which has ``law``,
+    """For the result of ``stability_chart`` (`tippe_bif.analysis.stability_chart.StabilityChart`, which has ``law``,
     ``loci``, ``points`` and ``params``): a table as ``stability_chart.csv``, a drawing and an HTML summary."""
 
     law: str
@@ -155,19 +158,9 @@ class ChartDisplay:
 
     def rows(self) -> list[dict[str, Any]]:
         """One row per locus point, as ``stability_chart.csv`` (the same row function)."""
-        import numpy as np
+        from tippe_bif.curve_tables import locus_doc, locus_rows
 
-        from tippe_bif.study.products.stability_chart import locus_rows
-
-        docs = [
-            {
-                "label": str(lc.label),
-                "note": getattr(lc, "note", ""),
-                "stop_reasons": list(getattr(lc, "stop_reasons", []) or []),
-                **{a: np.asarray(getattr(lc, a), dtype=float) for a in ("lam", "L", "W", "theta")},
-            }
-            for lc in self.loci
-        ]
+        docs = [locus_doc(lc) for lc in self.loci]
         top = {k: self.params[k] for k in ("alpha", "mu", "rho", "amplitude") if k in self.params}
         return locus_rows(docs, self.law, top)[0]
 
@@ -217,6 +210,13 @@ class CurveDisplay:
 
     def _repr_html_(self) -> str:
         return CurveList([self])._repr_html_()
+
+
+@dataclass(frozen=True, kw_only=True, repr=False, eq=False)
+class CurveBranch(Curve, CurveDisplay):
+    """A traced curve as the analyses return it: the curve type `tippe_bif.curve.Curve` (its fields, frozen,
+    keywords only, ``to_doc`` / ``from_doc``) with its notebook display (``_repr_html_``, ``.plot``,
+    ``.to_frame``).  The figures read back plain `Curve` objects, which cannot import this layer."""
 
 
 @dataclass(frozen=True)

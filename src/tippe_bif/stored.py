@@ -5,16 +5,10 @@ Imports nothing of the package but numpy, so that both the study tasks (which wr
 
 A run folder holds the tables (``<table>.csv``) and, under ``products/``, the data products the figures are
 drawn from: JSON documents (parameters, traced curves, charts) and ``.npz`` archives (field grids, time
-series).  `ProductFolder` reads them; `curves_from_data` turns the stored curve documents back into objects with
-the attributes the figure functions read (``kind, W, theta, lam, stable, special_points, stop_reasons``).
+series).  `ProductFolder` reads them; `plain` and `product_bytes` write them.  A traced curve's document is
+written and read back by its type (`tippe_bif.curve.Curve.to_doc` / ``from_doc``, which documents the format).
 
-Stored curve document (`curve_data` writes it from any traced branch)::
-
-    {"kind": "equilibria", "closed": false, "stop_reasons": [...],
-     "W": [...], "theta": [...], "lam": [...] (lambda-families only), "stable": [true, ...],
-     "special_points": [{"label": "LP", "W": ..., "theta": ..., "lam": ..., "test_value": ..., "note": ""}]}
-
-Non-finite numbers are stored as null and read back as NaN (the figures split polylines there).
+Non-finite numbers are stored as null (`plain`).
 """
 
 from __future__ import annotations
@@ -24,82 +18,11 @@ import json
 import math
 import os
 import zipfile
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-CURVE_ARRAYS = ("lam", "L", "W", "theta")  # per-point arrays kept from a branch, when it has them
-POINT_FIELDS = ("label", "lam", "L", "W", "theta", "test_value", "note", "index", "stability_change")
-
-
-@dataclass
-class StoredPoint:
-    """A special point read back from a product."""
-
-    label: str
-    W: float = float("nan")
-    theta: float = float("nan")
-    lam: float = float("nan")
-    test_value: float = float("nan")
-    note: str = ""
-
-
-@dataclass
-class StoredCurve:
-    """A traced curve read back from a product (the attributes the figures read)."""
-
-    kind: str
-    W: np.ndarray
-    theta: np.ndarray
-    stable: np.ndarray
-    lam: np.ndarray | None = None
-    special_points: list[StoredPoint] = field(default_factory=list)
-    stop_reasons: list[str] = field(default_factory=list)
-    closed: bool = False
-
-    def __len__(self) -> int:
-        return len(self.W)
-
-
-def _floats(values: Sequence[Any] | None) -> np.ndarray:
-    return np.array([np.nan if v is None else float(v) for v in (values or [])], dtype=float)
-
-
-def _num(value: Any) -> float:
-    return float("nan") if value is None else float(value)
-
-
-def curves_from_data(docs: Sequence[Mapping[str, Any]]) -> list[StoredCurve]:
-    """The stored curve documents as `StoredCurve` objects (see the module docstring for the format)."""
-    out = []
-    for d in docs:
-        W = _floats(d.get("W"))
-        out.append(
-            StoredCurve(
-                kind=str(d.get("kind", "")),
-                W=W,
-                theta=_floats(d.get("theta")),
-                stable=np.array([bool(v) for v in d.get("stable", [True] * len(W))], dtype=bool),
-                lam=_floats(d["lam"]) if d.get("lam") is not None else None,
-                special_points=[
-                    StoredPoint(
-                        label=str(sp.get("label", "")),
-                        W=_num(sp.get("W")),
-                        theta=_num(sp.get("theta")),
-                        lam=_num(sp.get("lam")),
-                        test_value=_num(sp.get("test_value")),
-                        note=str(sp.get("note", "")),
-                    )
-                    for sp in d.get("special_points", [])
-                ],
-                stop_reasons=[str(r) for r in d.get("stop_reasons", [])],
-                closed=bool(d.get("closed", False)),
-            )
-        )
-    return out
 
 
 class ProductError(RuntimeError):
@@ -134,16 +57,16 @@ def _json_number(x: Any) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def _plain(value: Any) -> Any:
+def plain(value: Any) -> Any:
     """A JSON-ready copy: numpy scalars and arrays as Python numbers and lists, non-finite floats as None."""
     if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
+        return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
+        return [plain(v) for v in value]
     if isinstance(value, np.ndarray):
         if value.dtype.kind == "f" and value.ndim == 1:  # the common case: a column of floats
             return [v if math.isfinite(v) else None for v in value.tolist()]
-        return [_plain(v) for v in value.tolist()]
+        return [plain(v) for v in value.tolist()]
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
     if isinstance(value, (int, np.integer)):
@@ -153,30 +76,9 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def curve_data(branch: Any) -> dict[str, Any]:
-    """The stored document of one traced branch (any object with kind, W, theta, stable, special_points, ...)."""
-    doc: dict[str, Any] = {
-        "kind": str(getattr(branch, "kind", "")),
-        "closed": bool(getattr(branch, "closed", False)),
-        "stop_reasons": [str(r) for r in (getattr(branch, "stop_reasons", None) or [])],
-    }
-    for name in CURVE_ARRAYS:
-        values = getattr(branch, name, None)
-        if values is not None:
-            doc[name] = _plain(np.asarray(values, dtype=float))
-    stable = getattr(branch, "stable", None)
-    if stable is not None:
-        doc["stable"] = [bool(v) for v in np.asarray(stable, dtype=bool)]
-    points = []
-    for sp in getattr(branch, "special_points", None) or []:
-        points.append({k: _plain(getattr(sp, k)) for k in POINT_FIELDS if getattr(sp, k, None) is not None})
-    doc["special_points"] = points
-    return doc
-
-
 def json_bytes(data: Any) -> bytes:
     """Deterministic JSON (keys in the given order, floats by repr, non-finite as null)."""
-    return (json.dumps(_plain(data), indent=1, ensure_ascii=False, allow_nan=False) + "\n").encode("utf-8")
+    return (json.dumps(plain(data), indent=1, ensure_ascii=False, allow_nan=False) + "\n").encode("utf-8")
 
 
 def npz_bytes(arrays: Mapping[str, Any]) -> bytes:

@@ -269,7 +269,7 @@ def classify(model, *, lam, alpha, mu, rho, eps) -> Classification:
         end_sigma.append(float(sigma[int(np.nanargmax(br.W))]))
     stable_ends = [v < 0 for v in end_sigma]
     family = "all stable" if all(stable_ends) else "all unstable" if not any(stable_ends) else "one fold"
-    folds = [Fold(float(sp.L), sp.W, sp.theta) for sp in br.special_points if sp.label == "LP"]
+    folds = [Fold(float(sp.L), sp.W, sp.theta) for sp in br.special_points if sp.label == "LP" and sp.L is not None]
     note = ""
     if family == "one fold" and not folds:  # the fold lies between the last traced point and a vertical end
         seeds = [(e[0], x_v * (1 - 1e-6)) for x_v, e in ends.items() if e is not None]

@@ -95,7 +95,7 @@ def _nearest_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def boundary_shift(*, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, amplitude="paper") -> dict:
     """The nutation boundaries of both laws and their distances: {"exact": [...], "pade": [...], "exact_to_pade":
     distances from each exact-boundary point to the Pade boundary, "pade_to_exact": the converse}."""
-    from tippe_bif.analysis.curves import nutation_boundaries
+    from tippe_bif.analysis.plane_curves import nutation_boundaries
 
     kw = dict(lam=lam, alpha=alpha, mu=mu, rho=rho, window=window, amplitude=amplitude)
     exact, pade = nutation_boundaries(EXACT, **kw), nutation_boundaries(PADE, **kw)

@@ -25,23 +25,23 @@ window; for LP: reached a vertical state, i.e. an LP-BP; W -> +-W_max, i.e. the 
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
-from tippe_bif.analysis.curves import (
+from tippe_bif.analysis.lambda_family import family_special_points, lambda_continuation
+from tippe_bif.analysis.slow_functions import fold_expression, free_slow_functions
+from tippe_bif.analysis.tracing import (
     LAMBDA_CONTINUATION_SETTINGS,
-    CurveBranch,
     _evaluate,
     _stable_flags,
-    family_special_points,
-    lambda_continuation,
     trace_from_seeds,
     with_step_control,
 )
-from tippe_bif.analysis.slow_functions import fold_expression, free_slow_functions
+from tippe_bif.display import CurveBranch, CurveList
 from tippe_bif.model.evolutionary import jellett_from_cos, rolling_residual_from_cos
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import check_parameter, takes_top
@@ -215,9 +215,7 @@ def continuation(
             law.name, L=L, lam_range=(lo, hi), alpha=alpha, mu=mu, rho=rho, W_max=W_max, amplitude=amplitude,
             seeds_per_lambda=seeds_per_value, lambda_seeds=value_seeds, continuation=continuation,
         )  # fmt: skip
-        for br in branches:
-            br.vary, br.values = "lam", br.lam
-        return branches
+        return CurveList(dataclasses.replace(br, vary="lam", values=br.lam) for br in branches)
     fixed = _fixed_values((vary,), lam, alpha, mu, rho, L)
     F, tests, others = _family_functions(law.name, vary, amplitude)
     q_scale = 0.2 * (hi - lo) / 0.9  # as lam's 0.2 over its default range 0.6 .. 1.5
@@ -251,17 +249,17 @@ def continuation(
 
         branches.append(
             CurveBranch(
-                "rolling family",
-                law.name,
-                Y[:, 0].copy(),
-                theta,
-                stable,
-                family_special_points(br, stable, where),
-                list(br.stop_reasons),
-                br.closed,
-                np.broadcast_to(np.asarray(per_point["lam"], float), (len(Y),)).copy(),
-                dict(fixed),
-                {"sigma": sigma, "growth": growth},
+                kind="rolling family",
+                model=law.name,
+                W=Y[:, 0],
+                theta=theta,
+                stable=stable,
+                special_points=family_special_points(br, stable, where),
+                stop_reasons=br.stop_reasons,
+                closed=br.closed,
+                lam=np.broadcast_to(np.asarray(per_point["lam"], float), (len(Y),)),
+                params=dict(fixed),
+                indicators={"sigma": sigma, "growth": growth},
                 vary=vary,
                 values=values,
             )

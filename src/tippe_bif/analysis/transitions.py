@@ -36,11 +36,10 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from tippe_bif.analysis.curves import DEFAULT_WINDOW
 from tippe_bif.analysis.slow_functions import slow_functions
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.friction import get_friction_law
-from tippe_bif.model.parameters import TopParameters, check_parameter, takes_top
+from tippe_bif.model.parameters import DEFAULT_WINDOW, TopParameters, check_parameter, takes_top
 from tippe_bif.numerics import ContinuationProblem, ContinuationSettings, continue_branch, find_curve_components
 
 log = logging.getLogger(__name__)  # INFO: the progress of the search (seeds, tip curves traced)

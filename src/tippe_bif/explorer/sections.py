@@ -23,11 +23,12 @@ from typing import Any
 
 import numpy as np
 
+from tippe_bif.curve import Curve, curves_from_docs
 from tippe_bif.explorer import Control, Section, section, view_key
 from tippe_bif.plots._common import L_LABEL, LAMBDA_LABEL, MODEL_COLORS, THETA_LABEL, TIME_LABEL, W_LABEL
 from tippe_bif.plots.outcome_map import AXIS_LABELS, FINAL_COLOURS
 from tippe_bif.plots.parameter_chart import REGION_COLORS, curve_style
-from tippe_bif.stored import ProductFolder, StoredCurve, curves_from_data
+from tippe_bif.stored import ProductFolder
 
 GROWTH_FILL = "rgba(243,217,164,0.75)"  # the static figures' pale amber (_GROW_FACE)
 BOUNDARY_COLOUR = "#7B3294"
@@ -75,7 +76,7 @@ def _lam_label(lam: float) -> str:
 
 # ------------------------------------------------------------------------------------------------ curves
 def branch_traces(
-    branches: Iterable[StoredCurve],
+    branches: Iterable[Curve],
     x: str,
     y: str,
     *,
@@ -136,7 +137,7 @@ def branch_traces(
 
 
 def special_point_traces(
-    branches: Iterable[StoredCurve],
+    branches: Iterable[Curve],
     x: str,
     y: str,
     *,
@@ -174,7 +175,7 @@ def special_point_traces(
             "showlegend": show_legend,
             "customdata": [[p.W, p.theta, p.lam, p.note] for p in pts],
             "hovertemplate": f"{label}<br>W %{{customdata[0]:.6g}}<br>Θ %{{customdata[1]:.6g}}"
-            + ("<br>λ %{customdata[2]:.6g}" if any(math.isfinite(p.lam) for p in pts) else "")
+            + ("<br>λ %{customdata[2]:.6g}" if any(p.lam is not None and math.isfinite(p.lam) for p in pts) else "")
             + "<br>%{customdata[3]}<extra></extra>",
         }
         trace["customdata"] = [[_none(v) for v in row[:3]] + [row[3]] for row in trace["customdata"]]
@@ -189,7 +190,7 @@ def _none(v: Any) -> Any:
 
 
 def line_traces(
-    curves: Iterable[StoredCurve], *, colour: str, name: str, dash: str = "solid", width: float = 1.2, hover: str = ""
+    curves: Iterable[Curve], *, colour: str, name: str, dash: str = "solid", width: float = 1.2, hover: str = ""
 ) -> list[dict[str, Any]]:
     """Plain curves in (W, Θ), one trace with null between the curves."""
     xs: list[float | None] = []
@@ -216,7 +217,7 @@ def line_traces(
 def _interpolator(field: Mapping[str, np.ndarray], key: str):
     from tippe_bif.plots.portraits import _interpolate
 
-    def at(br: StoredCurve) -> np.ndarray:
+    def at(br: Curve) -> np.ndarray:
         pts = np.column_stack((np.asarray(br.W, float), np.asarray(br.theta, float)))
         return _interpolate(field["W"], field["theta"], field[key], pts)
 
@@ -264,11 +265,11 @@ def portrait_view(meta: Mapping[str, Any], field: Mapping[str, np.ndarray]) -> d
                 }
             )
     for kind, (colour, dash, label) in CURVE_STYLE.items():
-        curves = [cv for cv in curves_from_data(meta.get("curves", [])) if cv.kind == kind]
+        curves = [cv for cv in curves_from_docs(meta.get("curves", [])) if cv.kind == kind]
         data += line_traces(curves, colour=colour, name=label, dash=dash, width=1.6)
-    boundaries = curves_from_data(meta.get("boundaries", []))
+    boundaries = curves_from_docs(meta.get("boundaries", []))
     data += line_traces(boundaries, colour=BOUNDARY_COLOUR, name="nutation boundary dc/dτ = 0", width=1.2)
-    equilibria = curves_from_data(meta.get("equilibria", []))
+    equilibria = curves_from_docs(meta.get("equilibria", []))
     data += branch_traces(
         equilibria,
         "W",
@@ -305,12 +306,12 @@ def overlay_view(metas: Sequence[Mapping[str, Any]], lam: float) -> dict[str, An
     ):
         colour, title = _colour(meta["model"], k), str(meta.get("model_title", meta["model"]))
         window = window or meta.get("window")
-        bnd = line_traces(curves_from_data(meta.get("boundaries", [])), colour=colour, name=f"{title}: boundary",
+        bnd = line_traces(curves_from_docs(meta.get("boundaries", [])), colour=colour, name=f"{title}: boundary",
                           width=1.6, hover=f"{title}: nutation boundary")  # fmt: skip
         for t in bnd:
             t["legendgroup"] = meta["model"]
         data += bnd
-        eq = curves_from_data(meta.get("equilibria", []))
+        eq = curves_from_docs(meta.get("equilibria", []))
         for t in branch_traces(eq, "W", "theta", colour=colour, name=f"{title}: rolling", group=meta["model"]):
             t["legendgroup"] = meta["model"]
             data.append(t)
@@ -380,7 +381,7 @@ def lambda_continuation_section(products: ProductFolder, names: list[str]) -> Se
             sorted(group, key=lambda m: _models_in_order([g["model"] for g in group]).index(m["model"]))
         ):
             colour, name = _colour(m["model"], k), str(m.get("model_title", m["model"]))
-            branches = curves_from_data(m["branches"])
+            branches = curves_from_docs(m["branches"])
             for axis, y, legend in (("y", "theta", True), ("y2", "W", False)):
                 data += branch_traces(
                     branches,
@@ -472,7 +473,7 @@ def stability_chart_section(products: ProductFolder, names: list[str]) -> list[S
             for member in fam["family"]:
                 lam = float(member["lam"])
                 lams.add(lam)
-                curves = curves_from_data(member["boundaries"])
+                curves = curves_from_docs(member["boundaries"])
                 data = line_traces(curves, colour=BOUNDARY_COLOUR, name="nutation boundary dc/dτ = 0", width=1.6)
                 data += special_point_traces(curves, "W", "theta", colour=BOUNDARY_COLOUR, group="sp")
                 views[view_key(fam["model"], lam)] = {

@@ -28,6 +28,7 @@ import importlib
 from collections.abc import Callable
 from typing import Any
 
+from tippe_bif.curve import Curve, CurvePoint, curves_from_docs
 from tippe_bif.plots._common import (
     DEFAULT_WINDOW,
     L_LABEL,
@@ -43,7 +44,7 @@ from tippe_bif.plots.lambda_continuation import bifurcation_diagram
 from tippe_bif.plots.portraits import phase_portrait
 from tippe_bif.plots.stability_chart import boundary_family, stability_chart
 from tippe_bif.plots.validation import time_series
-from tippe_bif.stored import ProductError, ProductFolder, StoredCurve, StoredPoint, curves_from_data
+from tippe_bif.stored import ProductError, ProductFolder
 
 RENDER_MODULES = (
     "portraits",
@@ -86,13 +87,13 @@ __all__ = [
     "ProductError",
     "ProductFolder",
     "RENDER_MODULES",
-    "StoredCurve",
-    "StoredPoint",
+    "Curve",
+    "CurvePoint",
     "_finite_runs",
     "bifurcation_diagram",
     "boundary_family",
     "comparison_grid",
-    "curves_from_data",
+    "curves_from_docs",
     "overlay_models",
     "phase_portrait",
     "renderer",

@@ -19,6 +19,7 @@ from types import SimpleNamespace
 import numpy as np
 from matplotlib.figure import Figure
 
+from tippe_bif.curve import curves_from_docs
 from tippe_bif.plots._common import (
     LAMBDA_LABEL,
     THETA_LABEL,
@@ -29,7 +30,7 @@ from tippe_bif.plots._common import (
     _model_title,
     _params_text,
 )
-from tippe_bif.stored import ProductFolder, curves_from_data
+from tippe_bif.stored import ProductFolder
 
 
 def boundary_topology(
@@ -158,6 +159,6 @@ def render_topology(products: ProductFolder, *, product: str) -> Figure:
             for c in doc["tip_curves"]
         ],
     )
-    boundaries_at = {float(b["lam"]): curves_from_data(b["curves"]) for b in doc["boundaries"]}
+    boundaries_at = {float(b["lam"]): curves_from_docs(b["curves"]) for b in doc["boundaries"]}
     top = doc.get("top", {})
     return boundary_topology(topology, boundaries_at, alpha=top.get("alpha"), mu=top.get("mu"), rho=top.get("rho"))

@@ -14,6 +14,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from tippe_bif.curve import curves_from_docs
 from tippe_bif.plots._common import (
     DEFAULT_WINDOW,
     THETA_LABEL,
@@ -30,7 +31,7 @@ from tippe_bif.plots._common import (
 )
 from tippe_bif.plots._layout import EDGE_PAD, fit_grid, fit_single_axes, legend_size, text_size
 from tippe_bif.plots.portraits import phase_portrait, portrait_arguments
-from tippe_bif.stored import ProductFolder, curves_from_data
+from tippe_bif.stored import ProductFolder
 
 
 def comparison_grid(
@@ -242,8 +243,8 @@ def render_overlay(products: ProductFolder, *, lam: float, portraits: Mapping[st
     for model, name in portraits.items():
         meta = products.json(name)
         data[model] = {
-            "equilibria": curves_from_data(meta["equilibria"]),
-            "boundaries": curves_from_data(meta["boundaries"]),
+            "equilibria": curves_from_docs(meta["equilibria"]),
+            "boundaries": curves_from_docs(meta["boundaries"]),
         }
         titles[model] = meta["model_title"]
         top = meta["top"]

@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from tippe_bif.curve import curves_from_docs
 from tippe_bif.plots._common import (
     LAMBDA_LABEL,
     THETA_LABEL,
@@ -22,7 +23,7 @@ from tippe_bif.plots._common import (
     _model_title,
     _params_text,
 )
-from tippe_bif.stored import ProductFolder, curves_from_data
+from tippe_bif.stored import ProductFolder
 
 
 def bifurcation_diagram(
@@ -87,7 +88,7 @@ def render_bifurcation(products: ProductFolder, *, product: str) -> Figure:
     """The bifurcation diagram of one stored (model, L) λ-continuation."""
     meta = products.json(product)
     return bifurcation_diagram(
-        {meta["model"]: curves_from_data(meta["branches"])},
+        {meta["model"]: curves_from_docs(meta["branches"])},
         L=meta["L"],
         lam_range=tuple(meta["lam_range"]),
         titles={meta["model"]: meta["model_title"]},

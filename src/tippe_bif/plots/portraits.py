@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from tippe_bif.curve import curves_from_docs
 from tippe_bif.plots._common import (
     _CURVE_STYLE,
     _GROW_FACE,
@@ -39,7 +40,7 @@ from tippe_bif.plots._common import (
     special_point_handles,
 )
 from tippe_bif.plots._layout import fit_single_axes
-from tippe_bif.stored import ProductFolder, curves_from_data
+from tippe_bif.stored import ProductFolder
 
 FIELD_KEYS = ("W", "theta", "c", "L", "U", "dW", "dtheta")
 
@@ -274,9 +275,9 @@ def portrait_arguments(products: ProductFolder, name: str) -> dict[str, Any]:
         mu=top["mu"],
         rho=top["rho"],
         window=tuple(meta["window"]),
-        equilibria=curves_from_data(meta["equilibria"]),
-        boundaries=curves_from_data(meta["boundaries"]),
-        curves=curves_from_data(meta["curves"]),
+        equilibria=curves_from_docs(meta["equilibria"]),
+        boundaries=curves_from_docs(meta["boundaries"]),
+        curves=curves_from_docs(meta["curves"]),
         conserves_jellett=bool(meta["conserves_jellett"]),
         model_title=meta["model_title"],
     )

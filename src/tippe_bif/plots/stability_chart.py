@@ -15,6 +15,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
+from tippe_bif.curve import curves_from_docs
 from tippe_bif.plots._common import (
     _EXTRA_COLORS,
     DEFAULT_WINDOW,
@@ -28,7 +29,7 @@ from tippe_bif.plots._common import (
     _model_title,
     _params_text,
 )
-from tippe_bif.stored import ProductFolder, curves_from_data
+from tippe_bif.stored import ProductFolder
 
 _LOCUS_STYLE = {"BP": ("#0072B2", "-"), "LP": ("#D55E00", (0, (5, 2))), "HB": ("#009E73", (0, (1.5, 1.5)))}
 
@@ -285,7 +286,7 @@ def render_chart(products: ProductFolder, *, product: str) -> Figure:
 def render_boundary_family(products: ProductFolder, *, product: str) -> Figure:
     """The nutation boundaries at a few λ across the range, from the stored family product."""
     meta = products.json(product)
-    family = [(entry["lam"], curves_from_data(entry["boundaries"])) for entry in meta["family"]]
+    family = [(entry["lam"], curves_from_docs(entry["boundaries"])) for entry in meta["family"]]
     return boundary_family(
         family, model=meta["model"], window=tuple(meta["window"]), model_title=meta["model_title"], **meta["top"]
     )

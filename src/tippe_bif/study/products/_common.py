@@ -1,18 +1,15 @@
-"""Helpers shared by the product modules: the top's keywords, tidy rows of traced curves, the curve units.
+"""Helpers shared by the product modules: the top's keywords, the curve units, the curve tables (rows:
+`tippe_bif.curve_tables`).
 
 Private to `tippe_bif.study.products`.
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Mapping, Sequence
 from typing import Any
 
-import numpy as np
-
+from tippe_bif.curve_tables import curve_rows, finite, finite_or_none
 from tippe_bif.execution import Unit
-from tippe_bif.stored import curve_data
 from tippe_bif.study.contract import physics
 from tippe_bif.study.schema import Study
 
@@ -49,7 +46,7 @@ def traced_curves(function: str, model: str, **kwargs: Any) -> list[dict[str, An
     for name in ("window", "grid", "lam_range"):
         if name in kwargs and kwargs[name] is not None:
             kwargs[name] = tuple(kwargs[name])
-    return [curve_data(branch) for branch in physics(function)(model, **kwargs)]
+    return [branch.to_doc() for branch in physics(function)(model, **kwargs)]
 
 
 def curve_unit(function: str, study: Study, model: str, lam: float, *, amplitude: bool = True) -> Unit:
@@ -77,114 +74,6 @@ def with_continuation(kwargs: dict[str, Any], study: Study) -> dict[str, Any]:
     return kwargs
 
 
-# ------------------------------------------------------------------------------------------ tidy rows
-_KIND_SLUG = {
-    "equilibria": "equilibrium",
-    "nutation boundary": "nutation_boundary",
-    "no-slip curve": "no_slip",
-    "nullcline dW=0": "nullcline_dW",
-    "nullcline dTheta=0": "nullcline_dTheta",
-    "rolling family": "rolling_family",
-}
-_LABEL_PRIORITY = {"BP": 0, "LP": 1, "HB": 2, "UZ": 3, "EP": 9}
-_NO_STABILITY = ("nullcline dW=0", "nullcline dTheta=0")
-
-
-def _finite(x) -> bool:
-    try:
-        return x is not None and math.isfinite(float(x))
-    except (TypeError, ValueError):
-        return False
-
-
-def _f(x) -> float | None:
-    return float(x) if _finite(x) else None
-
-
-def curve_rows(
-    branches: Sequence, base: Mapping[str, Any], coords: Sequence[str] = ("W", "theta"), counters: dict | None = None
-):
-    """(points, specials, ends, notes) of a list of CurveBranch objects.
-
-    base: leading columns of every row.  coords: the per-point arrays written (the special points'
-    attributes of the same names).  counters: branch numbering per kind, shared between calls so that
-    (kind, branch) stays unique within one (model, λ).
-    """
-
-    counters = {} if counters is None else counters
-    points, specials, ends, notes = [], [], [], []
-    dropped_pts = dropped_sp = 0
-    for br in branches:
-        kind = _KIND_SLUG.get(br.kind, br.kind.replace(" ", "_"))
-        b = counters.get(kind, 0)
-        counters[kind] = b + 1
-        arrays = {c: np.asarray(getattr(br, c), dtype=float) for c in coords}
-        n = len(br)
-        stable = np.asarray(br.stable, dtype=bool)
-        ok = np.ones(n, dtype=bool)
-        for a in arrays.values():
-            ok &= np.isfinite(a)
-        dropped_pts += int((~ok).sum())
-        # the continuation inserts its special points into the branch: find them by exact coordinates
-        at: dict[int, list[str]] = {}
-        sp_rows = []
-        for sp in br.special_points:
-            vals = {c: getattr(sp, c, None) for c in coords}
-            if not all(_finite(v) for v in vals.values()):
-                dropped_sp += 1
-                continue
-            hit = np.ones(n, dtype=bool)
-            for c, v in vals.items():
-                hit &= arrays[c] == float(v)  # type: ignore[arg-type]  # finite: checked above
-            idx = np.flatnonzero(hit & ok)
-            k = int(idx[0]) if idx.size else None
-            if k is not None:
-                at.setdefault(k, []).append(sp.label)
-            sp_rows.append(
-                {
-                    **base,
-                    "kind": kind,
-                    "branch": b,
-                    "point": k,
-                    "label": str(sp.label),
-                    **{c: float(v) for c, v in vals.items()},  # type: ignore[arg-type]
-                    "test_value": _f(sp.test_value),
-                    "note": str(sp.note or ""),
-                }
-            )
-        specials += sp_rows
-        for k_np in np.flatnonzero(ok):
-            k = int(k_np)
-            labels = sorted(set(at.get(k, ())), key=lambda lb: (_LABEL_PRIORITY.get(lb, 5), lb))
-            points.append(
-                {
-                    **base,
-                    "kind": kind,
-                    "branch": b,
-                    "point": k,
-                    **{c: float(arrays[c][k]) for c in coords},
-                    "stable": None if br.kind in _NO_STABILITY else bool(stable[k]),
-                    "label": labels[0] if labels else "",
-                }
-            )
-        reasons = list(br.stop_reasons or [])
-        first, last = np.flatnonzero(ok)[[0, -1]] if ok.any() else (None, None)
-        end = {**base, "kind": kind, "branch": b, "points": int(ok.sum()), "closed": bool(br.closed)}
-        for side, k, reason in (
-            ("start", first, reasons[0] if len(reasons) >= 2 else ""),
-            ("end", last, reasons[-1] if reasons else ""),
-        ):
-            for c in coords:
-                end[f"{side}_{c}"] = float(arrays[c][k]) if k is not None else None
-            end[f"{side}_stop_reason"] = reason
-        ends.append(end)
-    if dropped_pts:
-        notes.append(f"{dropped_pts} non-finite curve point(s) dropped")
-    if dropped_sp:
-        notes.append(f"{dropped_sp} special point(s) with non-finite coordinates dropped")
-    return points, specials, ends, notes
-
-
 def base_columns(study: Study, model: str, lam: float | None, **extra) -> dict[str, Any]:
     out: dict[str, Any] = {"model": model}
     if lam is not None:
@@ -200,14 +89,6 @@ def curve_tables(prefix: str, rows) -> dict[str, list]:
     """The three tables of a curve product: points, special points, one row per branch (ends, stop reasons)."""
     points, specials, ends, _ = rows
     return {prefix: points, f"{prefix}_special_points": specials, f"{prefix}_branches": ends}
-
-
-def finite(x) -> bool:
-    return _finite(x)
-
-
-def finite_or_none(x) -> float | None:
-    return _f(x)
 
 
 __all__ = [

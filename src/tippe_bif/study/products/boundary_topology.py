@@ -12,7 +12,6 @@ from __future__ import annotations
 from typing import Any
 
 from tippe_bif.execution import Unit
-from tippe_bif.stored import curve_data
 from tippe_bif.study.contract import FigureSpec, TaskOutput, physics
 from tippe_bif.study.products._common import base_columns, model_title, top_keywords
 from tippe_bif.study.schema import Study
@@ -54,7 +53,7 @@ def topology_run(model: str, *, lam_range, alpha, mu, rho, window, grid, amplitu
             branches = physics("nutation_boundaries")(
                 model, lam=lam, alpha=alpha, mu=mu, rho=rho, window=tuple(window), grid=tuple(grid), amplitude=amplitude
             )
-            boundaries.append({"lam": lam, "curves": [curve_data(b) for b in branches]})
+            boundaries.append({"lam": lam, "curves": [b.to_doc() for b in branches]})
     failed = [{"W": float(s[0]), "theta": float(s[1]), "lam": float(s[2]), "reason": r} for s, r in topo.failed_seeds]
     return {"transitions": transitions, "tip_curves": tips, "boundaries": boundaries, "failed_seeds": failed}
 

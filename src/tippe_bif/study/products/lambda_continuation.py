@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from tippe_bif.curve import curves_from_docs
 from tippe_bif.execution import Unit
-from tippe_bif.stored import curves_from_data
 from tippe_bif.study.contract import FigureSpec, TaskOutput
 from tippe_bif.study.products._common import (
     base_columns,
@@ -66,7 +66,7 @@ def task_lambda_continuation(study: Study, model: str, lam: None = None) -> Task
     figures, notes, products = {}, [], {}
     for L in _jellett_values(study):
         docs = result(_unit(study, model, L))
-        branches = curves_from_data(docs)
+        branches = curves_from_docs(docs)
         rows = curve_rows(branches, base_columns(study, model, None, L=L), coords=("lam", "W", "theta"))
         for name, part in zip(TABLES, rows[:3]):
             tables[name] += part

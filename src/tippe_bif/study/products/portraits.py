@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from tippe_bif.curve import Curve, curves_from_docs
 from tippe_bif.execution import Unit
-from tippe_bif.stored import StoredCurve, curves_from_data
 from tippe_bif.study.contract import FigureSpec, TaskOutput, physics
 from tippe_bif.study.products._common import (
     base_columns,
@@ -100,17 +100,17 @@ def _curves(unit: Unit | None) -> list[dict[str, Any]]:
     return [] if unit is None else result(unit)
 
 
-def equilibria_of(study: Study, model: str, lam: float) -> list[StoredCurve]:
+def equilibria_of(study: Study, model: str, lam: float) -> list[Curve]:
     """Equilibrium branches of (model, λ), computed once per run ([] for laws with pivot torque)."""
-    return curves_from_data(_curves(equilibria_unit(study, model, lam)))
+    return curves_from_docs(_curves(equilibria_unit(study, model, lam)))
 
 
-def boundaries_of(study: Study, model: str, lam: float) -> list[StoredCurve]:
-    return curves_from_data(_curves(boundaries_unit(study, model, lam)))
+def boundaries_of(study: Study, model: str, lam: float) -> list[Curve]:
+    return curves_from_docs(_curves(boundaries_unit(study, model, lam)))
 
 
-def organising_of(study: Study, model: str, lam: float) -> list[StoredCurve]:
-    return curves_from_data(_curves(organising_unit(study, model, lam)))
+def organising_of(study: Study, model: str, lam: float) -> list[Curve]:
+    return curves_from_docs(_curves(organising_unit(study, model, lam)))
 
 
 def field_of(study: Study, model: str, lam: float) -> dict[str, np.ndarray]:

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from tippe_bif.curve_tables import locus_doc, locus_rows
 from tippe_bif.execution import Unit
 from tippe_bif.study.contract import FigureSpec, TaskOutput, physics
 from tippe_bif.study.products._common import (
@@ -55,51 +56,9 @@ def chart_loci(
     )
     arrays = ("lam", "L", "W", "theta")
     return {
-        "loci": [
-            {
-                "label": str(lc.label),
-                "note": lc.note,
-                "stop_reasons": list(lc.stop_reasons or []),
-                **{a: np.asarray(getattr(lc, a), dtype=float) for a in arrays},
-            }
-            for lc in loci
-        ],
+        "loci": [locus_doc(lc) for lc in loci],
         "points": [{"label": p.label, "note": p.note, **{a: getattr(p, a) for a in arrays}} for p in points],
     }
-
-
-def locus_rows(loci: list[dict], model: str, top: dict) -> tuple[list[dict], int]:
-    """The rows of ``stability_chart.csv`` of stored loci (as `chart_loci` returns them) and the number of
-    non-finite points dropped; also `tippe_bif.display.ChartDisplay.to_frame`."""
-    rows, dropped = [], 0
-    for i, lc in enumerate(loci):
-        arrs = [np.asarray(lc[a], dtype=float) for a in ("lam", "L", "W", "theta")]
-        ok = np.all([np.isfinite(a) for a in arrs], axis=0)
-        dropped += int((~ok).sum())
-        reasons = lc["stop_reasons"]
-        for k in np.flatnonzero(ok):
-            rows.append(
-                {
-                    "model": model,
-                    "locus": lc["label"],
-                    "locus_id": i,
-                    "note": lc["note"],
-                    "point": int(k),
-                    **top,
-                    "lam": float(arrs[0][k]),
-                    "L": float(arrs[1][k]),
-                    "W": float(arrs[2][k]),
-                    "theta": float(arrs[3][k]),
-                    "stop_reason": (
-                        reasons[0]
-                        if k == 0 and len(reasons) >= 2
-                        else reasons[-1]
-                        if k == len(ok) - 1 and reasons
-                        else ""
-                    ),
-                }
-            )
-    return rows, dropped
 
 
 def _threshold_unit(study: Study, model: str, lam: float) -> Unit:
