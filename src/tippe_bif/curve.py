@@ -38,7 +38,7 @@ CURVE_ARRAYS = ("lam", "W", "theta")  # per-point coordinates, in the order they
 POINT_FIELDS = ("label", "lam", "L", "W", "theta", "test_value", "note", "index", "stability_change")
 
 
-def _frozen_array(values: Any, dtype: type) -> np.ndarray:
+def frozen_array(values: Any, dtype: type) -> np.ndarray:
     """A read-only copy (the caller's array stays writable and cannot change the curve behind its back)."""
     out: np.ndarray = np.array(values, dtype=dtype)
     out.setflags(write=False)
@@ -150,11 +150,11 @@ class Curve:
         for name in ("W", "theta", "lam", "values"):
             value = getattr(self, name)
             if value is not None:
-                put(self, name, _frozen_array(value, float))
-        put(self, "stable", _frozen_array(self.stable, bool))
+                put(self, name, frozen_array(value, float))
+        put(self, "stable", frozen_array(self.stable, bool))
         put(self, "special_points", tuple(self.special_points))
         put(self, "stop_reasons", tuple(self.stop_reasons))
-        put(self, "indicators", {k: _frozen_array(v, float) for k, v in self.indicators.items()})
+        put(self, "indicators", {k: frozen_array(v, float) for k, v in self.indicators.items()})
         n = len(self.W)
         for name in ("theta", "stable", "lam", "values"):
             value = getattr(self, name)

@@ -8,6 +8,7 @@ curve (`_locus_seeds`), the BP loci from the closed form on the vertical (`_vert
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,7 +23,7 @@ from tippe_bif.analysis.tracing import (
     _trace_new_branches,
     with_step_control,
 )
-from tippe_bif.curve import CurvePoint, value_span
+from tippe_bif.curve import CurvePoint, frozen_array, value_span
 from tippe_bif.display import ChartDisplay, LocusDisplay
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.friction import get_friction_law
@@ -30,17 +31,23 @@ from tippe_bif.model.parameters import takes_top
 from tippe_bif.numerics import ContinuationProblem, continue_branch
 
 
-@dataclass(repr=False)
+@dataclass(frozen=True, kw_only=True, repr=False, eq=False)
 class Locus(LocusDisplay):
-    """A curve of special points in the (lam, L) plane, with the (W, Theta) it passes through."""
+    """A curve of special points in the (lam, L) plane, with the (W, Theta) it passes through (frozen, read-only
+    arrays, as the traced curves)."""
 
     label: str
     lam: np.ndarray
     L: np.ndarray
     W: np.ndarray
     theta: np.ndarray
-    stop_reasons: list
+    stop_reasons: Sequence[str]
     note: str = ""
+
+    def __post_init__(self) -> None:
+        for name in ("lam", "L", "W", "theta"):
+            object.__setattr__(self, name, frozen_array(getattr(self, name), float))
+        object.__setattr__(self, "stop_reasons", tuple(self.stop_reasons))
 
     def __repr__(self) -> str:
         note = f", {self.note!r}" if self.note else ""
@@ -97,13 +104,13 @@ def stability_chart(
             Z = np.column_stack([br.x[:, 0], np.full(len(br), theta_v), br.x[:, 1]])
             loci.append(
                 Locus(
-                    label,
-                    Z[:, 2].copy(),
-                    _evaluate(sf, "L", Z),
-                    Z[:, 0].copy(),
-                    Z[:, 1].copy(),
-                    list(br.stop_reasons),
-                    f"W {'>' if sign > 0 else '<'} 0",
+                    label=label,
+                    lam=Z[:, 2],
+                    L=_evaluate(sf, "L", Z),
+                    W=Z[:, 0],
+                    theta=Z[:, 1],
+                    stop_reasons=br.stop_reasons,
+                    note=f"W {'>' if sign > 0 else '<'} 0",
                 )
             )
     # LP locus: (rolling, fold) = 0 in (W, cos Theta, lam); HB locus: (rolling, growth) = 0 in (W, Theta, lam)
@@ -126,12 +133,12 @@ def stability_chart(
             theta = np.arccos(np.clip(Y[:, 1], -1, 1)) if in_cos else Y[:, 1]
             X = np.column_stack([Y[:, 0], theta, Y[:, 2]])
             locus = Locus(
-                label,
-                X[:, 2].copy(),
-                _evaluate(sf, "L", X),
-                X[:, 0].copy(),
-                theta.copy(),
-                list(br.stop_reasons),
+                label=label,
+                lam=X[:, 2],
+                L=_evaluate(sf, "L", X),
+                W=X[:, 0],
+                theta=theta,
+                stop_reasons=br.stop_reasons,
             )
             loci.append(locus)
             for end in (0, -1):

@@ -69,7 +69,7 @@ class BoundaryTransition:
     growth_lam_sign: int
 
 
-@dataclass
+@dataclass(frozen=True, kw_only=True)
 class TipCurve:
     """A curve of lobe tips (g = 0, dg/dW = 0) in (W, Theta, lam), as traced by the continuation core."""
 
@@ -232,14 +232,23 @@ def boundary_topology(
             failed.append((seed, br.stop_reasons[0] if br.stop_reasons else "one-point branch"))
             continue
         traced_u.append(br.x / scale)
-        curve = TipCurve(br.x[:, 2].copy(), br.x[:, 0].copy(), br.x[:, 1].copy(), list(br.stop_reasons), br.closed)
+        at: list[int] = []
         for sp in br.special("TR"):
             polished = _polish(growth, np.asarray(sp.x, dtype=float), box)
             if polished is None:
                 continue  # a jump of g_Theta at a kink, not a zero
-            curve.transitions.append(sp.index)
+            at.append(sp.index)
             found.append((polished[0], polished[1], len(curves)))
-        curves.append(curve)
+        curves.append(
+            TipCurve(
+                lam=br.x[:, 2].copy(),
+                W=br.x[:, 0].copy(),
+                theta=br.x[:, 1].copy(),
+                stop_reasons=list(br.stop_reasons),
+                closed=br.closed,
+                transitions=at,
+            )
+        )
 
     transitions: list[BoundaryTransition] = []
     # sorted by lam (to 1e-9, so that a mirror pair at the same lam comes out W < 0 first), then W, Theta
