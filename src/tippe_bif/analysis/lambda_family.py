@@ -17,11 +17,11 @@ import numpy as np
 from tippe_bif.analysis.slow_functions import slow_functions, vertical_chart_functions
 from tippe_bif.analysis.tracing import (
     LAMBDA_CONTINUATION_SETTINGS,
-    _evaluate,
-    _lam_range,
-    _stability_change,
-    _stable_flags,
-    _trace_new_branches,
+    check_lam_range,
+    evaluate_along,
+    stability_change,
+    stable_flags,
+    trace_new_branches,
     with_step_control,
 )
 from tippe_bif.curve import CurvePoint
@@ -59,7 +59,7 @@ def lambda_continuation(
     law = get_friction_law(model)
     if law.has_pivot_torque:
         raise ValueError(f"model {law.name!r} has no rolling equilibria to continue (no Jellett integral)")
-    lo, hi = _lam_range(lam_range, alpha, mu, rho)
+    lo, hi = check_lam_range(lam_range, alpha, mu, rho)
     params = {"alpha": alpha, "mu": mu, "rho": rho, "L": float(L)}
     sf = slow_functions(law.name, lam=None, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
     nutation_known = "slip" not in law.discontinuous_at
@@ -79,12 +79,12 @@ def lambda_continuation(
     ]
     branches = []
     settings = with_step_control(LAMBDA_CONTINUATION_SETTINGS, continuation)
-    for br in _trace_new_branches(problem, seeds, [], settings=settings):
+    for br in trace_new_branches(problem, seeds, [], settings=settings):
         Y = br.x
         X = np.column_stack([Y[:, 0], np.arccos(np.clip(Y[:, 1], -1, 1)), Y[:, 2]])
-        sigma = _evaluate(sf, "sigma", X)
-        growth_vals = _evaluate(sf, "growth", X) if nutation_known else np.full(len(X), -np.inf)
-        stable = _stable_flags(sigma, growth_vals)
+        sigma = evaluate_along(sf, "sigma", X)
+        growth_vals = evaluate_along(sf, "growth", X) if nutation_known else np.full(len(X), -np.inf)
+        stable = stable_flags(sigma, growth_vals)
         pts = family_special_points(br, stable, lambda sp: {"lam": float(sp.x[2]), "L": float(L)})
         branches.append(
             CurveBranch(
@@ -121,7 +121,7 @@ def family_special_points(br, stable, where) -> tuple[CurvePoint, ...]:
             note = "meets the upright vertical state" if x_cos > 0 else "meets the inverted vertical state"
         else:
             note = sp.note
-        change = _stability_change(stable, sp.index)
+        change = stability_change(stable, sp.index)
         at = where(sp)
         pts.append(
             CurvePoint(

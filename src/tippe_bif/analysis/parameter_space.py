@@ -36,8 +36,8 @@ from tippe_bif.analysis.lambda_family import family_special_points, lambda_conti
 from tippe_bif.analysis.slow_functions import fold_expression, free_slow_functions
 from tippe_bif.analysis.tracing import (
     LAMBDA_CONTINUATION_SETTINGS,
-    _evaluate,
-    _stable_flags,
+    evaluate_along,
+    stable_flags,
     trace_from_seeds,
     with_step_control,
 )
@@ -240,9 +240,9 @@ def continuation(
         values = Y[:, 2].copy()
         per_point = dict(fixed, **{vary: values})
         Z = _top_rows(Y[:, 0], theta, per_point)
-        sigma = _evaluate(fs, "sigma", Z)
-        growth = _evaluate(fs, "growth", Z) if nutation_known else np.full(len(Y), -np.inf)
-        stable = _stable_flags(sigma, growth)
+        sigma = evaluate_along(fs, "sigma", Z)
+        growth = evaluate_along(fs, "growth", Z) if nutation_known else np.full(len(Y), -np.inf)
+        stable = stable_flags(sigma, growth)
 
         def where(sp):
             return dict(fixed, **{vary: float(sp.x[2])})

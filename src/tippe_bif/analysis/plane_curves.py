@@ -30,7 +30,14 @@ import casadi as ca
 import numpy as np
 
 from tippe_bif.analysis.slow_functions import SlowFunctions, slow_functions
-from tippe_bif.analysis.tracing import _evaluate, _relabel, _stable_flags, _top, _window, with_step_control
+from tippe_bif.analysis.tracing import (
+    check_window,
+    evaluate_along,
+    relabel_special_points,
+    stable_flags,
+    top_and_params,
+    with_step_control,
+)
 from tippe_bif.display import CurveBranch, CurveList
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.friction import get_friction_law
@@ -55,8 +62,8 @@ def equilibrium_branches(
     reasons for both ends.
     """
     law = get_friction_law(model)
-    w = _window(window)
-    top, params = _top(lam, alpha, mu, rho)
+    w = check_window(window)
+    top, params = top_and_params(lam, alpha, mu, rho)
     if law.has_pivot_torque:
         return CurveList()
     sf = slow_functions(law.name, lam=None, alpha=top.alpha, mu=top.mu, rho=top.rho, amplitude=amplitude)
@@ -78,9 +85,9 @@ def equilibrium_branches(
     for br in raw:
         X = br.x
         XL = _with_lam(X, top.lam)
-        sigma = _evaluate(sf, "sigma", XL)
-        growth = _evaluate(sf, "growth", XL) if nutation_known else np.full(len(X), -np.inf)
-        stable = _stable_flags(sigma, growth)
+        sigma = evaluate_along(sf, "sigma", XL)
+        growth = evaluate_along(sf, "growth", XL) if nutation_known else np.full(len(X), -np.inf)
+        stable = stable_flags(sigma, growth)
         out.append(
             CurveBranch(
                 kind="equilibria",
@@ -88,7 +95,7 @@ def equilibrium_branches(
                 W=X[:, 0],
                 theta=X[:, 1],
                 stable=stable,
-                special_points=_relabel(br, {"FOLD_L": "LP"}, stable=stable),
+                special_points=relabel_special_points(br, {"FOLD_L": "LP"}, stable=stable),
                 stop_reasons=br.stop_reasons,
                 closed=br.closed,
                 params=params,
@@ -107,8 +114,8 @@ def nutation_boundaries(
     nutation amplitude a grows), for the amplitude measure `amplitude` ("paper", "theta", "energy", "action").
     """
     law = get_friction_law(model)
-    w = _window(window)
-    top, params = _top(lam, alpha, mu, rho)
+    w = check_window(window)
+    top, params = top_and_params(lam, alpha, mu, rho)
     plane = _plane_functions(law.name, top.alpha, top.mu, top.rho, amplitude)
     crossing_label = "UZ" if law.has_pivot_torque else "HB"
     raw = find_curve_components(
@@ -133,7 +140,7 @@ def nutation_boundaries(
                 W=X[:, 0],
                 theta=X[:, 1],
                 stable=flux < 0,
-                special_points=_relabel(br, {}),
+                special_points=relabel_special_points(br, {}),
                 stop_reasons=br.stop_reasons,
                 closed=br.closed,
                 params=params,
@@ -192,8 +199,8 @@ def organising_curves(model, *, lam, alpha, mu, rho, window=None, grid=DEFAULT_G
     the flow crosses the curve towards decreasing U (no special meaning for the nullclines: all False).
     """
     law = get_friction_law(model)
-    w = _window(window)
-    top, params = _top(lam, alpha, mu, rho)
+    w = check_window(window)
+    top, params = top_and_params(lam, alpha, mu, rho)
     plane = _plane_functions(law.name, top.alpha, top.mu, top.rho, "paper")
     out = []
     for kind, name in (("no-slip curve", "rolling"), ("nullcline dW=0", "dW"), ("nullcline dTheta=0", "dtheta")):
@@ -213,7 +220,7 @@ def organising_curves(model, *, lam, alpha, mu, rho, window=None, grid=DEFAULT_G
                     W=X[:, 0],
                     theta=X[:, 1],
                     stable=flags,
-                    special_points=_relabel(br, {}),
+                    special_points=relabel_special_points(br, {}),
                     stop_reasons=br.stop_reasons,
                     closed=br.closed,
                     params=params,

@@ -18,9 +18,9 @@ import numpy as np
 from tippe_bif.analysis.slow_functions import slow_functions, vertical_chart_functions
 from tippe_bif.analysis.tracing import (
     LAMBDA_CONTINUATION_SETTINGS,
-    _evaluate,
-    _lam_range,
-    _trace_new_branches,
+    check_lam_range,
+    evaluate_along,
+    trace_new_branches,
     with_step_control,
 )
 from tippe_bif.curve import CurvePoint, frozen_array, value_span
@@ -81,7 +81,7 @@ def stability_chart(
     shows the thresholds only.
     """
     law = get_friction_law(model)
-    lo, hi = _lam_range(lam_range, alpha, mu, rho)
+    lo, hi = check_lam_range(lam_range, alpha, mu, rho)
     settings = with_step_control(LAMBDA_CONTINUATION_SETTINGS, continuation)
     chart_params = {"alpha": alpha, "mu": mu, "rho": rho, "amplitude": amplitude, "lam_range": (lo, hi)}
     if law.has_pivot_torque:  # no rolling family, so no loci (the study's chart then shows the vertical thresholds)
@@ -106,7 +106,7 @@ def stability_chart(
                 Locus(
                     label=label,
                     lam=Z[:, 2],
-                    L=_evaluate(sf, "L", Z),
+                    L=evaluate_along(sf, "L", Z),
                     W=Z[:, 0],
                     theta=Z[:, 1],
                     stop_reasons=br.stop_reasons,
@@ -128,14 +128,14 @@ def stability_chart(
         )
         traced: list = []
         seeds = _locus_seeds(vc["fold"] if in_cos else sf["growth"], in_cos, lo, hi, lambda_seeds, alpha, W_max)
-        for br in _trace_new_branches(problem, seeds, traced, hold=2, settings=settings):
+        for br in trace_new_branches(problem, seeds, traced, hold=2, settings=settings):
             Y = br.x
             theta = np.arccos(np.clip(Y[:, 1], -1, 1)) if in_cos else Y[:, 1]
             X = np.column_stack([Y[:, 0], theta, Y[:, 2]])
             locus = Locus(
                 label=label,
                 lam=X[:, 2],
-                L=_evaluate(sf, "L", X),
+                L=evaluate_along(sf, "L", X),
                 W=X[:, 0],
                 theta=theta,
                 stop_reasons=br.stop_reasons,

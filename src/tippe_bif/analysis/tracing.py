@@ -18,7 +18,7 @@ from tippe_bif.model.parameters import DEFAULT_WINDOW, TopParameters
 from tippe_bif.numerics import ContinuationSettings, continue_branch
 
 
-def _window(window):
+def check_window(window):
     w = tuple(float(v) for v in (window if window is not None else DEFAULT_WINDOW))
     if len(w) != 4 or not (w[0] < w[1] and w[2] < w[3]):
         raise ValueError(f"window must be (W_min, W_max, theta_min, theta_max) with min < max; got {window!r}")
@@ -27,12 +27,12 @@ def _window(window):
     return w
 
 
-def _top(lam, alpha, mu, rho):
+def top_and_params(lam, alpha, mu, rho):
     top = TopParameters(lam, alpha, mu, rho)
     return top, {"lam": top.lam, "alpha": top.alpha, "mu": top.mu, "rho": top.rho}
 
 
-def _evaluate(sf, name, X):
+def evaluate_along(sf, name, X):
     """A slow function along a curve (rows of X = (W, Theta[, lam])); NaN within VERTICAL_GUARD of the vertical."""
     fn = sf[name].map(len(X))
     with np.errstate(all="ignore"):
@@ -42,7 +42,7 @@ def _evaluate(sf, name, X):
     return vals
 
 
-def _stable_flags(sigma, growth):
+def stable_flags(sigma, growth):
     """sigma < 0 and growth < 0 per point; where either is undefined (NaN: at the vertical states) the flag is
     the limit along the branch, i.e. that of the nearest point where both are defined.
 
@@ -70,7 +70,7 @@ def _snap_to_zero(values):
     return np.where(np.abs(values) <= floor, 0.0, values)
 
 
-def _stability_change(stable, index) -> str:
+def stability_change(stable, index) -> str:
     """How the branch's stable flag changes across a special point (it sits at `index` of the arrays)."""
     if stable is None or index <= 0 or index >= len(stable) - 1:
         return ""
@@ -80,11 +80,11 @@ def _stability_change(stable, index) -> str:
     return "stable -> unstable" if before else "unstable -> stable"
 
 
-def _relabel(core_branch, rename, lam_index=None, stable=None):
+def relabel_special_points(core_branch, rename, lam_index=None, stable=None):
     pts = []
     for sp in core_branch.special_points:
         label = rename.get(sp.label, sp.label)
-        change = _stability_change(stable, sp.index)
+        change = stability_change(stable, sp.index)
         note = "; ".join(v for v in (sp.note, change) if v)
         pts.append(
             CurvePoint(
@@ -146,7 +146,7 @@ def trace_from_seeds(problem, seeds, settings, *, near, cover, traced, hold=None
         yield br, seed
 
 
-def _trace_new_branches(
+def trace_new_branches(
     problem, seeds, traced, scale=(1.0, 0.2, 0.2), cover=0.05, hold=None, settings=LAMBDA_CONTINUATION_SETTINGS
 ):
     """Trace each seed not already within `cover` (scaled by `scale`) of a branch in `traced`; `traced` grows."""
@@ -159,7 +159,7 @@ def _trace_new_branches(
         yield br
 
 
-def _lam_range(lam_range, alpha, mu, rho):
+def check_lam_range(lam_range, alpha, mu, rho):
     lo, hi = (float(v) for v in lam_range)
     if not (0 < lo < hi <= 2):
         raise ValueError(f"lam_range must satisfy 0 < min < max <= 2; got {lam_range!r}")
