@@ -158,3 +158,23 @@ def test_the_tables_place_a_special_point_by_its_index_not_by_its_coordinates():
     assert [(s["label"], s["point"]) for s in specials] == [("LP", 2)]
     off = dataclasses.replace(curve, special_points=[dataclasses.replace(lp, index=-1)])
     assert curve_rows([off], {"model": "viscous"})[1][0]["point"] is None  # no index: on no row
+
+
+def test_the_curve_type_and_the_display_import_nothing_above_them():
+    """curve and curve_tables sit below the figures (numpy and the stored format only); display, used by the
+    analyses for their results' notebook display, reaches only down (curve, curve_tables, plots)."""
+    import ast
+    from pathlib import Path
+
+    src = Path(tb.__file__).parent
+    allowed = {
+        "curve.py": ("tippe_bif.stored",),
+        "curve_tables.py": (),
+        "display.py": ("tippe_bif.curve", "tippe_bif.curve_tables", "tippe_bif.plots"),
+    }
+    for name, ok in allowed.items():
+        tree = ast.parse((src / name).read_text(encoding="utf-8"))
+        imported = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+        imported |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+        ours = sorted(m for m in imported if m.startswith("tippe_bif"))
+        assert all(m.startswith(ok) for m in ours) if ok else not ours, (name, ours)
