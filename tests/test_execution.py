@@ -245,19 +245,18 @@ def test_a_worker_that_dies_is_named_with_its_signal_and_its_unit_run_again(tmp_
 def test_a_study_whose_worker_dies_writes_the_files_of_an_undisturbed_run(tmp_path):
     """The mini study plus a task whose unit kills its worker process the first time (in flight with the real
     units): the retried run's tables and products equal those of a run where nothing died."""
-    from tippe_bif.study import TASKS, TaskOutput, TaskSpec, load_study_text, run_study
-    from tippe_bif.study.units import result
+    from tippe_bif.study import TASKS, Product, TaskOutput, load_study_text, run_study
 
     marker = tmp_path / "died"
 
     def killer_units(study, model, lam):
         return [Unit(eu.dies_once, {"x": lam, "marker": str(marker)}, label=f"killer {model}")]
 
-    def killer_task(study, model, lam):
-        """TEST DOUBLE: a task whose one unit takes its worker down the first time it runs."""
-        return TaskOutput({"equilibria": [{"sq": result(killer_units(study, model, lam)[0])}]})
+    def killer_task(study, model, lam, results):
+        """TEST DOUBLE: a product whose one unit takes its worker down the first time it runs."""
+        return TaskOutput({"equilibria": [{"sq": results[killer_units(study, model, lam)[0]]}]})
 
-    tasks = {**TASKS, "equilibria": TaskSpec(killer_task, "model_lambda", units=killer_units)}
+    tasks = {**TASKS, "equilibria": Product("equilibria", "model_lambda", killer_task, killer_units)}
     study = load_study_text(MINI_STUDY.replace("comparison]", "comparison, equilibria]"), "mini.yaml")
     marker.write_text("already died")  # the undisturbed run
     run_study(study, out_dir=tmp_path / "calm", tasks=tasks, execution=ExecutionSettings(workers=2))

@@ -192,7 +192,7 @@ def sigint_handler():
 
 def test_runner_turns_a_swallowed_interrupt_into_keyboard_interrupt(tmp_path, sigint_handler):
     from tippe_bif.interrupt import install
-    from tippe_bif.study import TaskSpec, load_study_text, run_study
+    from tippe_bif.study import load_study_text, run_study
 
     install()
 
@@ -206,7 +206,7 @@ def test_runner_turns_a_swallowed_interrupt_into_keyboard_interrupt(tmp_path, si
     (out / "hit" / "kept.csv").write_text("x\n1\n")
     before = _tree_digest(out)
     with pytest.raises(KeyboardInterrupt):
-        run_study(study, out_dir=out, tasks={"equilibria": TaskSpec(task_hit_by_ctrl_c, "model_lambda")})
+        run_study(study, out_dir=out, tasks={"equilibria": task_hit_by_ctrl_c})
     assert _tree_digest(out) == before
 
 

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 from test_study_helpers import STUDIES, run_cli, snapshot
-from tippe_bif.study import PhysicsUnavailable, load_study
+from tippe_bif.study import Results, load_study
 from tippe_bif.study import products as study_tasks
-from tippe_bif.study.runner import check_physics, plan_tasks, resolve_requirement
+from tippe_bif.study.runner import plan_tasks
 
 AUTO_LABEL = re.compile(r"^(EP|LP|BP|HB|UZ)(-(BP|LP|HB))?$")
 EXPECTED = [
@@ -187,18 +187,14 @@ def test_chart_regions_follow_the_thresholds():
     assert 0.8 < inv["lam"] < 1.2 and inv["L"] > max(1.0 + inv["lam"], 4 - inv["lam"])
 
 
-def test_missing_physics_module_is_one_clear_line(tmp_path):
-    with pytest.raises(PhysicsUnavailable) as info:
-        resolve_requirement("tippe_bif.analysis.no_such_module:validate_averaging")
-    msg = str(info.value)
-    assert "\n" not in msg and "tippe_bif.analysis.no_such_module.validate_averaging" in msg
-    with pytest.raises(PhysicsUnavailable, match="does not provide tippe_bif.no_such_function"):
-        resolve_requirement("no_such_function")
-    assert study_tasks.TASKS["validation"].requires[0] == "tippe_bif.analysis.validation:validate_averaging"
-
-
-def test_every_real_task_needs_only_physics_that_exists_except_validation():
-    study = load_study(STUDIES / "paper.yaml")
-    check_physics(plan_tasks(study, study_tasks.TASKS))  # raises if anything is missing
-    sweep = load_study(STUDIES / "lambda_sweep.yaml")
-    check_physics(plan_tasks(sweep, study_tasks.TASKS))
+def test_every_real_product_plans_its_work_units_for_the_shipped_studies():
+    """Planning touches every declaration (units calling the physics by reference, no lookup by name) without
+    computing: each planned call of paper and lambda_sweep declares module-level, labelled units."""
+    for name in ("paper.yaml", "lambda_sweep.yaml"):
+        study = load_study(STUDIES / name)
+        plan = plan_tasks(study, study_tasks.TASKS)
+        assert {item for item, *_ in plan} == set(study.enabled_outputs())
+        for item, product, model, lam in plan:
+            units = product.plan(study, model, lam, Results())
+            assert all(u.label and "." not in u.fn.__qualname__ for u in units), item
+            assert all(importlib.import_module(u.fn.__module__) for u in units)

@@ -15,15 +15,13 @@ from test_study_helpers import snapshot
 from tippe_bif.study import (
     FigureSpec,
     OutputFolderError,
-    PhysicsUnavailable,
+    Product,
     TaskError,
     TaskOutput,
-    TaskSpec,
     load_study_text,
     plan_tasks,
     run_study,
 )
-from tippe_bif.study.runner import check_physics
 
 STUDY_TEXT = """\
 name: fake-run
@@ -72,10 +70,15 @@ def render_fake_line(products, *, product):
     return fig
 
 
+def without_units(fn):
+    """An assemble function of a TEST DOUBLE product that needs no unit results."""
+    return lambda study, model, lam, results: fn(study, model, lam)
+
+
 FAKE_TASKS = {
-    "equilibria": fake_equilibria,
-    "stability_chart": TaskSpec(fake_range, "model"),
-    "comparison": TaskSpec(fake_comparison, "lambda"),
+    "equilibria": fake_equilibria,  # a bare function: scope model_lambda, no units
+    "stability_chart": Product("stability_chart", "model", without_units(fake_range)),
+    "comparison": Product("comparison", "lambda", without_units(fake_comparison)),
 }
 
 
@@ -229,31 +232,23 @@ def test_unwritable_output_is_detected_before_any_task_runs(study, tmp_path):
     assert blocker.read_text() == "keep me"
 
 
-def test_missing_physics_is_reported_before_computing(study):
-    spec = TaskSpec(fake_equilibria, "model_lambda", requires=("no_such_physics_function",))
-    plan = plan_tasks(study, {**FAKE_TASKS, "equilibria": spec})
-    with pytest.raises(PhysicsUnavailable, match="tippe_bif.no_such_physics_function"):
-        check_physics(plan)
-
-
 def test_work_units_are_run_once_and_shared(study, tmp_path):
-    """Two tasks declaring the same unit get one computation; results reach the task through units.result."""
+    """Two calls declaring the same unit get one computation; the results are passed to the product's assembly."""
     from tippe_bif.execution import Unit
-    from tippe_bif.study.units import result
 
     calls = []
 
     def units_of(study, model, lam):
         return [Unit(_square, {"x": lam}, label=f"square {lam}")]
 
-    def task(study, model, lam):
-        value = result(units_of(study, model, lam)[0])
+    def task(study, model, lam, results):
+        value = results[units_of(study, model, lam)[0]]
         calls.append(value)
         return TaskOutput({"equilibria": [{"sq": value}]})
 
     registry = {
         **FAKE_TASKS,
-        "equilibria": TaskSpec(task, "model_lambda", units=units_of),
+        "equilibria": Product("equilibria", "model_lambda", task, units_of),
     }
     events = []
     run_study(study, out_dir=tmp_path, tasks=registry, progress=events.append)
@@ -279,7 +274,7 @@ def test_default_registry_covers_every_compute_item():
     from tippe_bif.study import COMPUTE_ITEMS, TASKS
 
     assert set(TASKS) == set(COMPUTE_ITEMS)
-    assert all(spec.requires for spec in TASKS.values())
+    assert all(name == product.name for name, product in TASKS.items())
 
 
 def test_the_next_run_removes_the_partial_folders_of_a_killed_run_but_not_those_of_a_live_one(study, tmp_path):

@@ -279,7 +279,7 @@ def _run_command(args) -> int:
 
     configure_cli_logging(getattr(args, "verbose", 0))
     from tippe_bif.model.parameters import ParameterError
-    from tippe_bif.study import PhysicsUnavailable, StudyError, TaskError
+    from tippe_bif.study import StudyError, TaskError
 
     debug = getattr(args, "debug", False)
     handler = {"run": _cmd_run, "render": _cmd_render, "validate": _cmd_validate}[args.command]
@@ -304,9 +304,6 @@ def _run_command(args) -> int:
             where = f"{args.study}: " + (f"{exc.label}: " if isinstance(exc, TaskError) else "")
             print(_one_line(where + str(original)), file=sys.stderr)
             return EXIT_BAD_INPUT
-        if isinstance(exc, PhysicsUnavailable):
-            print(_one_line(f"tippe-bif: cannot run {args.study}: {exc}"), file=sys.stderr)
-            return EXIT_FAILED
         if isinstance(exc, TaskError):
             hint = "" if debug else " (run with --debug for the traceback)"
             print(

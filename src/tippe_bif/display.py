@@ -42,7 +42,7 @@ def pandas():
 
 def figure_html(fig: Any, dpi: int = 90) -> str:
     """A Figure as an inline PNG <img> (for _repr_html_)."""
-    from tippe_bif.study.render import figure_bytes
+    from tippe_bif.plots._files import figure_bytes
 
     data = base64.b64encode(figure_bytes(fig, "png", dpi)).decode("ascii")
     return f"<img src='data:image/png;base64,{data}' alt='figure'/>"
@@ -157,7 +157,7 @@ class ChartDisplay:
         """One row per locus point, as ``stability_chart.csv`` (the same row function)."""
         import numpy as np
 
-        from tippe_bif.study.products.stability_chart import locus_rows
+        from tippe_bif.study.products._common import locus_rows
 
         docs = [
             {

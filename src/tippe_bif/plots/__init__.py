@@ -11,7 +11,8 @@ in λ), ``outcome_map`` (where the full top ends over a parameter plane).  Each 
   no backend needed) and returning it; and
 * renderers ``render_*(products: ProductFolder, **args) -> Figure`` that read a stored product of the run
   folder and call a figure function.  The study's figure list (``products/figures.json``) names them as
-  ``"<module>:<function>"`` with their JSON arguments; `renderer` resolves such a name.
+  ``"<module>:<function>"`` with their JSON arguments; `renderer` resolves such a name (the list of this
+  package's renderer modules is made by the study from its product declarations).
 
 The phase portraits, the overlays and the comparison grid have a fixed layout computed when they are drawn
 (`tippe_bif.plots._layout`: cheaper than a layout engine); a caller who changes their limits or texts afterwards
@@ -25,7 +26,7 @@ Note: ``tippe_bif.plots.stability_chart`` is the figure function; import the mod
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from tippe_bif.plots._common import (
@@ -45,26 +46,15 @@ from tippe_bif.plots.stability_chart import boundary_family, stability_chart
 from tippe_bif.plots.validation import time_series
 from tippe_bif.stored import ProductError, ProductFolder, StoredCurve, StoredPoint, curves_from_data
 
-RENDER_MODULES = (
-    "portraits",
-    "comparison",
-    "lambda_continuation",
-    "stability_chart",
-    "validation",
-    "boundary_topology",
-    "friction_models",
-    "outcome_map",
-    "parameter_chart",
-)
 
-
-def renderer(name: str) -> Callable[..., Any]:
-    """The renderer named "<module>:render_<figure>": module one of RENDER_MODULES (in this package) or, for
-    extensions and tests, any importable module; ValueError if unknown."""
+def renderer(name: str, modules: Sequence[str]) -> Callable[..., Any]:
+    """The renderer named "<module>:render_<figure>": module one of `modules` (modules of this package: the study
+    passes the renderer list made from its product declarations, `tippe_bif.study.products.RENDER_MODULES`) or,
+    for extensions and tests, any importable module; ValueError if unknown."""
     module_name, _, function = name.partition(":")
     if not module_name or not function.startswith("render"):
-        raise ValueError(f"unknown renderer {name!r}; expected '<module>:render_...' with module in {RENDER_MODULES}")
-    dotted = f"tippe_bif.plots.{module_name}" if module_name in RENDER_MODULES else module_name
+        raise ValueError(f"unknown renderer {name!r}; expected '<module>:render_...' with module in {tuple(modules)}")
+    dotted = f"tippe_bif.plots.{module_name}" if module_name in modules else module_name
     try:
         module = importlib.import_module(dotted)
     except ImportError:
@@ -85,7 +75,6 @@ __all__ = [
     "W_LABEL",
     "ProductError",
     "ProductFolder",
-    "RENDER_MODULES",
     "StoredCurve",
     "StoredPoint",
     "_finite_runs",

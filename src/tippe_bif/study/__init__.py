@@ -5,13 +5,15 @@
     result = run_study(study)                      # computes, writes results/<name>/ atomically
     render_study(study)                            # redraws results/<name>/figures from the stored products
 
+    table = compute_product(EQUILIBRIA, study, "dry", 0.9)  # one product on its own, in this process
+
 The file format is documented in `tippe_bif.study.schema` and docs/study-format.md; the products and how to
 add one in `tippe_bif.study.products`.
 """
 
-from tippe_bif.study.contract import FigureSpec, PhysicsUnavailable, TaskOutput, TaskSpec
+from tippe_bif.study.contract import FigureSpec, MissingResult, Product, Results, TaskOutput, compute_product
 from tippe_bif.study.loader import OutputFolderError, StudyError, load_study, load_study_text, validate_study_data
-from tippe_bif.study.products import TASKS
+from tippe_bif.study.products import PRODUCTS, TASKS
 from tippe_bif.study.render import RenderResult, render_study
 from tippe_bif.study.runner import (
     ProgressEvent,
@@ -23,23 +25,24 @@ from tippe_bif.study.runner import (
 )
 from tippe_bif.study.schema import COMPUTE_ITEMS, Study
 
-assert set(TASKS) == set(COMPUTE_ITEMS)
-
 __all__ = [
     "COMPUTE_ITEMS",
     "FigureSpec",
+    "MissingResult",
     "OutputFolderError",
-    "PhysicsUnavailable",
+    "PRODUCTS",
+    "Product",
     "ProgressEvent",
     "RenderResult",
+    "Results",
     "RunResult",
     "Study",
     "StudyError",
     "TASKS",
     "TaskError",
     "TaskOutput",
-    "TaskSpec",
     "check_output",
+    "compute_product",
     "load_study",
     "load_study_text",
     "plan_tasks",

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from tippe_bif.atomic import fsync_dir
+from tippe_bif.plots._files import figure_bytes
 from tippe_bif.study.io import (
     TIMINGS_FILE,
     split_run_record,
@@ -55,8 +56,9 @@ def draw_figure(run_folder: str, renderer: str, args: Mapping[str, Any], formats
     """WORK UNIT: one figure drawn from the stored products, as {format: file bytes} (written by the caller)."""
     from tippe_bif.plots import ProductFolder
     from tippe_bif.plots import renderer as resolve
+    from tippe_bif.study.products import RENDER_MODULES
 
-    fig = resolve(renderer)(ProductFolder(run_folder), **dict(args))
+    fig = resolve(renderer, RENDER_MODULES)(ProductFolder(run_folder), **dict(args))
     out = {}
     try:
         for k, fmt in enumerate(formats):
@@ -145,48 +147,6 @@ def figure_formats(study: Study) -> list[str]:
 
 def wants_page(study: Study) -> bool:
     return PAGE_FORMAT in study.output.formats
-
-
-# zlib level of the PNGs: 3 is about as small as the default 6 on these line drawings, and half as slow
-PNG_COMPRESS_LEVEL = 3
-
-
-def figure_bytes(fig: Any, fmt: str, dpi: int) -> bytes:
-    """A Figure as file bytes, deterministic (no timestamps or software tags).
-
-    A PNG is drawn by Agg as savefig draws it and encoded here: as RGB when every pixel is opaque (the
-    figures have an opaque background; the same picture, a quarter fewer bytes to compress), at
-    PNG_COMPRESS_LEVEL.
-    """
-    import io
-
-    if fmt == "png":
-        return _png_bytes(fig, dpi)
-    metadata = {"pdf": {"CreationDate": None, "ModDate": None}}.get(fmt)
-    buf = io.BytesIO()
-    fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
-    return buf.getvalue()
-
-
-def _png_bytes(fig: Any, dpi: int) -> bytes:
-    import io
-
-    from PIL import Image
-
-    raw = io.BytesIO()
-    fig.savefig(raw, format="rgba", dpi=dpi)
-    # the canvas size savefig drew: the figure's size at that dpi, truncated as FigureCanvasBase.get_width_height
-    # does (with its 1e-8 pixel tolerance: 4.6 in at 50 dpi are 230 pixels, although 4.6 * 50 < 230)
-    width, height = (int(v * dpi + 1e-8) for v in fig.get_size_inches())
-    pixels = raw.getvalue()
-    if len(pixels) != 4 * width * height:
-        raise RuntimeError(f"unexpected canvas size: {len(pixels)} bytes for {width} x {height} pixels")
-    image = Image.frombuffer("RGBA", (width, height), pixels, "raw", "RGBA", 0, 1)
-    if image.getchannel("A").getextrema()[0] == 255:
-        image = image.convert("RGB")
-    buf = io.BytesIO()
-    image.save(buf, format="png", dpi=(dpi, dpi), compress_level=PNG_COMPRESS_LEVEL)
-    return buf.getvalue()
 
 
 def _close(fig: Any) -> None:

@@ -1,8 +1,8 @@
 """Running a study: plan the calls, run their work units, assemble the products, render the figures, write.
 
-Task interface
---------------
-A task is registered under the name of a `compute` item as a `TaskSpec` (see `tippe_bif.study.contract` and,
+Product interface
+-----------------
+A product is declared as a `Product` under the name of its `compute` item (see `tippe_bif.study.contract` and,
 for the real ones and how to add one, `tippe_bif.study.products`).  Its *scope* decides what the runner passes:
 
 =================  ==============================  ===============================================
@@ -14,12 +14,14 @@ scope              called                          model / lam received
 ``study``          once per run, after the others  None / None (the task loops over both itself)
 =================  ==============================  ===============================================
 
-A run goes: plan -> every call's work units (`TaskSpec.units`), de-duplicated and run by
-`tippe_bif.execution` (serial, local processes or a Dask cluster; each finished unit cached under
-``<root>/.<name>.cache/`` so that a killed run resumes; a *staged* task, an adaptive map, is asked for its next
-units after each batch, planned from the results so far, until it declares none that is new) -> the task functions in plan order (cheap; they read
-the unit results) -> tables, products and the figure list written -> figures rendered from the written products
-(`tippe_bif.study.render`, the same code as ``tippe-bif render``) -> run.json -> swap-in -> cache deleted.
+A run goes, one named step each (`run_study`): plan (`plan_tasks`) -> every call's work units (`Product.units`),
+de-duplicated and run by `tippe_bif.execution` (`_run_units`: serial, local processes or a Dask cluster; each
+finished unit cached under ``<root>/.<name>.cache/`` so that a killed run resumes; a *staged* product, an adaptive
+map, is asked for its next units after each batch, planned from the results so far, until it declares none that
+is new) -> the products assembled in plan order from the results, which are passed to them (`_assemble`: cheap) ->
+tables, products and the figure list written, figures rendered from the written products (`_write_files`;
+`tippe_bif.study.render`, the same code as ``tippe-bif render``) -> run.json and the explorer page
+(`_write_record`) -> swap-in -> cache deleted.
 
 `TaskOutput.tables` maps a table name to tidy rows (a list of flat dicts, one per point); the
 runner prepends the ``model`` and ``lam`` columns it passed (unless the rows already carry them)
@@ -33,9 +35,9 @@ A task may also return a ``(rows, figures)`` pair; the rows then form the table 
 No NaN or infinity reaches a CSV: a non-finite number left in a row by a task is written as an
 empty cell and counted in a note (the tasks themselves filter non-finite points and say so).
 
-``TaskSpec.requires`` names what a task needs: ``"name"`` for ``tippe_bif.name``, or
-``"package.module:name"``; `check_physics` checks every planned task's needs before anything is computed.
-Tests inject a registry of fake tasks (``tasks=``) and renderers need not exist for them.
+A product imports the physics it calls, so a missing function is an ImportError when the package is imported,
+not a surprise in the middle of a run.  Tests inject a registry of fake products (``tasks=``: name -> `Product`, or
+a bare function fn(study, model, lam) -> TaskOutput) and renderers need not exist for them.
 
 Output layout and atomicity
 ---------------------------
@@ -88,8 +90,7 @@ from tippe_bif.interrupt import clear as clear_interrupt
 from tippe_bif.interrupt import interrupt_pending
 from tippe_bif.model.parameters import small_eps_note
 from tippe_bif.stored import product_bytes
-from tippe_bif.study import units as unit_results
-from tippe_bif.study.contract import FigureSpec, PhysicsUnavailable, TaskOutput, TaskSpec, resolve_requirement
+from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput, product_of
 from tippe_bif.study.io import (
     ordered_columns,
     prepare_output_root,
@@ -163,17 +164,17 @@ def task_label(task: str, model: str | None, lam: float | None) -> str:
 # the loop
 
 
-def plan_tasks(
-    study: Study, tasks: Mapping[str, TaskSpec | Callable]
-) -> list[tuple[str, TaskSpec, str | None, float | None]]:
-    """The ordered list of (name, spec, model, lam) calls for the enabled compute items."""
-    specs = {}
+Call = tuple[str, Product, "str | None", "float | None"]  # (compute item, product, model, lam)
+
+
+def plan_tasks(study: Study, tasks: Mapping[str, Product | Callable]) -> list[Call]:
+    """The ordered list of (name, product, model, lam) calls for the enabled compute items."""
+    specs: dict[str, Product] = {}
     for name in study.enabled_outputs():
         if name not in tasks:
-            raise KeyError(f"no task registered for compute item {name!r}")
-        spec = tasks[name]
-        specs[name] = spec if isinstance(spec, TaskSpec) else TaskSpec(spec)
-    plan: list[tuple[str, TaskSpec, str | None, float | None]] = []
+            raise KeyError(f"no product registered for compute item {name!r}")
+        specs[name] = product_of(name, tasks[name])
+    plan: list[Call] = []
     lambdas = study.lambdas or []
     for model in study.models:
         for lam in lambdas:
@@ -286,23 +287,20 @@ def run_study(
     out_dir: str | os.PathLike | None = None,
     progress: Callable[[ProgressEvent], None] | None = None,
     *,
-    tasks: Mapping[str, TaskSpec | Callable] | None = None,
+    tasks: Mapping[str, Product | Callable] | None = None,
     study_file: str | os.PathLike | None = None,
     execution: ExecutionSettings | None = None,
 ) -> RunResult:
     """Run every enabled compute item of the study and write <root>/<name>/ atomically.
 
     out_dir overrides study.output.folder (the *root*; results go to out_dir/<name>).  tasks
-    replaces the default registry `TASKS` (tests inject fakes).  execution: where the work units run
+    replaces the default products `TASKS` (tests inject fakes).  execution: where the work units run
     (default: the study's ``execution`` section, else all local cores).  Raises OutputFolderError before
-    computing if the root is unusable, TaskError if a task fails (previous results untouched).
+    computing if the root is unusable, TaskError if a product fails (previous results untouched).
     """
-    registry = TASKS if tasks is None else tasks
-    plan = plan_tasks(study, registry)
+    plan = plan_tasks(study, TASKS if tasks is None else tasks)
     final = check_output(study, out_dir)
-    check_physics(plan)
     settings = execution if execution is not None else study_execution(study)
-    unit_results.clear()
     started = datetime.now(timezone.utc)
     t_run = time.perf_counter()
     clean_stale_partials(final.parent, study.name)
@@ -311,160 +309,210 @@ def run_study(
     tmp.mkdir()
     log = _RunLog(tmp / "run.log", progress)
     try:
-        # 1. the work units of every call, de-duplicated by key (a curve shared by several tasks runs once)
-        units_of: list[list[Unit]] = []
-        all_units: list[Unit] = []
-        for name, spec, model, lam in plan:
-            with _task_errors(name, model, lam):
-                declared = list(spec.units(study, model, lam)) if spec.units is not None else []
-            units_of.append(declared)
-            all_units += declared
-        report = None
-        if logger.isEnabledFor(logging.INFO):
-            distinct = len({u.key for u in all_units})
-            logger.info(
-                "%s: %d calls, %d work units (%d distinct) scheduled %s",
-                study.name,
-                len(plan),
-                len(all_units),
-                distinct,
-                settings.describe(),
-            )
-            for u in all_units:
-                logger.debug("unit %s", u.label or u.key)
-        batch = list(all_units)
-        while batch:
-            try:
-                done = run_units(batch, settings, cache_dir=cache_dir, progress=log.units)
-            except UnitError as exc:
-                if isinstance(exc.original, (KeyboardInterrupt, PhysicsUnavailable, OutputFolderError)):
-                    raise exc.original from None
-                if interrupt_pending():
-                    clear_interrupt()
-                    raise KeyboardInterrupt from exc
-                raise TaskError(exc.label, exc.original) from exc.original
-            except WorkerDied as exc:  # more often than the study's execution.retries
-                raise TaskError("work units", exc) from None
-            for death in done.worker_deaths:
-                log.line(death)
-            unit_results.provide(batch, done.results)
-            report = done if report is None else _merged(report, done)
-            # a staged task (an adaptive map) plans its next units from the results provided so far
-            batch = _next_batch(plan, study, units_of, {u.key for u in all_units})
-            all_units += batch
-        unit_seconds = _first_seen_seconds(units_of, all_units, report)
-
-        # 2. the tasks, in plan order: tables, products, figure list
-        tables: dict[str, list[dict]] = {}
-        products: dict[str, bytes] = {}
-        figure_list: list[dict[str, Any]] = []
-        timings: list[dict[str, Any]] = []
-        notes: list[str] = []
-        regime = small_eps_note({m: study.top.eps_for(m) for m in study.models})
-        if regime:  # said once per run, before the tasks (issue 18)
-            notes.append(regime)
-            log.line(f"note: {regime}")
-        total = len(plan)
-        for i, (name, spec, model, lam) in enumerate(plan, start=1):
-            log.event(ProgressEvent(i, total, name, model, lam, "start"))
-            t0 = time.perf_counter()
-            with _task_errors(name, model, lam):
-                out = _coerce(name, spec.fn(study, model, lam))
-                for table, rows in out.tables.items():
-                    tables.setdefault(table, []).extend(_prefixed(rows, model, lam))
-                _collect_products(products, out.products)
-                _collect_figures(figure_list, out.figures)
-                notes += [f"{task_label(name, model, lam)}: {n}" for n in out.notes]
-            dt = time.perf_counter() - t0 + unit_seconds[i - 1]
-            timings.append({"task": name, "model": model, "lam": lam, "seconds": round(dt, 6)})
-            log.event(ProgressEvent(i, total, name, model, lam, "done", dt))
-
-        # 3. files: tables, products, figure list; then the figures from the written products
-        files = []
-        for table in sorted(tables):
-            if not _STEM.match(table):
-                raise ValueError(f"table name {table!r} is not a safe file name")
-            rows = tables[table]
-            note = _finite_cells(table, rows)
-            if note:
-                notes.append(note)
-            write_csv_atomic(tmp / f"{table}.csv", rows, _union_columns(rows))
-            files.append(f"{table}.csv")
-        for rel, data in products.items():
-            path = tmp / "products" / rel
-            path.parent.mkdir(parents=True, exist_ok=True)
-            write_bytes_atomic(path, data)
-            files.append(f"products/{rel}")
-        if figure_list:
-            (tmp / "products").mkdir(exist_ok=True)
-            write_bytes_atomic(tmp / FIGURE_LIST, product_bytes(FIGURE_LIST, figure_list))
-            files.append(FIGURE_LIST)
-            t_fig = time.perf_counter()
-            with _task_errors("figures", None, None):
-                files += render_figures(
-                    tmp, figure_list, study, on_figure=log.figure, workers=settings.resolved_workers()
-                )
-            log.line(f"{len(figure_list)} figures drawn in {time.perf_counter() - t_fig:.2f} s")
+        units = _run_units(plan, study, settings, cache_dir, log)
+        out = _assemble(plan, study, units, log)
+        files = _write_files(tmp, study, out, settings, log)
         seconds = time.perf_counter() - t_run
-        extra = {
-            "started_at": started.isoformat(timespec="seconds"),
-            "total_seconds": round(seconds, 6),
-            "execution": {
-                "executor": report.executor if report else "none (no work units)",
-                "units": report.distinct if report else 0,
-                "units_computed": report.computed if report else 0,
-                "units_from_cache": (report.distinct - report.computed) if report else 0,
-                "units_seconds": round(report.elapsed, 6) if report else 0.0,
-                **_throughput(report),
-                "retries": settings.retries,
-                # each process that computed units (over all batches): how many, its peak resident memory (MB)
-                "workers": _worker_usage(report),
-                "worker_deaths": report.worker_deaths if report else [],  # survived: the units were run again
-            },
-            "files": files + ["run.log", "timings.json", "run.json"],
-            "tables": {t: len(r) for t, r in sorted(tables.items())},
-            "notes": notes,
-        }
-        physical = study.top.physical_top()
-        if physical is not None:  # both forms of a top given in SI units, with its eps per law
-            extra["physical_top"] = physical.as_dict() | {
-                "eps_by_model": {m: physical.eps_for(m) for m in study.models}
-            }
-        if study_file is not None:
-            extra["study_file"] = os.fspath(study_file)
-            try:
-                extra["study_sha256"] = hashlib.sha256(Path(study_file).read_bytes()).hexdigest()
-            except OSError:
-                pass
-        page = None
-        if wants_page(study):  # the explorer page, from the products written above and this run's record
-            from tippe_bif import __version__
-            from tippe_bif.explorer import explorer_page
-
-            extra["files"] = [*files, "run.log", "timings.json", "run.json", INDEX]
-            with _task_errors("explorer page", None, None):
-                page = explorer_page(tmp, {"tippe_bif_version": __version__, "study": study.normalised()} | extra)
-        log.line(f"finished in {seconds:.2f} s")
-        log.close()
-        files.append("run.log")
-        write_run_record(tmp / "run.json", study=study.normalised(), timings=timings, extra=extra)
-        files += ["timings.json", "run.json"]
-        if page is not None:
-            write_text_atomic(tmp / INDEX, page)
-            files.append(INDEX)
+        extra = _record_extra(study, out, units.report, settings, files, started, seconds, study_file)
+        files += _write_record(tmp, study, out, extra, files, seconds, log)
         _swap_in(tmp, final)
     except BaseException:
         log.close()
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    finally:
-        unit_results.clear()
     clear_cache(cache_dir)
-    result = RunResult(final, files, {t: len(r) for t, r in tables.items()}, timings, seconds, notes)
+    result = RunResult(final, files, {t: len(r) for t, r in out.tables.items()}, out.timings, seconds, out.notes)
+    report = units.report
     if report is not None:
         result.executor, result.units_computed = report.executor, report.computed
         result.units_stored = report.distinct - report.computed
     return result
+
+
+@dataclass
+class _UnitsRun:
+    """What the units step hands on: the results (passed to the products), the executor's report, and per planned
+    call the compute time of the units it was the first to declare."""
+
+    results: Results
+    report: UnitsReport | None
+    seconds: list[float]
+
+
+def _run_units(plan: list[Call], study: Study, settings: ExecutionSettings, cache_dir: Path, log: _RunLog) -> _UnitsRun:
+    """Step 1: the work units of every call, de-duplicated by key (a curve shared by several products runs once),
+    run by the execution layer; a staged product's next units after each batch, until none is new."""
+    results = Results()
+    units_of: list[list[Unit]] = []
+    all_units: list[Unit] = []
+    for name, product, model, lam in plan:
+        with _task_errors(name, model, lam):
+            declared = product.plan(study, model, lam, results)
+        units_of.append(declared)
+        all_units += declared
+    if logger.isEnabledFor(logging.INFO):
+        distinct = len({u.key for u in all_units})
+        logger.info(
+            "%s: %d calls, %d work units (%d distinct) scheduled %s",
+            study.name,
+            len(plan),
+            len(all_units),
+            distinct,
+            settings.describe(),
+        )
+        for u in all_units:
+            logger.debug("unit %s", u.label or u.key)
+    report = None
+    batch = list(all_units)
+    while batch:
+        try:
+            done = run_units(batch, settings, cache_dir=cache_dir, progress=log.units)
+        except UnitError as exc:
+            if isinstance(exc.original, (KeyboardInterrupt, OutputFolderError)):
+                raise exc.original from None
+            if interrupt_pending():
+                clear_interrupt()
+                raise KeyboardInterrupt from exc
+            raise TaskError(exc.label, exc.original) from exc.original
+        except WorkerDied as exc:  # more often than the study's execution.retries
+            raise TaskError("work units", exc) from None
+        for death in done.worker_deaths:
+            log.line(death)
+        results.add(batch, done.results)
+        report = done if report is None else _merged(report, done)
+        # a staged product (an adaptive map) plans its next units from the results so far
+        batch = _next_batch(plan, study, units_of, {u.key for u in all_units}, results)
+        all_units += batch
+    return _UnitsRun(results, report, _first_seen_seconds(units_of, all_units, report))
+
+
+@dataclass
+class _Assembled:
+    """The products' outputs gathered over the calls: tables (rows), product files (bytes), the figure list."""
+
+    tables: dict[str, list[dict]] = field(default_factory=dict)
+    products: dict[str, bytes] = field(default_factory=dict)
+    figures: list[dict[str, Any]] = field(default_factory=list)
+    timings: list[dict[str, Any]] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+def _assemble(plan: list[Call], study: Study, units: _UnitsRun, log: _RunLog) -> _Assembled:
+    """Step 2: each call assembled from the unit results passed to it, in plan order: tables, products, figures."""
+    out = _Assembled()
+    regime = small_eps_note({m: study.top.eps_for(m) for m in study.models})
+    if regime:  # said once per run, before the products (issue 18)
+        out.notes.append(regime)
+        log.line(f"note: {regime}")
+    total = len(plan)
+    for i, (name, product, model, lam) in enumerate(plan, start=1):
+        log.event(ProgressEvent(i, total, name, model, lam, "start"))
+        t0 = time.perf_counter()
+        with _task_errors(name, model, lam):
+            got = _coerce(name, product.assemble(study, model, lam, units.results))
+            for table, rows in got.tables.items():
+                out.tables.setdefault(table, []).extend(_prefixed(rows, model, lam))
+            _collect_products(out.products, got.products)
+            _collect_figures(out.figures, got.figures)
+            out.notes += [f"{task_label(name, model, lam)}: {n}" for n in got.notes]
+        dt = time.perf_counter() - t0 + units.seconds[i - 1]
+        out.timings.append({"task": name, "model": model, "lam": lam, "seconds": round(dt, 6)})
+        log.event(ProgressEvent(i, total, name, model, lam, "done", dt))
+    return out
+
+
+def _write_files(tmp: Path, study: Study, out: _Assembled, settings: ExecutionSettings, log: _RunLog) -> list[str]:
+    """Step 3: the tables, the product files and the figure list into the run folder; then the figures, drawn from
+    the files just written.  The files written, relative to the folder."""
+    files = []
+    for table in sorted(out.tables):
+        if not _STEM.match(table):
+            raise ValueError(f"table name {table!r} is not a safe file name")
+        rows = out.tables[table]
+        note = _finite_cells(table, rows)
+        if note:
+            out.notes.append(note)
+        write_csv_atomic(tmp / f"{table}.csv", rows, _union_columns(rows))
+        files.append(f"{table}.csv")
+    for rel, data in out.products.items():
+        path = tmp / "products" / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_bytes_atomic(path, data)
+        files.append(f"products/{rel}")
+    if out.figures:
+        (tmp / "products").mkdir(exist_ok=True)
+        write_bytes_atomic(tmp / FIGURE_LIST, product_bytes(FIGURE_LIST, out.figures))
+        files.append(FIGURE_LIST)
+        t_fig = time.perf_counter()
+        with _task_errors("figures", None, None):
+            files += render_figures(tmp, out.figures, study, on_figure=log.figure, workers=settings.resolved_workers())
+        log.line(f"{len(out.figures)} figures drawn in {time.perf_counter() - t_fig:.2f} s")
+    return files
+
+
+def _record_extra(
+    study: Study,
+    out: _Assembled,
+    report: UnitsReport | None,
+    settings: ExecutionSettings,
+    files: list[str],
+    started: datetime,
+    seconds: float,
+    study_file: str | os.PathLike | None,
+) -> dict[str, Any]:
+    """Step 4a: what run.json records beside the study and the timings (the volatile parts go to timings.json)."""
+    extra: dict[str, Any] = {
+        "started_at": started.isoformat(timespec="seconds"),
+        "total_seconds": round(seconds, 6),
+        "execution": {
+            "executor": report.executor if report else "none (no work units)",
+            "units": report.distinct if report else 0,
+            "units_computed": report.computed if report else 0,
+            "units_from_cache": (report.distinct - report.computed) if report else 0,
+            "units_seconds": round(report.elapsed, 6) if report else 0.0,
+            **_throughput(report),
+            "retries": settings.retries,
+            # each process that computed units (over all batches): how many, its peak resident memory (MB)
+            "workers": _worker_usage(report),
+            "worker_deaths": report.worker_deaths if report else [],  # survived: the units were run again
+        },
+        "files": files + ["run.log", "timings.json", "run.json"],
+        "tables": {t: len(r) for t, r in sorted(out.tables.items())},
+        "notes": out.notes,
+    }
+    physical = study.top.physical_top()
+    if physical is not None:  # both forms of a top given in SI units, with its eps per law
+        extra["physical_top"] = physical.as_dict() | {"eps_by_model": {m: physical.eps_for(m) for m in study.models}}
+    if study_file is not None:
+        extra["study_file"] = os.fspath(study_file)
+        try:
+            extra["study_sha256"] = hashlib.sha256(Path(study_file).read_bytes()).hexdigest()
+        except OSError:
+            pass
+    return extra
+
+
+def _write_record(
+    tmp: Path, study: Study, out: _Assembled, extra: dict[str, Any], files: list[str], seconds: float, log: _RunLog
+) -> list[str]:
+    """Step 4b: the explorer page (from the products written and this run's record), run.log closed, run.json (and
+    timings.json) written.  The files added."""
+    page = None
+    if wants_page(study):
+        from tippe_bif import __version__
+        from tippe_bif.explorer import explorer_page
+
+        extra["files"] = [*files, "run.log", "timings.json", "run.json", INDEX]
+        with _task_errors("explorer page", None, None):
+            page = explorer_page(tmp, {"tippe_bif_version": __version__, "study": study.normalised()} | extra)
+    log.line(f"finished in {seconds:.2f} s")
+    log.close()
+    write_run_record(tmp / "run.json", study=study.normalised(), timings=out.timings, extra=extra)
+    added = ["run.log", "timings.json", "run.json"]
+    if page is not None:
+        write_text_atomic(tmp / INDEX, page)
+        added.append(INDEX)
+    return added
 
 
 def study_execution(study: Study) -> ExecutionSettings:
@@ -476,7 +524,7 @@ def study_execution(study: Study) -> ExecutionSettings:
 
 
 class _task_errors:
-    """Context: an exception of a task becomes TaskError(label); interrupts and missing physics pass through."""
+    """Context: an exception of a product becomes TaskError(label); interrupts pass through."""
 
     def __init__(self, name: str, model: str | None, lam: float | None):
         self.label = task_label(name, model, lam)
@@ -485,7 +533,7 @@ class _task_errors:
         return None
 
     def __exit__(self, kind, exc, tb) -> Literal[False]:
-        if exc is None or isinstance(exc, (KeyboardInterrupt, PhysicsUnavailable, OutputFolderError, TaskError)):
+        if exc is None or isinstance(exc, (KeyboardInterrupt, OutputFolderError, TaskError)):
             return False
         if not isinstance(exc, Exception):
             return False
@@ -507,14 +555,16 @@ def _throughput(report: UnitsReport | None) -> dict[str, float]:
     }
 
 
-def _next_batch(plan, study: Study, units_of: list[list[Unit]], seen: set[str]) -> list[Unit]:
-    """The units the staged tasks declare now that were not run yet (appended to each call's declared units)."""
+def _next_batch(
+    plan: list[Call], study: Study, units_of: list[list[Unit]], seen: set[str], results: Results
+) -> list[Unit]:
+    """The units the staged products declare now that were not run yet (appended to each call's declared units)."""
     batch: list[Unit] = []
-    for k, (name, spec, model, lam) in enumerate(plan):
-        if not spec.staged or spec.units is None:
+    for k, (name, product, model, lam) in enumerate(plan):
+        if not product.staged:
             continue
         with _task_errors(name, model, lam):
-            declared = list(spec.units(study, model, lam))
+            declared = product.plan(study, model, lam, results)
         for unit in declared:
             if unit.key not in seen:
                 seen.add(unit.key)
@@ -630,39 +680,15 @@ class _RunLog:
             self.fh = None
 
 
-# ---------------------------------------------------------------------------------------------
-# physics availability
-
-
-def check_physics(plan) -> None:
-    """PhysicsUnavailable, before anything is computed, if a planned task needs a missing function."""
-    missing: list[tuple[str, str]] = []
-    broken: list[tuple[str, str]] = []
-    for req in dict.fromkeys(r for _, spec, _, _ in plan for r in spec.requires):
-        try:
-            resolve_requirement(req)
-        except PhysicsUnavailable as exc:
-            name = req.replace(":", ".") if ":" in req else f"tippe_bif.{req}"
-            (broken if "could not be imported" in str(exc) else missing).append((name, str(exc)))
-    if broken:
-        raise PhysicsUnavailable(broken[0][1] + ", needed by the study")
-    if missing:
-        names = ", ".join(n for n, _ in missing)
-        raise PhysicsUnavailable(f"this version of the package does not provide {names}, needed by the study")
-
-
 __all__ = [
     "FigureSpec",
-    "PhysicsUnavailable",
+    "Product",
     "ProgressEvent",
     "RunResult",
     "TaskError",
     "TaskOutput",
-    "TaskSpec",
     "check_output",
-    "check_physics",
     "plan_tasks",
-    "resolve_requirement",
     "run_study",
     "study_execution",
 ]

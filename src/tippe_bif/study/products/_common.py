@@ -6,15 +6,14 @@ Private to `tippe_bif.study.products`.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from tippe_bif.execution import Unit
 from tippe_bif.stored import curve_data
-from tippe_bif.study.contract import physics
-from tippe_bif.study.schema import Study
+from tippe_bif.study.spec import StudySpec as Study
 
 
 def top_keywords(study: Study) -> dict[str, float]:
@@ -44,19 +43,27 @@ def slug_number(x: float) -> str:
 
 
 # ------------------------------------------------------------------------------------------ work units
-def traced_curves(function: str, model: str, **kwargs: Any) -> list[dict[str, Any]]:
-    """WORK UNIT: the curves traced by the physics function `function`, as stored curve documents."""
+def traced_curves(trace: Callable[..., Any], model: str, **kwargs: Any) -> list[dict[str, Any]]:
+    """The curves traced by the physics function `trace`, as stored curve documents (the curve work units' body)."""
     for name in ("window", "grid", "lam_range"):
         if name in kwargs and kwargs[name] is not None:
             kwargs[name] = tuple(kwargs[name])
-    return [curve_data(branch) for branch in physics(function)(model, **kwargs)]
+    return [curve_data(branch) for branch in trace(model, **kwargs)]
 
 
-def curve_unit(function: str, study: Study, model: str, lam: float, *, amplitude: bool = True) -> Unit:
-    """The unit tracing `function` (equilibrium_branches, nutation_boundaries, organising_curves) at (model, λ)."""
+def curve_unit(
+    work: Callable[..., list[dict[str, Any]]],
+    name: str,
+    study: Study,
+    model: str,
+    lam: float,
+    *,
+    amplitude: bool = True,
+) -> Unit:
+    """The unit `work` (a curve work unit of `tippe_bif.study.products.curve_units`) at (model, λ); name: its
+    label (the physics function it calls)."""
     study.top_parameters(lam)  # validates the whole parameter set (ParameterError -> exit 2) before anything runs
     kwargs: dict[str, Any] = {
-        "function": function,
         "model": model,
         "lam": lam,
         **top_keywords(study),
@@ -65,7 +72,7 @@ def curve_unit(function: str, study: Study, model: str, lam: float, *, amplitude
     }
     if amplitude:
         kwargs["amplitude"] = study.numerics.amplitude
-    return Unit(traced_curves, with_continuation(kwargs, study), label=f"{function} ({model}, lam={lam:g})")
+    return Unit(work, with_continuation(kwargs, study), label=f"{name} ({model}, lam={lam:g})")
 
 
 def with_continuation(kwargs: dict[str, Any], study: Study) -> dict[str, Any]:
@@ -185,6 +192,40 @@ def curve_rows(
     return points, specials, ends, notes
 
 
+def locus_rows(loci: list[dict], model: str, top: dict) -> tuple[list[dict], int]:
+    """The rows of ``stability_chart.csv`` of stored loci (as `chart_loci` returns them) and the number of
+    non-finite points dropped; also `tippe_bif.display.ChartDisplay.to_frame`."""
+    rows, dropped = [], 0
+    for i, lc in enumerate(loci):
+        arrs = [np.asarray(lc[a], dtype=float) for a in ("lam", "L", "W", "theta")]
+        ok = np.all([np.isfinite(a) for a in arrs], axis=0)
+        dropped += int((~ok).sum())
+        reasons = lc["stop_reasons"]
+        for k in np.flatnonzero(ok):
+            rows.append(
+                {
+                    "model": model,
+                    "locus": lc["label"],
+                    "locus_id": i,
+                    "note": lc["note"],
+                    "point": int(k),
+                    **top,
+                    "lam": float(arrs[0][k]),
+                    "L": float(arrs[1][k]),
+                    "W": float(arrs[2][k]),
+                    "theta": float(arrs[3][k]),
+                    "stop_reason": (
+                        reasons[0]
+                        if k == 0 and len(reasons) >= 2
+                        else reasons[-1]
+                        if k == len(ok) - 1 and reasons
+                        else ""
+                    ),
+                }
+            )
+    return rows, dropped
+
+
 def base_columns(study: Study, model: str, lam: float | None, **extra) -> dict[str, Any]:
     out: dict[str, Any] = {"model": model}
     if lam is not None:
@@ -218,6 +259,7 @@ __all__ = [
     "finite",
     "finite_or_none",
     "has_pivot_torque",
+    "locus_rows",
     "model_title",
     "slug_number",
     "top_keywords",

@@ -11,22 +11,23 @@ from __future__ import annotations
 
 from typing import Any
 
+from tippe_bif.analysis.curves import nutation_boundaries
+from tippe_bif.analysis.transitions import boundary_topology
 from tippe_bif.execution import Unit
 from tippe_bif.stored import curve_data
-from tippe_bif.study.contract import FigureSpec, TaskOutput, physics
+from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput, needs_range
 from tippe_bif.study.products._common import base_columns, model_title, top_keywords
-from tippe_bif.study.schema import Study
-from tippe_bif.study.units import result
+from tippe_bif.study.spec import StudySpec as Study
 
 SIDE_STEP = 0.03  # the boundaries are drawn at lam* and lam* -+ this
 
 
 def topology_run(model: str, *, lam_range, alpha, mu, rho, window, grid, amplitude: str) -> dict[str, Any]:
     """WORK UNIT: transitions, tip curves and the boundaries around each transition, as JSON-like data."""
-    topo = physics("boundary_topology")(
+    topo = boundary_topology(
         model, lam_range=tuple(lam_range), alpha=alpha, mu=mu, rho=rho, window=tuple(window), amplitude=amplitude
     )
-    transitions = [
+    transitions: list[dict[str, Any]] = [
         {
             "lam": t.lam,
             "W": t.W,
@@ -51,7 +52,7 @@ def topology_run(model: str, *, lam_range, alpha, mu, rho, window, grid, amplitu
     boundaries = []
     for lam_star in sorted({round(t["lam"], 9) for t in transitions}):
         for lam in (lam_star - SIDE_STEP, lam_star, lam_star + SIDE_STEP):
-            branches = physics("nutation_boundaries")(
+            branches = nutation_boundaries(
                 model, lam=lam, alpha=alpha, mu=mu, rho=rho, window=tuple(window), grid=tuple(grid), amplitude=amplitude
             )
             boundaries.append({"lam": lam, "curves": [curve_data(b) for b in branches]})
@@ -78,11 +79,11 @@ def units_boundary_topology(study: Study, model: str, lam: None = None) -> list[
     return [_unit(study, model)]
 
 
-def task_boundary_topology(study: Study, model: str, lam: None = None) -> TaskOutput:
+def task_boundary_topology(study: Study, model: str, lam: None, results: Results) -> TaskOutput:
     """Transitions of the nutation boundaries and their lobe-tip curves over lambda_range; a figure per law."""
     lr = study.lambda_range
     assert lr is not None
-    out = result(_unit(study, model))
+    out = results[_unit(study, model)]
     base = base_columns(study, model, None)
     transition_rows = [
         {
@@ -133,3 +134,14 @@ def task_boundary_topology(study: Study, model: str, lam: None = None) -> TaskOu
     }
     figures = {f"boundary_topology_{model}": FigureSpec("boundary_topology:render_topology", {"product": name})}
     return TaskOutput({"boundary_transitions": transition_rows, "lobe_tips": tip_rows}, figures, notes, products)
+
+
+BOUNDARY_TOPOLOGY = Product(
+    "boundary_topology",
+    "model",
+    task_boundary_topology,
+    units_boundary_topology,
+    renderers=("boundary_topology",),
+    needs=needs_range("boundary_topology"),
+    step_control="own",
+)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from tippe_bif.execution import Unit
-from tippe_bif.study.contract import FigureSpec, TaskOutput
+from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput, needs_lambdas
 from tippe_bif.study.products._common import slug_number, top_keywords
 from tippe_bif.study.products.portraits import (
     boundaries_of,
@@ -20,23 +20,23 @@ from tippe_bif.study.products.portraits import (
     portrait_product,
     portrait_units,
 )
-from tippe_bif.study.schema import Study
+from tippe_bif.study.spec import StudySpec as Study
 
 
 def units_comparison(study: Study, model: None = None, lam: None = None) -> list[Unit]:
     return [u for lam_k in study.lambdas or [] for m in study.models for u in portrait_units(study, m, lam_k)]
 
 
-def task_comparison(study: Study, model: None = None, lam: None = None) -> TaskOutput:
+def task_comparison(study: Study, model: None, lam: None, results: Results) -> TaskOutput:
     """All models at every λ: the comparison grid, an overlay per λ, and where the nutation grows."""
     lams, models = list(study.lambdas or []), list(study.models)
     rows, notes, products = [], [], {}
     cells: dict[str, str] = {}
     for lam_k in lams:
         for m in models:
-            c = np.asarray(field_of(study, m, lam_k)["c"])
+            c = np.asarray(field_of(study, m, lam_k, results)["c"])
             defined = np.isfinite(c)
-            eq = equilibria_of(study, m, lam_k)
+            eq = equilibria_of(study, m, lam_k, results)
             n_eq = sum(len(b) for b in eq)
             n_st = sum(int(np.sum(b.stable)) for b in eq)
             rows.append(
@@ -55,12 +55,12 @@ def task_comparison(study: Study, model: None = None, lam: None = None) -> TaskO
                     "special_points": " ".join(
                         sorted(sp.label for b in eq for sp in b.special_points if sp.label != "EP")
                     ),
-                    "nutation_boundaries": len(boundaries_of(study, m, lam_k)),
+                    "nutation_boundaries": len(boundaries_of(study, m, lam_k, results)),
                 }
             )
             if not defined.any():
                 notes.append(f"{m}, lam={lam_k:g}: the nutation rate is undefined on the whole grid")
-            product = portrait_product(study, m, lam_k)
+            product = portrait_product(study, m, lam_k, results)
             products.update(product.files)
             cells[f"{m} {lam_k!r}"] = product.name
     figures = {
@@ -72,3 +72,25 @@ def task_comparison(study: Study, model: None = None, lam: None = None) -> TaskO
             "comparison:render_overlay", {"lam": lam_k, "portraits": portraits}
         )
     return TaskOutput({"comparison": rows}, figures, notes, products)
+
+
+def _default(study: Study) -> bool:
+    return study.lambdas is not None and len(study.models) >= 2
+
+
+def _needs(study: Study) -> tuple[str, str] | None:
+    lacking = needs_lambdas("comparison")(study)
+    if lacking is None and len(study.models) < 2:
+        return "compute.comparison", f"needs at least 2 models; got {study.models!r}"
+    return lacking
+
+
+COMPARISON = Product(
+    "comparison",
+    "study",
+    task_comparison,
+    units_comparison,
+    renderers=("comparison", "portraits"),
+    default=_default,
+    needs=_needs,
+)

@@ -25,10 +25,9 @@ from typing import Any
 import numpy as np
 
 from tippe_bif.execution import Unit
-from tippe_bif.study.contract import FigureSpec, TaskOutput
+from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput, needs_lambdas
 from tippe_bif.study.products._common import slug_number, top_keywords
-from tippe_bif.study.schema import Study
-from tippe_bif.study.units import result
+from tippe_bif.study.spec import StudySpec as Study
 
 SPIN_DECAY_AMPLITUDES = (0.0, 0.02, 0.05)  # theta amplitudes of the nutation on the no-slip curve
 SPIN_DECAY_POINTS = 25  # Theta samples of the no-slip curve
@@ -130,7 +129,7 @@ def _summary_row(study: Study, lam: float, r: dict) -> dict[str, Any]:
     return row
 
 
-def task_friction_models(study: Study, model: None = None, lam: None = None) -> TaskOutput:
+def task_friction_models(study: Study, model: None, lam: None, results: Results) -> TaskOutput:
     from tippe_bif.analysis.friction_comparison import law_comparison
 
     lams = list(study.lambdas or [])
@@ -139,7 +138,7 @@ def task_friction_models(study: Study, model: None = None, lam: None = None) -> 
     products: dict[str, Any] = {"friction_models/law_curves.npz": curves}
     summary, decay_rows, inversion_rows, notes = [], [], [], []
     for lam_k in lams:
-        r = result(_unit(study, lam_k))
+        r = results[_unit(study, lam_k)]
         slug = slug_number(lam_k)
         sd = r["spin_decay"]
         products[f"friction_models/lam{slug}.npz"] = {
@@ -181,3 +180,14 @@ def task_friction_models(study: Study, model: None = None, lam: None = None) -> 
 
 
 __all__ = ["friction_models_unit", "units_friction_models", "task_friction_models", "SPIN_DECAY_AMPLITUDES"]
+
+
+FRICTION_MODELS = Product(
+    "friction_models",
+    "study",
+    task_friction_models,
+    units_friction_models,
+    renderers=("friction_models",),
+    needs=needs_lambdas("friction_models"),
+    step_control="own",
+)

@@ -11,7 +11,7 @@ from typing import Any
 
 from tippe_bif.execution import Unit
 from tippe_bif.stored import curves_from_data
-from tippe_bif.study.contract import FigureSpec, TaskOutput
+from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput, with_range
 from tippe_bif.study.products._common import (
     base_columns,
     curve_rows,
@@ -19,11 +19,10 @@ from tippe_bif.study.products._common import (
     model_title,
     slug_number,
     top_keywords,
-    traced_curves,
     with_continuation,
 )
-from tippe_bif.study.schema import Study
-from tippe_bif.study.units import result
+from tippe_bif.study.products.curve_units import lambda_curves
+from tippe_bif.study.spec import StudySpec as Study
 
 TABLES = ("lambda_continuation", "lambda_continuation_special_points", "lambda_continuation_branches")
 
@@ -32,14 +31,13 @@ def _unit(study: Study, model: str, L: float) -> Unit:
     lr = study.lambda_range
     assert lr is not None  # the schema requires lambda_range for this item
     kwargs: dict[str, Any] = {
-        "function": "lambda_continuation",
         "model": model,
         "L": L,
         "lam_range": [lr.min, lr.max],
         **top_keywords(study),
         "amplitude": study.numerics.amplitude,
     }
-    return Unit(traced_curves, with_continuation(kwargs, study), label=f"lambda_continuation ({model}, L={L:g})")
+    return Unit(lambda_curves, with_continuation(kwargs, study), label=f"lambda_continuation ({model}, L={L:g})")
 
 
 def _jellett_values(study: Study) -> list[float]:
@@ -52,7 +50,7 @@ def units_lambda_continuation(study: Study, model: str, lam: None = None) -> lis
     return [_unit(study, model, L) for L in _jellett_values(study)]
 
 
-def task_lambda_continuation(study: Study, model: str, lam: None = None) -> TaskOutput:
+def task_lambda_continuation(study: Study, model: str, lam: None, results: Results) -> TaskOutput:
     """The rolling family at each Jellett constant L, continued in λ over lambda_range; a diagram per L."""
     lr = study.lambda_range
     assert lr is not None
@@ -65,7 +63,7 @@ def task_lambda_continuation(study: Study, model: str, lam: None = None) -> Task
         )
     figures, notes, products = {}, [], {}
     for L in _jellett_values(study):
-        docs = result(_unit(study, model, L))
+        docs = results[_unit(study, model, L)]
         branches = curves_from_data(docs)
         rows = curve_rows(branches, base_columns(study, model, None, L=L), coords=("lam", "W", "theta"))
         for name, part in zip(TABLES, rows[:3]):
@@ -89,3 +87,22 @@ def task_lambda_continuation(study: Study, model: str, lam: None = None) -> Task
             "lambda_continuation:render_bifurcation", {"product": name}
         )
     return TaskOutput(tables, figures, notes, products)
+
+
+def _needs(study: Study) -> tuple[str, str] | None:
+    if study.lambda_range is None:
+        return "compute.lambda_continuation", "needs 'lambda_range' {min, max}"
+    if study.lambda_continuation is None:
+        return "compute.lambda_continuation", "needs 'lambda_continuation.jellett_L' (a list of L)"
+    return None
+
+
+LAMBDA_CONTINUATION = Product(
+    "lambda_continuation",
+    "model",
+    task_lambda_continuation,
+    units_lambda_continuation,
+    renderers=("lambda_continuation",),
+    default=lambda study: with_range(study) and study.lambda_continuation is not None,
+    needs=_needs,
+)

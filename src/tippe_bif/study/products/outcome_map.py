@@ -27,10 +27,9 @@ import numpy as np
 
 from tippe_bif.analysis.outcome import FINALS, MAP_COLUMNS, outcome_cell
 from tippe_bif.execution import Unit
-from tippe_bif.study.contract import FigureSpec, TaskOutput
+from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput
 from tippe_bif.study.products._common import has_pivot_torque, model_title, top_keywords
-from tippe_bif.study.schema import Study
-from tippe_bif.study.units import provided, result
+from tippe_bif.study.spec import StudySpec as Study
 
 
 def _deltas(study: Study, model: str) -> list[float | None]:
@@ -136,18 +135,18 @@ def _refined(study: Study, model: str, delta: float | None, results: Callable[[l
     return grid, units
 
 
-def _planned(units: list[Unit]) -> list | None:
-    """The results of units the runner has provided, or None if one is missing (the plan stops there)."""
-    return [result(u) for u in units] if all(provided(u) for u in units) else None
-
-
-def units_outcome_map(study: Study, model: str, lam: float | None = None) -> list[Unit]:
-    """The cells to compute: every cell of a plain map; of an adaptive map, the levels planned so far (staged)."""
+def units_outcome_map(study: Study, model: str, lam: float | None, results: Results) -> list[Unit]:
+    """The cells to compute: every cell of a plain map; of an adaptive map, the levels planned from the results so
+    far (staged: the runner calls this again after each batch)."""
     m = study.outcome_map
     assert m is not None
     if m.refine is None:
         return [u for delta in _deltas(study, model) for u in _units(study, model, delta)]
-    return [u for delta in _deltas(study, model) for u in _refined(study, model, delta, _planned)[1].values()]
+
+    def planned(units: list[Unit]) -> list | None:  # None if a result is not in yet: the plan stops there
+        return [results[u] for u in units] if all(u in results for u in units) else None
+
+    return [u for delta in _deltas(study, model) for u in _refined(study, model, delta, planned)[1].values()]
 
 
 def agreement(rows: list[dict[str, Any]]) -> dict[str, float]:
@@ -200,7 +199,9 @@ def theory_lines(study: Study) -> dict[str, Any]:
     }
 
 
-def _refined_rows(study: Study, model: str, grid, units) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+def _refined_rows(
+    study: Study, model: str, grid, units, results: Results
+) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """The rows of an adaptive map (order y, then x; each with its level) and its refinement record."""
     from tippe_bif.analysis.refinement import fine_classes
 
@@ -208,9 +209,9 @@ def _refined_rows(study: Study, model: str, grid, units) -> tuple[list[dict[str,
     assert m is not None and m.refine is not None
     level_of = grid.level_of()
     nodes = sorted(level_of, key=lambda n: (n[1], n[0]))
-    cells = [{k: result(units[n])[k] for k in MAP_COLUMNS} | {"level": level_of[n]} for n in nodes]
+    cells = [{k: results[units[n]][k] for k in MAP_COLUMNS} | {"level": level_of[n]} for n in nodes]
     key = colour_key(model)
-    known = {n: FINALS.index(result(units[n])[key]) for n in nodes}
+    known = {n: FINALS.index(results[units[n]][key]) for n in nodes}
     levels = m.refine.levels
     fine = {
         "classes": fine_classes(m.x.n, m.y.n, levels, known).astype(np.int8),
@@ -227,7 +228,7 @@ def _refined_rows(study: Study, model: str, grid, units) -> tuple[list[dict[str,
     return cells, {"refine": record, "fine": fine}
 
 
-def task_outcome_map(study: Study, model: str, lam: float | None = None) -> TaskOutput:
+def task_outcome_map(study: Study, model: str, lam: float | None, results: Results) -> TaskOutput:
     """The outcome map of one law (the dry law once per delta): rows, product, figure, agreement notes."""
     m = study.outcome_map
     assert m is not None
@@ -240,10 +241,10 @@ def task_outcome_map(study: Study, model: str, lam: float | None = None) -> Task
         label = map_label(model, delta)
         extra: dict[str, Any] = {}
         if m.refine is None:
-            cells = [{k: result(u)[k] for k in MAP_COLUMNS} | {"level": 0} for u in _units(study, model, delta)]
+            cells = [{k: results[u][k] for k in MAP_COLUMNS} | {"level": 0} for u in _units(study, model, delta)]
         else:
-            grid, units = _refined(study, model, delta, lambda batch: [result(u) for u in batch])
-            cells, extra = _refined_rows(study, model, grid, units)
+            grid, units = _refined(study, model, delta, lambda batch: [results[u] for u in batch])
+            cells, extra = _refined_rows(study, model, grid, units, results)
             products[f"outcome_map/{label}_fine.npz"] = extra.pop("fine")
             extra["fine"] = f"outcome_map/{label}_fine"
             notes.append(
@@ -282,4 +283,31 @@ def task_outcome_map(study: Study, model: str, lam: float | None = None) -> Task
     return TaskOutput({"outcome_map": rows}, figures, notes, products)
 
 
-__all__ = ["units_outcome_map", "task_outcome_map", "theory_lines", "agreement", "map_label", "colour_key"]
+def _needs(study: Study) -> tuple[str, str] | None:
+    if study.outcome_map is None:
+        return "compute.outcome_map", "needs 'outcome_map' {x: {name, min, max, n}, y: {...}}"
+    return None
+
+
+OUTCOME_MAP = Product(
+    "outcome_map",
+    "model",
+    task_outcome_map,
+    units_outcome_map,
+    staged=True,
+    renderers=("outcome_map",),
+    default=lambda study: study.outcome_map is not None,
+    needs=_needs,
+    step_control="none",
+)
+
+
+__all__ = [
+    "OUTCOME_MAP",
+    "units_outcome_map",
+    "task_outcome_map",
+    "theory_lines",
+    "agreement",
+    "map_label",
+    "colour_key",
+]

@@ -19,11 +19,12 @@ from typing import Any
 
 import numpy as np
 
+from tippe_bif.analysis.classification import classify
+from tippe_bif.analysis.parameter_space import group_boundaries, locus
 from tippe_bif.execution import Unit
-from tippe_bif.study.contract import FigureSpec, TaskOutput, physics
+from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput
 from tippe_bif.study.products._common import finite_or_none, has_pivot_torque, model_title, top_keywords
-from tippe_bif.study.schema import Study
-from tippe_bif.study.units import result
+from tippe_bif.study.spec import StudySpec as Study
 
 TABLES = ("parameter_chart", "parameter_chart_loci", "parameter_chart_points")
 PARAMETERS = ("lam", "alpha", "mu", "rho")
@@ -37,7 +38,7 @@ def chart_row(model: str, *, x_name: str, x_values: list, fixed: dict) -> list[d
     rows = []
     for x in x_values:
         top = dict(fixed, **{x_name: float(x)})
-        c = physics("classify")(model, **top)
+        c = classify(model, **top)
         rows.append(
             {
                 **{k: float(top[k]) for k in PARAMETERS},
@@ -107,11 +108,8 @@ def chart_curves(model: str, *, x: dict, y: dict, L: float | None, fixed: dict) 
     names = (x["name"], y["name"])
     ranges = {x["name"]: (x["min"], x["max"]), y["name"]: (y["min"], y["max"])}
     docs: list[dict[str, Any]] = []
-    borders = physics("tippe_bif.analysis.parameter_space:group_boundaries")(
-        vary=names, ranges=(ranges[names[0]], ranges[names[1]]), **fixed
-    )
+    borders = group_boundaries(vary=names, ranges=(ranges[names[0]], ranges[names[1]]), **fixed)
     docs += [_locus_doc(b, fixed) for b in borders]
-    locus = physics("locus")
 
     def traced(kind, vary, **kw):
         p1, p2 = vary
@@ -212,7 +210,7 @@ def _marks(study: Study) -> list[dict[str, Any]]:
     return marks
 
 
-def task_parameter_chart(study: Study, model: str, lam: None = None) -> TaskOutput:
+def task_parameter_chart(study: Study, model: str, lam: None, results: Results) -> TaskOutput:
     """The classification regions of the chart's plane, their bounding curves and the study's top marked."""
     pc = study.parameter_chart
     assert pc is not None
@@ -229,9 +227,9 @@ def task_parameter_chart(study: Study, model: str, lam: None = None) -> TaskOutp
     top = top_keywords(study)
     cells: list[dict[str, Any]] = []
     for unit in _row_units(study, model):
-        cells += result(unit)
+        cells += results[unit]
     tables["parameter_chart"] = [{"model": model, **row} for row in cells]
-    curves = result(_curves_unit(study, model))
+    curves = results[_curves_unit(study, model)]
     for i, c in enumerate(curves):
         reasons = c["stop_reasons"]
         n = len(c["theta"])
@@ -285,3 +283,21 @@ def task_parameter_chart(study: Study, model: str, lam: None = None) -> TaskOutp
         notes.append("dry friction shares the viscous classification (the same rolling precessions and sigma)")
     figures = {f"parameter_chart_{model}": FigureSpec("parameter_chart:render_chart", {"product": name})}
     return TaskOutput(tables, figures, notes, {f"{name}.json": product})
+
+
+def _needs(study: Study) -> tuple[str, str] | None:
+    if study.parameter_chart is None:
+        return "compute.parameter_chart", "needs 'parameter_chart' {x: {name, min, max}, y: {...}}"
+    return None
+
+
+PARAMETER_CHART = Product(
+    "parameter_chart",
+    "model",
+    task_parameter_chart,
+    units_parameter_chart,
+    renderers=("parameter_chart",),
+    default=lambda study: study.parameter_chart is not None,
+    needs=_needs,
+    step_control="own",
+)

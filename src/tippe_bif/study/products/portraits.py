@@ -28,8 +28,9 @@ from typing import Any
 import numpy as np
 
 from tippe_bif.execution import Unit
+from tippe_bif.model.averaged import averaged_rates
 from tippe_bif.stored import StoredCurve, curves_from_data
-from tippe_bif.study.contract import FigureSpec, TaskOutput, physics
+from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput, needs_lambdas, with_lambdas
 from tippe_bif.study.products._common import (
     base_columns,
     curve_rows,
@@ -40,8 +41,8 @@ from tippe_bif.study.products._common import (
     slug_number,
     top_keywords,
 )
-from tippe_bif.study.schema import Study
-from tippe_bif.study.units import result
+from tippe_bif.study.products.curve_units import boundary_curves, equilibrium_curves, organising_curve_docs
+from tippe_bif.study.spec import StudySpec as Study
 
 FIELD_DTYPE = np.float32  # drawing precision; the CSVs and the API carry the full numbers
 
@@ -53,7 +54,7 @@ def averaged_field(
     W = np.linspace(window[0], window[1], int(grid[0]))
     T = np.linspace(window[2], window[3], int(grid[1]))
     WW, TT = np.meshgrid(W, T)
-    rates = physics("averaged_rates")(model, WW, TT, lam=lam, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
+    rates = averaged_rates(model, WW, TT, lam=lam, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)
     return {
         "W": W,
         "theta": T,
@@ -79,16 +80,20 @@ def field_unit(study: Study, model: str, lam: float) -> Unit:
 
 
 def equilibria_unit(study: Study, model: str, lam: float) -> Unit | None:
-    return None if has_pivot_torque(model) else curve_unit("equilibrium_branches", study, model, lam)
+    return (
+        None if has_pivot_torque(model) else curve_unit(equilibrium_curves, "equilibrium_branches", study, model, lam)
+    )
 
 
 def boundaries_unit(study: Study, model: str, lam: float) -> Unit:
-    return curve_unit("nutation_boundaries", study, model, lam)
+    return curve_unit(boundary_curves, "nutation_boundaries", study, model, lam)
 
 
 def organising_unit(study: Study, model: str, lam: float) -> Unit | None:
     """No-slip curve and nullclines: only for laws without equilibria (Contensou)."""
-    return curve_unit("organising_curves", study, model, lam, amplitude=False) if has_pivot_torque(model) else None
+    if not has_pivot_torque(model):
+        return None
+    return curve_unit(organising_curve_docs, "organising_curves", study, model, lam, amplitude=False)
 
 
 def portrait_units(study: Study, model: str, lam: float) -> list[Unit]:
@@ -96,25 +101,25 @@ def portrait_units(study: Study, model: str, lam: float) -> list[Unit]:
     return [u for u in units if u is not None] + [field_unit(study, model, lam)]
 
 
-def _curves(unit: Unit | None) -> list[dict[str, Any]]:
-    return [] if unit is None else result(unit)
+def _curves(unit: Unit | None, results: Results) -> list[dict[str, Any]]:
+    return [] if unit is None else results[unit]
 
 
-def equilibria_of(study: Study, model: str, lam: float) -> list[StoredCurve]:
+def equilibria_of(study: Study, model: str, lam: float, results: Results) -> list[StoredCurve]:
     """Equilibrium branches of (model, λ), computed once per run ([] for laws with pivot torque)."""
-    return curves_from_data(_curves(equilibria_unit(study, model, lam)))
+    return curves_from_data(_curves(equilibria_unit(study, model, lam), results))
 
 
-def boundaries_of(study: Study, model: str, lam: float) -> list[StoredCurve]:
-    return curves_from_data(_curves(boundaries_unit(study, model, lam)))
+def boundaries_of(study: Study, model: str, lam: float, results: Results) -> list[StoredCurve]:
+    return curves_from_data(_curves(boundaries_unit(study, model, lam), results))
 
 
-def organising_of(study: Study, model: str, lam: float) -> list[StoredCurve]:
-    return curves_from_data(_curves(organising_unit(study, model, lam)))
+def organising_of(study: Study, model: str, lam: float, results: Results) -> list[StoredCurve]:
+    return curves_from_data(_curves(organising_unit(study, model, lam), results))
 
 
-def field_of(study: Study, model: str, lam: float) -> dict[str, np.ndarray]:
-    return result(field_unit(study, model, lam))
+def field_of(study: Study, model: str, lam: float, results: Results) -> dict[str, np.ndarray]:
+    return results[field_unit(study, model, lam)]
 
 
 @dataclass(frozen=True)
@@ -123,7 +128,7 @@ class PortraitProduct:
     files: dict[str, Any]
 
 
-def portrait_product(study: Study, model: str, lam: float) -> PortraitProduct:
+def portrait_product(study: Study, model: str, lam: float, results: Results) -> PortraitProduct:
     """The stored portrait of (model, λ): curves and parameters (JSON) and the field grid (npz)."""
     name = f"portraits/{model}_lam{slug_number(lam)}"
     meta = {
@@ -136,21 +141,21 @@ def portrait_product(study: Study, model: str, lam: float) -> PortraitProduct:
         "grid": list(study.numerics.grid),
         "amplitude": study.numerics.amplitude,
         "conserves_jellett": not has_pivot_torque(model),
-        "equilibria": _curves(equilibria_unit(study, model, lam)),
-        "boundaries": _curves(boundaries_unit(study, model, lam)),
-        "curves": _curves(organising_unit(study, model, lam)),
+        "equilibria": _curves(equilibria_unit(study, model, lam), results),
+        "boundaries": _curves(boundaries_unit(study, model, lam), results),
+        "curves": _curves(organising_unit(study, model, lam), results),
     }
-    grid = field_of(study, model, lam)
+    grid = field_of(study, model, lam, results)
     arrays = {k: (v if k in ("W", "theta") else np.asarray(v, FIELD_DTYPE)) for k, v in grid.items()}
     return PortraitProduct(name, {f"{name}.json": meta, f"{name}.npz": arrays})
 
 
 # ------------------------------------------------------------------------------------------ tasks
-def task_phase_portraits(study: Study, model: str, lam: float) -> TaskOutput:
+def task_phase_portraits(study: Study, model: str, lam: float, results: Results) -> TaskOutput:
     """Equilibria or organising curves, nutation boundaries and special points at one (model, λ); a figure."""
-    eq = equilibria_of(study, model, lam)
-    nb = boundaries_of(study, model, lam)
-    oc = organising_of(study, model, lam)
+    eq = equilibria_of(study, model, lam, results)
+    nb = boundaries_of(study, model, lam, results)
+    oc = organising_of(study, model, lam, results)
     counters: dict = {}
     base = base_columns(study, model, lam)
     parts = [curve_rows(branches, base, counters=counters) for branches in (eq, oc, nb)]
@@ -161,7 +166,7 @@ def task_phase_portraits(study: Study, model: str, lam: float) -> TaskOutput:
             f"{model} friction has no equilibria in the (W, theta) plane: its no-slip curve and "
             "nullclines are drawn instead"
         ]
-    product = portrait_product(study, model, lam)
+    product = portrait_product(study, model, lam, results)
     figure = FigureSpec("portraits:render_portrait", {"portrait": product.name})
     return TaskOutput(
         curve_tables("phase_portraits", rows),
@@ -171,18 +176,18 @@ def task_phase_portraits(study: Study, model: str, lam: float) -> TaskOutput:
     )
 
 
-def task_equilibria(study: Study, model: str, lam: float) -> TaskOutput:
+def task_equilibria(study: Study, model: str, lam: float, results: Results) -> TaskOutput:
     """The equilibrium branches at one (model, λ), no figure."""
-    rows = curve_rows(equilibria_of(study, model, lam), base_columns(study, model, lam))
+    rows = curve_rows(equilibria_of(study, model, lam, results), base_columns(study, model, lam))
     notes = list(rows[3])
     if has_pivot_torque(model):
         notes.append(f"{model} friction has no equilibria in the (W, theta) plane (no rows)")
     return TaskOutput(curve_tables("equilibria", rows), {}, notes)
 
 
-def task_nutation_boundaries(study: Study, model: str, lam: float) -> TaskOutput:
+def task_nutation_boundaries(study: Study, model: str, lam: float, results: Results) -> TaskOutput:
     """The nutation boundaries at one (model, λ), no figure."""
-    rows = curve_rows(boundaries_of(study, model, lam), base_columns(study, model, lam))
+    rows = curve_rows(boundaries_of(study, model, lam, results), base_columns(study, model, lam))
     return TaskOutput(curve_tables("nutation_boundaries", rows), {}, list(rows[3]))
 
 
@@ -197,3 +202,30 @@ def units_equilibria(study: Study, model: str, lam: float) -> list[Unit]:
 
 def units_nutation_boundaries(study: Study, model: str, lam: float) -> list[Unit]:
     return [boundaries_unit(study, model, lam)]
+
+
+PHASE_PORTRAITS = Product(
+    "phase_portraits",
+    "model_lambda",
+    task_phase_portraits,
+    units_phase_portraits,
+    renderers=("portraits",),
+    default=with_lambdas,
+    needs=needs_lambdas("phase_portraits"),
+)
+EQUILIBRIA = Product(
+    "equilibria",
+    "model_lambda",
+    task_equilibria,
+    units_equilibria,
+    default=with_lambdas,
+    needs=needs_lambdas("equilibria"),
+)
+NUTATION_BOUNDARIES = Product(
+    "nutation_boundaries",
+    "model_lambda",
+    task_nutation_boundaries,
+    units_nutation_boundaries,
+    default=with_lambdas,
+    needs=needs_lambdas("nutation_boundaries"),
+)

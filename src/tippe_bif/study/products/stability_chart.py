@@ -15,19 +15,21 @@ from typing import Any
 
 import numpy as np
 
+from tippe_bif.analysis.curves import stability_chart
+from tippe_bif.analysis.vertical import vertical_thresholds
 from tippe_bif.execution import Unit
-from tippe_bif.study.contract import FigureSpec, TaskOutput, physics
+from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput, needs_range, with_range
 from tippe_bif.study.products._common import (
     finite,
     finite_or_none,
     has_pivot_torque,
+    locus_rows,
     model_title,
     top_keywords,
     with_continuation,
 )
 from tippe_bif.study.products.portraits import boundaries_of, boundaries_unit
-from tippe_bif.study.schema import Study
-from tippe_bif.study.units import result
+from tippe_bif.study.spec import StudySpec as Study
 
 FAMILY_SIZE = 7  # values of λ at which the nutation boundaries are drawn across the range
 
@@ -38,7 +40,7 @@ def vertical_threshold_scan(model: str, *, lam: float, alpha: float, mu: float, 
     from tippe_bif.interrupt import interrupt_pending
 
     try:
-        th = physics("vertical_thresholds")(model, lam=lam, alpha=alpha, mu=mu, rho=rho, eps=eps)
+        th = vertical_thresholds(model, lam=lam, alpha=alpha, mu=mu, rho=rho, eps=eps)
     except (ValueError, RuntimeError, ArithmeticError) as exc:  # local failure: recorded, not fatal
         if interrupt_pending():  # Ctrl-C that a library turned into another exception
             raise KeyboardInterrupt from exc
@@ -50,7 +52,7 @@ def chart_loci(
     model: str, *, lam_range: list, alpha: float, mu: float, rho: float, amplitude: str, continuation=None
 ) -> dict:
     """WORK UNIT: the loci of the rolling family's special points in (λ, L) and the codimension-2 points."""
-    loci, points = physics("stability_chart")(
+    loci, points = stability_chart(
         model, lam_range=tuple(lam_range), alpha=alpha, mu=mu, rho=rho, amplitude=amplitude, continuation=continuation
     )
     arrays = ("lam", "L", "W", "theta")
@@ -66,40 +68,6 @@ def chart_loci(
         ],
         "points": [{"label": p.label, "note": p.note, **{a: getattr(p, a) for a in arrays}} for p in points],
     }
-
-
-def locus_rows(loci: list[dict], model: str, top: dict) -> tuple[list[dict], int]:
-    """The rows of ``stability_chart.csv`` of stored loci (as `chart_loci` returns them) and the number of
-    non-finite points dropped; also `tippe_bif.display.ChartDisplay.to_frame`."""
-    rows, dropped = [], 0
-    for i, lc in enumerate(loci):
-        arrs = [np.asarray(lc[a], dtype=float) for a in ("lam", "L", "W", "theta")]
-        ok = np.all([np.isfinite(a) for a in arrs], axis=0)
-        dropped += int((~ok).sum())
-        reasons = lc["stop_reasons"]
-        for k in np.flatnonzero(ok):
-            rows.append(
-                {
-                    "model": model,
-                    "locus": lc["label"],
-                    "locus_id": i,
-                    "note": lc["note"],
-                    "point": int(k),
-                    **top,
-                    "lam": float(arrs[0][k]),
-                    "L": float(arrs[1][k]),
-                    "W": float(arrs[2][k]),
-                    "theta": float(arrs[3][k]),
-                    "stop_reason": (
-                        reasons[0]
-                        if k == 0 and len(reasons) >= 2
-                        else reasons[-1]
-                        if k == len(ok) - 1 and reasons
-                        else ""
-                    ),
-                }
-            )
-    return rows, dropped
 
 
 def _threshold_unit(study: Study, model: str, lam: float) -> Unit:
@@ -141,7 +109,7 @@ def _jellett_of_vertical(state: str, lam: float, alpha: float, n: float | None) 
     return lam * n * ((1 - alpha) if state == "upright" else (1 + alpha))
 
 
-def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutput:
+def task_stability_chart(study: Study, model: str, lam: None, results: Results) -> TaskOutput:
     """The (λ, L) chart of the rolling family's special points, and the vertical thresholds on the λ grid."""
     lr = study.lambda_range
     assert lr is not None
@@ -153,7 +121,7 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
     for lam_k in study.range_lambdas():
         row: dict[str, Any] = {"model": model, "lam": lam_k, **top_keywords(study), "eps": study.top.eps_for(model)}
         remark = []
-        th = result(_threshold_unit(study, model, lam_k))
+        th = results[_threshold_unit(study, model, lam_k)]
         if "failed" in th:
             remark.append(th["failed"])
             failed.append(f"{lam_k:g}")
@@ -187,7 +155,7 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
             "vertical thresholds only (as the Jellett value of the vertical state at the threshold spin)"
         )
     else:
-        chart = result(_loci_unit(study, model))
+        chart = results[_loci_unit(study, model)]
         loci, points = chart["loci"], chart["points"]
     chart_rows, dropped = locus_rows(loci, model, {**top_keywords(study), "amplitude": study.numerics.amplitude})
     point_rows = []
@@ -211,7 +179,7 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
         notes.append(f"{dropped} non-finite locus point(s) dropped")
 
     # how the nutation boundaries move with lam: the curves at a few lam across the range
-    family = [(lm, boundaries_of(study, model, lm)) for lm in _family_lams(study)]
+    family = [(lm, boundaries_of(study, model, lm, results)) for lm in _family_lams(study)]
     family_rows = []
     for lm, branches in family:
         for b_id, br in enumerate(branches):
@@ -251,7 +219,7 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
             "window": list(study.window.as_tuple()),
             "top": top_keywords(study),
             "family": [
-                {"lam": lm, "boundaries": result(boundaries_unit(study, model, lm))} for lm in _family_lams(study)
+                {"lam": lm, "boundaries": results[boundaries_unit(study, model, lm)]} for lm in _family_lams(study)
             ],
         },
     }
@@ -265,3 +233,14 @@ def task_stability_chart(study: Study, model: str, lam: None = None) -> TaskOutp
         ),
     }
     return TaskOutput(tables, figures, notes, products)
+
+
+STABILITY_CHART = Product(
+    "stability_chart",
+    "model",
+    task_stability_chart,
+    units_stability_chart,
+    renderers=("stability_chart",),
+    default=with_range,
+    needs=needs_range("stability_chart"),
+)

@@ -16,15 +16,13 @@ from typing import Any
 
 import numpy as np
 
+from tippe_bif.analysis.validation import validate_averaging
 from tippe_bif.execution import Unit
 from tippe_bif.stored import VALIDATION_SERIES_KEYS as SERIES_KEYS
-from tippe_bif.study.contract import FigureSpec, TaskOutput, physics
+from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput, needs_lambdas
 from tippe_bif.study.products._common import model_title, slug_number, time_unit_s, top_keywords
 from tippe_bif.study.products.portraits import portrait_product, portrait_units
-from tippe_bif.study.schema import Study
-from tippe_bif.study.units import result
-
-VALIDATION = "tippe_bif.analysis.validation:validate_averaging"
+from tippe_bif.study.spec import StudySpec as Study
 
 
 def validation_run(model: str, **wanted: Any) -> dict[str, Any]:
@@ -33,7 +31,7 @@ def validation_run(model: str, **wanted: Any) -> dict[str, Any]:
     The function may return a list of flat rows, a mapping table -> rows, or an object with `rows` (and
     optionally `series`, one dict of arrays per start).
     """
-    fn = physics(VALIDATION)
+    fn = validate_averaging
     if "window" in wanted:
         wanted["window"] = tuple(wanted["window"])
     try:
@@ -78,14 +76,14 @@ def units_validation(study: Study, model: str, lam: float) -> list[Unit]:
     return [_unit(study, model, lam), *portrait_units(study, model, lam)]
 
 
-def task_validation(study: Study, model: str, lam: float) -> TaskOutput:
+def task_validation(study: Study, model: str, lam: float, results: Results) -> TaskOutput:
     """Full simulations against the averaged prediction, by tippe_bif.analysis.validation.validate_averaging."""
-    out = result(_unit(study, model, lam))
+    out = results[_unit(study, model, lam)]
     series = out["series"]
     figures: dict[str, FigureSpec] = {}
     products: dict[str, Any] = {}
     if series:
-        portrait = portrait_product(study, model, lam)
+        portrait = portrait_product(study, model, lam, results)
         name = f"validation/{model}_lam{slug_number(lam)}"
         products.update(portrait.files)
         products[f"{name}.json"] = {
@@ -115,3 +113,13 @@ def task_validation(study: Study, model: str, lam: float) -> TaskOutput:
                 if row.get("t_end") is not None:
                     row["t_end_s"] = float(row["t_end"]) * T
     return TaskOutput(out["tables"], figures, [], products)
+
+
+VALIDATION = Product(
+    "validation",
+    "model_lambda",
+    task_validation,
+    units_validation,
+    renderers=("validation", "portraits"),
+    needs=needs_lambdas("validation"),
+)
