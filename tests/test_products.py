@@ -150,3 +150,13 @@ def test_no_product_reaches_its_physics_through_a_name():
                 assert "importlib" not in names, path.name
             if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
                 assert node.func.id not in ("physics", "resolve_requirement", "__import__"), path.name
+
+
+def test_the_documented_compute_items_are_the_declared_products():
+    """docs/study-format.md's table of compute items names each product of the list once, and nothing else."""
+    import re
+
+    text = (SRC.parents[1] / "docs" / "study-format.md").read_text()
+    table = text.split("### `compute` items and their defaults", 1)[1].split("\n\n", 2)[1]
+    documented = re.findall(r"^\| `([a-z_]+)`", table, flags=re.M)
+    assert sorted(documented) == sorted(p.name for p in PRODUCTS)
