@@ -56,8 +56,9 @@ def draw_figure(run_folder: str, renderer: str, args: Mapping[str, Any], formats
     """WORK UNIT: one figure drawn from the stored products, as {format: file bytes} (written by the caller)."""
     from tippe_bif.plots import ProductFolder
     from tippe_bif.plots import renderer as resolve
+    from tippe_bif.study.products import RENDER_MODULES
 
-    fig = resolve(renderer)(ProductFolder(run_folder), **dict(args))
+    fig = resolve(renderer, RENDER_MODULES)(ProductFolder(run_folder), **dict(args))
     out = {}
     try:
         for k, fmt in enumerate(formats):

@@ -6,12 +6,12 @@ Private to `tippe_bif.study.products`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from tippe_bif.curve_tables import curve_rows, finite, finite_or_none
 from tippe_bif.execution import Unit
-from tippe_bif.study.contract import physics
-from tippe_bif.study.schema import Study
+from tippe_bif.study.spec import StudySpec as Study
 
 
 def top_keywords(study: Study) -> dict[str, float]:
@@ -41,19 +41,27 @@ def slug_number(x: float) -> str:
 
 
 # ------------------------------------------------------------------------------------------ work units
-def traced_curves(function: str, model: str, **kwargs: Any) -> list[dict[str, Any]]:
-    """WORK UNIT: the curves traced by the physics function `function`, as stored curve documents."""
+def traced_curves(trace: Callable[..., Any], model: str, **kwargs: Any) -> list[dict[str, Any]]:
+    """The curves traced by the physics function `trace`, as stored curve documents (the curve work units' body)."""
     for name in ("window", "grid", "lam_range"):
         if name in kwargs and kwargs[name] is not None:
             kwargs[name] = tuple(kwargs[name])
-    return [branch.to_doc() for branch in physics(function)(model, **kwargs)]
+    return [branch.to_doc() for branch in trace(model, **kwargs)]
 
 
-def curve_unit(function: str, study: Study, model: str, lam: float, *, amplitude: bool = True) -> Unit:
-    """The unit tracing `function` (equilibrium_branches, nutation_boundaries, organising_curves) at (model, λ)."""
+def curve_unit(
+    work: Callable[..., list[dict[str, Any]]],
+    name: str,
+    study: Study,
+    model: str,
+    lam: float,
+    *,
+    amplitude: bool = True,
+) -> Unit:
+    """The unit `work` (a curve work unit of `tippe_bif.study.products.curve_units`) at (model, λ); name: its
+    label (the physics function it calls)."""
     study.top_parameters(lam)  # validates the whole parameter set (ParameterError -> exit 2) before anything runs
     kwargs: dict[str, Any] = {
-        "function": function,
         "model": model,
         "lam": lam,
         **top_keywords(study),
@@ -62,7 +70,7 @@ def curve_unit(function: str, study: Study, model: str, lam: float, *, amplitude
     }
     if amplitude:
         kwargs["amplitude"] = study.numerics.amplitude
-    return Unit(traced_curves, with_continuation(kwargs, study), label=f"{function} ({model}, lam={lam:g})")
+    return Unit(work, with_continuation(kwargs, study), label=f"{name} ({model}, lam={lam:g})")
 
 
 def with_continuation(kwargs: dict[str, Any], study: Study) -> dict[str, Any]:
