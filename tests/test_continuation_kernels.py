@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from tippe_bif.numerics import ContinuationProblem, ContinuationSettings, continue_branch
-from tippe_bif.numerics.problem import pivoted_solve
+from tippe_bif.numerics.kernels import pivoted_solve
 
 RNG = np.random.default_rng(20261216)
 
@@ -166,3 +166,9 @@ def test_problems_from_one_function_traced_in_threads_agree_with_serial():
         threaded = list(pool.map(trace, radii))
     for a, b in zip(serial, threaded):
         assert np.array_equal(a.x, b.x)
+
+
+def test_the_kernel_helpers_stay_importable_from_their_old_module():
+    from tippe_bif.numerics import kernels, problem
+
+    assert problem.pivoted_solve is kernels.pivoted_solve and problem.lean_function is kernels.lean_function

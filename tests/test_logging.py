@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from tippe_bif import compiled, logs
-from tippe_bif.numerics import problem
+from tippe_bif.numerics import kernels
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -69,10 +69,10 @@ class _NotExpandable:
 def test_lean_function_keeps_a_function_that_does_not_expand_and_says_so_once(fresh_once, caplog):
     fn = _NotExpandable()
     with caplog.at_level(logging.INFO, logger="tippe_bif"):
-        assert problem.lean_function(fn) is fn
-        assert problem.as_sx(fn) is None
-        assert problem.lean_function(fn) is fn
-    messages = [r.getMessage() for r in caplog.records if r.name == "tippe_bif.numerics.problem"]
+        assert kernels.lean_function(fn) is fn
+        assert kernels.as_sx(fn) is None
+        assert kernels.lean_function(fn) is fn
+    messages = [r.getMessage() for r in caplog.records if r.name == "tippe_bif.numerics.kernels"]
     assert len(messages) == 2 and all("not_expandable does not expand" in m for m in messages)
 
 
@@ -84,7 +84,7 @@ def test_an_unexpected_expansion_error_is_not_swallowed():
             raise TypeError("a bug")
 
     with pytest.raises(TypeError):
-        problem.lean_function(Broken())
+        kernels.lean_function(Broken())
 
 
 @pytest.mark.parametrize(("flags", "info", "debug"), [([], False, False), (["-v"], True, False), (["-vv"], True, True)])

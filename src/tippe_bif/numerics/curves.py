@@ -28,7 +28,8 @@ from tippe_bif.interrupt import check_interrupt
 
 from . import newton as nw
 from .branch import Branch
-from .problem import ContinuationProblem, IdentityCache, TestFunctionSpec, as_sx, lean_function
+from .kernels import IdentityCache, as_sx, lean_function
+from .problem import ContinuationProblem, TestFunctionSpec
 from .tracer import ContinuationSettings, continue_branch
 
 DEFAULT_CURVE_SETTINGS = ContinuationSettings(
