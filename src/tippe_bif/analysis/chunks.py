@@ -2,7 +2,8 @@
 
 `tippe_bif.analysis.simulation` (the smooth laws) and `tippe_bif.analysis.stick_slip` (each phase of exact Coulomb
 friction) both integrate this way, so a run that leaves the domain (contact lost, a state not finite) stops at the
-last good output and says why, and Ctrl-C is honoured between chunks.
+last good output and says why, and Ctrl-C is honoured between chunks.  `integrator_failure` words the stop of a
+failed CVODES call for every integrator of the analysis.
 """
 
 from __future__ import annotations
@@ -11,6 +12,11 @@ import casadi as ca
 import numpy as np
 
 from tippe_bif.interrupt import check_interrupt
+
+
+def integrator_failure(exc: RuntimeError, width: int = 120) -> str:
+    """The stop reason of a run whose CVODES call raised: the first line of CasADi's message, cut to `width`."""
+    return f"integrator failed: {str(exc).splitlines()[0][:width]}"
 
 
 def integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check, renormalise=None):
@@ -32,7 +38,7 @@ def integrate_in_chunks(dae, opts, x0, pvec, t_grid, chunk, check, renormalise=N
             out = np.array(integ(x0=xs[-1], p=pvec)["xf"]).T
         except RuntimeError as exc:
             check_interrupt()  # an interrupt inside CVODES arrives as RuntimeError
-            reason = f"integrator failed: {str(exc).splitlines()[0][:120]}"
+            reason = integrator_failure(exc)
             break
         bad, why = check(out)
         if bad is not None:
