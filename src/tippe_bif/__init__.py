@@ -18,6 +18,8 @@ as top=TopParameters(...), with the defaults of TopParameters (`takes_top`, tipp
 import logging
 from typing import TYPE_CHECKING, Any
 
+from tippe_bif._version import __version__
+
 # The public names are imported on first use (PEP 562): `import tippe_bif` and the command line start without
 # loading CasADi, which only the computations need.  A new public name goes into _EXPORTS (and the TYPE_CHECKING
 # imports below, for type checkers and editors).
@@ -45,6 +47,9 @@ _EXPORTS = {
     "MODEL_NAMES": "tippe_bif.model.friction",
     "get_friction_law": "tippe_bif.model.friction",
     "ParameterError": "tippe_bif.model.parameters",
+    "NumericsError": "tippe_bif.numerics.errors",
+    "AnalysisError": "tippe_bif.analysis.errors",
+    "KeyedError": "tippe_bif.errors",
     "TopParameters": "tippe_bif.model.parameters",
     "TOP_DEFAULTS": "tippe_bif.model.parameters",
     "takes_top": "tippe_bif.model.parameters",
@@ -87,6 +92,7 @@ if TYPE_CHECKING:
         organising_curves,
         stability_chart,
     )
+    from tippe_bif.analysis.errors import AnalysisError
     from tippe_bif.analysis.inversion import invert
     from tippe_bif.analysis.outcome import Outcome, outcome, predicted_final
     from tippe_bif.analysis.outcome_grid import OutcomeGrid, outcome_grid
@@ -99,12 +105,14 @@ if TYPE_CHECKING:
     from tippe_bif.analysis.vertical import VerticalThresholds, vertical_thresholds
     from tippe_bif.defaults import DEFAULT_WINDOW
     from tippe_bif.display import CurveList
+    from tippe_bif.errors import KeyedError
     from tippe_bif.explorer import write_explorer
     from tippe_bif.model.averaged import AMPLITUDE_MEASURES, AveragedRates, averaged_rates
     from tippe_bif.model.equations import STATE_NAMES, launch_state, regular_precession_state
     from tippe_bif.model.friction import FRICTION_LAWS, MODEL_NAMES, contact_resultants, get_friction_law
     from tippe_bif.model.parameters import TOP_DEFAULTS, ParameterError, TopParameters, takes_top
     from tippe_bif.model.physical import PhysicalTop, from_physical, hertz_contact_radius, moments_about_centre_of_mass
+    from tippe_bif.numerics.errors import NumericsError
 
 
 def __getattr__(name: str) -> Any:
@@ -121,8 +129,6 @@ def __getattr__(name: str) -> Any:
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_EXPORTS))
 
-
-__version__ = "0.1.0"
 
 # No signal handler and no logging configuration at import: the long calls install the Ctrl-C handler for their
 # own duration (tippe_bif.interrupt.honour_interrupts); the command line configures logging (-v).  The package
@@ -153,6 +159,9 @@ __all__ = [  # the same names as _EXPORTS (a literal list, for linters)
     "MODEL_NAMES",
     "get_friction_law",
     "ParameterError",
+    "NumericsError",
+    "AnalysisError",
+    "KeyedError",
     "TopParameters",
     "TOP_DEFAULTS",
     "takes_top",

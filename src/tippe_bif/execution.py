@@ -81,7 +81,7 @@ __all__ = [
 @cache
 def code_version() -> str:
     """A hash of the package's version and every source file: stored results of other code are never reused."""
-    from tippe_bif import __version__
+    from tippe_bif._version import __version__
 
     root = Path(__file__).resolve().parent
     digest = hashlib.sha256(__version__.encode())

@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 
 from tippe_bif.analysis.chunks import integrator_failure
+from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.interrupt import check_interrupt
 from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_field, theta_amplitude_squared
 from tippe_bif.model.evolutionary import effective_potential, precession_quantities, top_symbols
@@ -183,19 +184,19 @@ def integrate_averaged(
     "sin_theta" (min |sin Theta|), "U" (min |U|), "spin" (min |vertical spin|), "c_theta" (max theta amplitude).
     """
     if amplitude not in AMPLITUDE_MEASURES:
-        raise ValueError(f"amplitude must be one of {AMPLITUDE_MEASURES}; got {amplitude!r}")
+        raise AnalysisError(f"amplitude must be one of {AMPLITUDE_MEASURES}; got {amplitude!r}", "amplitude")
     if sliding not in ("rest", "stop"):
-        raise ValueError(f"sliding must be 'rest' or 'stop'; got {sliding!r}")
+        raise AnalysisError(f"sliding must be 'rest' or 'stop'; got {sliding!r}", "sliding")
     law = get_friction_law(model)
     top = TopParameters(lam, alpha, mu, rho, eps)
     p4 = [top.lam, top.alpha, top.mu, top.rho]
     t = np.asarray(t_grid, dtype=float)
     if t.ndim != 1 or len(t) < 1 or np.any(np.diff(t) <= 0):
-        raise ValueError("t_grid must be a non-empty increasing 1-D array")
+        raise AnalysisError("t_grid must be a non-empty increasing 1-D array", "t_grid")
     if not c0 > 0:
-        raise ValueError(f"c0 must be a positive amplitude; got {c0!r}")
+        raise AnalysisError(f"c0 must be a positive amplitude; got {c0!r}", "c0")
     if order not in ORDERS:
-        raise ValueError(f"order must be one of {ORDERS}; got {order!r}")
+        raise AnalysisError(f"order must be one of {ORDERS}; got {order!r}", "order")
     step = _stepper(law.name, amplitude, rtol, atol, order)
     grid_dae = _grid_dae(law.name, amplitude, order)
     # A few hundred Adams steps cover a thousand smooth output intervals; chattering on a discontinuity of the

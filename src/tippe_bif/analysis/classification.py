@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.analysis.parameter_space import continuation
 from tippe_bif.analysis.slow_functions import fold_expression, free_slow_functions
 from tippe_bif.analysis.vertical import vertical_thresholds
@@ -107,13 +108,14 @@ class Classification:
         """(state, Theta) where the first-order theory takes a top launched with `spin` at `tilt` (module
         docstring); state is "upright", "tilted" or "inverted"."""
         if self._family is None:
-            raise ValueError(
+            raise AnalysisError(
                 f"{self.model} friction drains Jellett's L (pivot torque): the first-order theory has no end state "
-                "fixed by the launch's L; simulate the top instead (tippe_bif.outcome)"
+                "fixed by the launch's L; simulate the top instead (tippe_bif.outcome)",
+                "law",
             )
         spin, tilt = float(spin), float(tilt)
         if not (np.isfinite(spin) and spin != 0 and 0 <= tilt < np.pi):
-            raise ValueError(f"end_state needs a finite non-zero spin and 0 <= tilt < pi; got {spin!r}, {tilt!r}")
+            raise AnalysisError(f"end_state needs a finite non-zero spin and 0 <= tilt < pi; got {spin!r}, {tilt!r}")
         L_launch = self.lam * spin * (np.cos(tilt) - self.alpha)
         mirror = -1.0 if L_launch < 0 else 1.0  # the mirror image W -> -W has -L: follow it on W > 0
         L0 = abs(L_launch)
@@ -254,7 +256,7 @@ def classify(model, *, lam, alpha, mu, rho, eps) -> Classification:
     )  # fmt: skip
     positive = [b for b in branches if np.nanmedian(b.W) > 0]
     if len(positive) != 1:
-        raise RuntimeError(f"expected one rolling family with W > 0 at lam = {top.lam:g}, found {len(positive)}")
+        raise AnalysisError(f"expected one rolling family with W > 0 at lam = {top.lam:g}, found {len(positive)}")
     br = positive[0]
     # the BP ends by root finding on the vertical states: near a group border they lie beyond the traced W_max
     ends = {x_v: _vertical_end(x_v, top.lam, top.alpha) for x_v in (1.0, -1.0)}

@@ -18,6 +18,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.model.averaged import evaluate_field
 from tippe_bif.model.contact_disc import disc_resultants
 from tippe_bif.model.equations import invariant_expressions, regular_precession_state, rhs_expressions
@@ -142,7 +143,7 @@ def frictionless_orbit(W, theta, c, *, lam, alpha=0.2, mu=2.25, rho=0.07, n_samp
     # theta returns to Theta going up after one period (it started there going up)
     k = np.nonzero((th[:-1] < 0) & (th[1:] >= 0) & (t[1:] > 0.5 * guess))[0]
     if len(k) == 0:
-        raise RuntimeError(f"no nutation period found at W = {W}, Theta = {theta}, c = {c}")
+        raise AnalysisError(f"no nutation period found at W = {W}, Theta = {theta}, c = {c}")
     i = int(k[0])
     period = t[i] - th[i] * (t[i + 1] - t[i]) / (th[i + 1] - th[i])
     for _ in range(2):  # secant refinement on the exact flow

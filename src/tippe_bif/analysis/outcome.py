@@ -41,6 +41,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.analysis.inversion import INVERTED_THETA, contact_slip, initial_state
 from tippe_bif.analysis.simulation import simulate_newton_euler
 from tippe_bif.analysis.stick_slip import join_phases, phase_summary
@@ -175,18 +176,18 @@ def outcome(
     law = get_friction_law(model)
     params = TopParameters(lam=lam, alpha=alpha, mu=mu, rho=rho, eps=eps)
     if not 0 < float(tilt) < np.pi:
-        raise ValueError(f"tilt must be in (0, pi) rad; got {tilt!r}")
+        raise AnalysisError(f"tilt must be in (0, pi) rad; got {tilt!r}", "tilt")
     if not np.isfinite(float(spin)):
-        raise ValueError(f"spin must be a finite number; got {spin!r}")
+        raise AnalysisError(f"spin must be a finite number; got {spin!r}", "spin")
     exact_dry = delta is None and law.name == "dry"
     if delta is None and not exact_dry:
         delta = DEFAULT_SLIP_REGULARISATION
     if delta is not None and not float(delta) > 0:
-        raise ValueError(f"delta must be > 0 or None (exact); got {delta!r}")
+        raise AnalysisError(f"delta must be > 0 or None (exact); got {delta!r}", "delta")
     delta = None if delta is None else float(delta)
     t_max = (DEFAULT_T_MAX_FRICTION_TIMES / eps if eps > 0 else 100.0) if t_max is None else float(t_max)
     if not t_max > 0:
-        raise ValueError(f"t_max must be > 0; got {t_max!r}")
+        raise AnalysisError(f"t_max must be > 0; got {t_max!r}", "t_max")
     window = min(settle_window(lam=lam, spin=spin, eps=eps), t_max)
     x = initial_state(float(spin), float(tilt))
     inv = newton_euler_model(law).invariants
@@ -469,7 +470,7 @@ def map_cells(models, x, y, fixed) -> list[dict[str, object]]:
     from tippe_bif.analysis.inversion import default_spin
 
     if x["name"] == y["name"] or x["name"] not in MAP_AXES or y["name"] not in MAP_AXES:
-        raise ValueError(f"map axes must be two different names of {MAP_AXES}; got {x['name']!r}, {y['name']!r}")
+        raise AnalysisError(f"map axes must be two different names of {MAP_AXES}; got {x['name']!r}, {y['name']!r}")
     cells = []
     for model in models:
         for yv in map_axis_values(y):

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.analysis.outcome import Outcome, outcome, predicted_final
 from tippe_bif.display import figure_html, pandas
 from tippe_bif.progress import progress_bar
@@ -60,7 +61,7 @@ class OutcomeGrid:
     def plot(self, ax=None) -> Any:
         """The categorical map (the study's outcome-map figure; it makes its own Figure, so `ax` must be None)."""
         if ax is not None:
-            raise ValueError("OutcomeGrid.plot draws its own figure (with its legend); call it with ax=None")
+            raise AnalysisError("OutcomeGrid.plot draws its own figure (with its legend); call it with ax=None", "ax")
         from tippe_bif.plots.outcome_map import outcome_map as draw
 
         return draw(self.rows(), "lam", "spin", title=f"{self.model}: full motion (API grid)")
@@ -88,7 +89,7 @@ def outcome_grid(
     lams = tuple(float(v) for v in np.atleast_1d(np.asarray(lam, dtype=float)))
     spins = tuple(float(v) for v in np.atleast_1d(np.asarray(spin, dtype=float)))
     if not lams or not spins:
-        raise ValueError("lam and spin must each have at least one value")
+        raise AnalysisError("lam and spin must each have at least one value")
     outcomes, forecasts = [], []
     with progress_bar(len(lams) * len(spins), f"outcome grid ({model})", progress, unit="cell") as bar:
         for n in spins:

@@ -41,6 +41,7 @@ from tippe_bif.analysis.curves import (
     trace_from_seeds,
     with_step_control,
 )
+from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.analysis.slow_functions import fold_expression, free_slow_functions
 from tippe_bif.model.evolutionary import jellett_from_cos, rolling_residual_from_cos
 from tippe_bif.model.friction import get_friction_law
@@ -56,7 +57,7 @@ CONVERGED = 1e-10  # every returned point: |F| and the last corrector step below
 
 def _check_name(vary) -> str:
     if vary not in FAMILY_PARAMETERS:
-        raise ValueError(f"vary must be one of {', '.join(FAMILY_PARAMETERS)}; got {vary!r}")
+        raise AnalysisError(f"vary must be one of {', '.join(FAMILY_PARAMETERS)}; got {vary!r}", "vary")
     return vary
 
 
@@ -64,12 +65,12 @@ def _check_range(name, rng) -> tuple[float, float]:
     try:
         lo, hi = (float(v) for v in rng)
     except (TypeError, ValueError):
-        raise ValueError(f"range of {name} must be (min, max); got {rng!r}") from None
+        raise AnalysisError(f"range of {name} must be (min, max); got {rng!r}", "ranges") from None
     if not lo < hi:
-        raise ValueError(f"range of {name} must satisfy min < max; got {rng!r}")
+        raise AnalysisError(f"range of {name} must satisfy min < max; got {rng!r}", "ranges")
     if name == "L":
         if not (np.isfinite(lo) and np.isfinite(hi)):
-            raise ValueError(f"range of L must be finite; got {rng!r}")
+            raise AnalysisError(f"range of L must be finite; got {rng!r}", "ranges")
     else:
         check_parameter(name, lo), check_parameter(name, hi)
     return lo, hi
@@ -83,7 +84,7 @@ def _fixed_values(vary: tuple[str, ...], lam, alpha, mu, rho, L, needs_L=True) -
         if value is None:
             if name in vary or (name == "L" and not needs_L):
                 continue
-            raise ValueError(f"{name} is required when the family is continued in {' and '.join(vary)}")
+            raise AnalysisError(f"{name} is required when the family is continued in {' and '.join(vary)}", name)
         out[name] = float(value) if name == "L" else check_parameter(name, value)
     return out
 
@@ -206,10 +207,10 @@ def continuation(
     lo, hi = _check_range(vary, DEFAULT_RANGES[vary] if range is None else range)
     law = get_friction_law(model)
     if law.has_pivot_torque:
-        raise ValueError(f"model {law.name!r} has no rolling equilibria to continue (no Jellett integral)")
+        raise AnalysisError(f"model {law.name!r} has no rolling equilibria to continue (no Jellett integral)", "law")
     if vary == "lam":
         if L is None:
-            raise ValueError("L is required when the family is continued in lam")
+            raise AnalysisError("L is required when the family is continued in lam", "L")
         check_parameter("alpha", alpha), check_parameter("mu", mu), check_parameter("rho", rho)
         branches = lambda_continuation(
             law.name, L=L, lam_range=(lo, hi), alpha=alpha, mu=mu, rho=rho, W_max=W_max, amplitude=amplitude,
@@ -325,24 +326,24 @@ class ParameterLocus:
 
 def _check_vary_pair(kind, vary):
     if kind not in LOCUS_KINDS:
-        raise ValueError(f"kind must be one of {', '.join(LOCUS_KINDS)}; got {kind!r}")
+        raise AnalysisError(f"kind must be one of {', '.join(LOCUS_KINDS)}; got {kind!r}", "kind")
     try:
         p1, p2 = vary
     except (TypeError, ValueError):
-        raise ValueError(f"vary must be two parameter names (p1, p2); got {vary!r}") from None
+        raise AnalysisError(f"vary must be two parameter names (p1, p2); got {vary!r}", "vary") from None
     _check_name(p1), _check_name(p2)
     if p1 == p2:
-        raise ValueError(f"vary must name two different parameters; got {vary!r}")
+        raise AnalysisError(f"vary must name two different parameters; got {vary!r}", "vary")
     if kind in ("LP-BP", "transition") and "L" in vary:
-        raise ValueError(
-            f"the {kind} locus does not depend on L (it holds for every L): vary two of lam, alpha, mu, rho"
+        raise AnalysisError(
+            f"the {kind} locus does not depend on L (it holds for every L): vary two of lam, alpha, mu, rho", "vary"
         )
     if kind == "transition" and p1 != "lam":
-        raise ValueError(
-            "the transition locus is located in lam first (boundary_transitions): vary must be ('lam', p2)"
+        raise AnalysisError(
+            "the transition locus is located in lam first (boundary_transitions): vary must be ('lam', p2)", "vary"
         )
     if kind == "LP-BP" and p1 not in ("lam", "alpha"):
-        raise ValueError("the LP-BP point is located in p1 on the vertical state: p1 must be lam or alpha")
+        raise AnalysisError("the LP-BP point is located in p1 on the vertical state: p1 must be lam or alpha", "vary")
     return p1, p2
 
 
@@ -429,11 +430,15 @@ def locus(
     (lo1, hi1), (lo2, hi2) = _check_range(p1, ranges[0]), _check_range(p2, ranges[1])
     law = get_friction_law(model)
     if law.has_pivot_torque and kind != "transition":
-        raise ValueError(f"model {law.name!r} has no rolling family, so no {kind} locus (no Jellett integral)")
+        raise AnalysisError(
+            f"model {law.name!r} has no rolling family, so no {kind} locus (no Jellett integral)", "law"
+        )
     uses_L = kind in ("LP", "BP0", "BPpi")
     start_values = _fixed_values((p1,), lam, alpha, mu, rho, L, needs_L=uses_L)
     if not lo2 <= start_values[p2] <= hi2:
-        raise ValueError(f"{p2} = {start_values[p2]:g} (where the locus starts) lies outside its range {ranges[1]!r}")
+        raise AnalysisError(
+            f"{p2} = {start_values[p2]:g} (where the locus starts) lies outside its range {ranges[1]!r}", p2
+        )
     fixed = {k: v for k, v in start_values.items() if k not in vary}
     settings = with_step_control(LOCUS_SETTINGS, continuation)
     scale = {"W": 1.0, "x": 0.2, p1: 0.2 * (hi1 - lo1) / 0.9, p2: 0.2 * (hi2 - lo2) / 0.9}
@@ -511,7 +516,7 @@ def _as_locus(kind, vary, br, start, x_v, fixed, problem) -> ParameterLocus:
     L = values["L"] if "L" in values else jellett_from_cos(W, x, alpha_v)
     residual = max(problem.residual(row) for row in Y)
     if residual > CONVERGED:
-        raise RuntimeError(f"{kind} locus: a point has residual {residual:.2e} > {CONVERGED:g}")
+        raise AnalysisError(f"{kind} locus: a point has residual {residual:.2e} > {CONVERGED:g}")
 
     def point(label, i, note=""):
         return LocusPoint(label, float(q1[i]), float(q2[i]), float(W[i]), float(theta[i]), float(L[i]), note)
@@ -559,7 +564,9 @@ def group_boundaries(
     p1, p2 = vary
     for name in vary:
         if name not in TOP_PARAMETERS:
-            raise ValueError(f"group boundaries lie in the plane of two of {', '.join(TOP_PARAMETERS)}; got {vary!r}")
+            raise AnalysisError(
+                f"group boundaries lie in the plane of two of {', '.join(TOP_PARAMETERS)}; got {vary!r}", "vary"
+            )
     ranges = ranges if ranges is not None else (DEFAULT_RANGES[p1], DEFAULT_RANGES[p2])
     (lo1, hi1), (lo2, hi2) = _check_range(p1, ranges[0]), _check_range(p2, ranges[1])
     if "lam" not in vary and "alpha" not in vary:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.model.evolutionary import precession_from_momenta, precession_quantities, top_symbols
 
 _PQ_FN = None
@@ -106,7 +107,7 @@ def measured_slow_rates(traj, W0: float, eps: float) -> dict:
         traj.t, traj.column("Omega_x"), slow.W, slow.theta, *(np.log(slow.amplitude[n]) for n in names)
     )
     if len(t) < 8:
-        raise ValueError("too few nutation periods in the simulation to fit slow rates")
+        raise AnalysisError("too few nutation periods in the simulation to fit slow rates")
     out = {"W": fitted_initial_rate(t, W) / eps, "theta": fitted_initial_rate(t, theta) / eps}
     for name, y in zip(names, logs):
         out[f"c_{name}"] = fitted_initial_rate(t, y) / eps
@@ -126,7 +127,7 @@ def slow_state(x, params: dict, W_guess: float | None = None) -> dict:
     ups = om_y * np.sin(theta) + lam * om_z * np.cos(theta)
     options = precession_from_momenta(u, ups)
     if not options:
-        raise ValueError("no regular precession has the momenta of this state")
+        raise AnalysisError("no regular precession has the momenta of this state")
     if W_guess is not None:
         W, Theta = min(options, key=lambda wt: abs(wt[0] - W_guess))
     else:

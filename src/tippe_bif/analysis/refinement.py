@@ -26,6 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tippe_bif.analysis.errors import AnalysisError
+
 Node = tuple[int, int]
 Cell = tuple[int, int, int]  # (i, j, side) in fine-lattice units: corners (i, j) ... (i + side, j + side)
 
@@ -94,7 +96,7 @@ def refine_grid(
     nodes (possibly none); where it answers None the refinement stops and the grid says it is not complete.
     """
     if nx < 2 or ny < 2 or levels < 0:
-        raise ValueError(f"refinement needs nx, ny >= 2 and levels >= 0; got {nx}, {ny}, {levels}")
+        raise AnalysisError(f"refinement needs nx, ny >= 2 and levels >= 0; got {nx}, {ny}, {levels}")
     known: dict[Node, Hashable] = {}
     per_level: list[tuple[Node, ...]] = []
     cells = _coarse_cells(nx, ny, levels)
@@ -104,7 +106,7 @@ def refine_grid(
         if got is None:
             return RefinedGrid(nx, ny, levels, tuple(per_level), False)
         if len(got) != len(new):
-            raise ValueError(f"classes_of answered {len(got)} classes for {len(new)} nodes")
+            raise AnalysisError(f"classes_of answered {len(got)} classes for {len(new)} nodes")
         known.update(zip(new, got))
         per_level.append(tuple(new))
         if level == levels:
@@ -140,11 +142,11 @@ def fine_classes(nx: int, ny: int, levels: int, known: Mapping[Node, int]) -> np
                     out[j : j + s + 1, i : i + s + 1] = known[(i, j)]
             cells = [child for cell in split for child in _children(cell)]
     except KeyError as exc:
-        raise ValueError(f"node {exc.args[0]} of the refinement has no class") from None
+        raise AnalysisError(f"node {exc.args[0]} of the refinement has no class") from None
     for (i, j), cls in known.items():  # computed nodes (the corners of split finest cells among them)
         out[j, i] = cls
     if (out < 0).any():  # cannot happen for a complete refinement: every node is in an unsplit cell or computed
-        raise ValueError("the refinement left fine nodes without a class")
+        raise AnalysisError("the refinement left fine nodes without a class")
     return out
 
 

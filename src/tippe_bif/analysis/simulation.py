@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 
 from tippe_bif.analysis.chunks import integrate_in_chunks
+from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.analysis.stick_slip import normal_along, simulate_stick_slip, slip_floor
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.equations import N_STATE, STATE_NAMES, full_model, symbols
@@ -48,22 +49,25 @@ class Trajectory:
 def check_simulation_inputs(x0, params, t_grid, n_state: int, names, sequence_ok: bool = False):
     """(x0, t_grid) as float arrays, or ValueError in one line naming what is wrong (the entry points' check)."""
     if not isinstance(params, TopParameters) and not (sequence_ok and isinstance(params, (list, tuple, np.ndarray))):
-        raise ValueError(
-            f"params must be a TopParameters (e.g. tippe_bif.TopParameters(lam=1.1)); got {type(params).__name__}"
+        raise AnalysisError(
+            f"params must be a TopParameters (e.g. tippe_bif.TopParameters(lam=1.1)); got {type(params).__name__}",
+            "params",
         )
     try:
         x = np.asarray(x0, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"x0 must be {n_state} numbers ({', '.join(names)}); got {x0!r}") from None
+        raise AnalysisError(f"x0 must be {n_state} numbers ({', '.join(names)}); got {x0!r}", "x0") from None
     if x.size != n_state or not np.all(np.isfinite(x)):
-        raise ValueError(f"x0 must be {n_state} finite numbers ({', '.join(names)}); got shape {x.shape}")
+        raise AnalysisError(f"x0 must be {n_state} finite numbers ({', '.join(names)}); got shape {x.shape}", "x0")
     try:
         t = np.asarray(t_grid, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"t_grid must be a 1-d increasing array of times; got {t_grid!r}") from None
+        raise AnalysisError(f"t_grid must be a 1-d increasing array of times; got {t_grid!r}", "t_grid") from None
     if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)) or not np.all(np.diff(t) > 0):
         shape = f"shape {t.shape}" if t.ndim != 1 or t.size < 2 else "values not finite and strictly increasing"
-        raise ValueError(f"t_grid must be a 1-d strictly increasing array of at least 2 finite times; got {shape}")
+        raise AnalysisError(
+            f"t_grid must be a 1-d strictly increasing array of at least 2 finite times; got {shape}", "t_grid"
+        )
     return x.reshape(n_state), t
 
 

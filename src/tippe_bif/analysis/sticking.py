@@ -21,6 +21,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.analysis.inversion import initial_state
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.newton_euler import (
@@ -83,7 +84,7 @@ def launch_stick_ratio(*, lam, spin, tilt, alpha=0.2, mu=2.25, eps=0.05, periods
     the rolling motion leaves the friction cone and the top keeps (or restarts) sliding.
     """
     if not eps > 0:
-        raise ValueError(f"eps must be > 0 for a stick ratio; got {eps!r}")
+        raise AnalysisError(f"eps must be > 0 for a stick ratio; got {eps!r}", "eps")
     params = TopParameters(lam=lam, alpha=alpha, mu=mu, eps=eps)
     period = 2 * np.pi / max(lam * abs(spin), 1.0)
     grid = np.linspace(0.0, periods * period, 40 * periods + 1)
@@ -126,7 +127,7 @@ def slide_end(*, lam, spin, tilt, alpha=0.2, mu=2.25, eps=0.05, periods=20) -> t
     from tippe_bif.analysis.simulation import simulate_newton_euler
 
     if not eps > 0:
-        raise ValueError(f"eps must be > 0 for a stick ratio; got {eps!r}")
+        raise AnalysisError(f"eps must be > 0 for a stick ratio; got {eps!r}", "eps")
     params = TopParameters(lam=lam, alpha=alpha, mu=mu, eps=eps)
     period = 2 * np.pi / max(lam * abs(spin), 1.0)
     t_slide = abs(spin) * np.sin(tilt) / (eps * contact_inverse_mass(alpha, mu))

@@ -37,6 +37,7 @@ import casadi as ca
 import numpy as np
 
 from tippe_bif.analysis.curves import DEFAULT_WINDOW
+from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.analysis.slow_functions import slow_functions
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.friction import get_friction_law
@@ -100,18 +101,22 @@ def _check_range(lam_range):
     try:
         lo, hi = (float(v) for v in lam_range)
     except (TypeError, ValueError):
-        raise ValueError(f"lam_range must be two numbers (lam_min, lam_max) in (0, 2]; got {lam_range!r}") from None
+        raise AnalysisError(
+            f"lam_range must be two numbers (lam_min, lam_max) in (0, 2]; got {lam_range!r}", "lam_range"
+        ) from None
     for v in (lo, hi):
         check_parameter("lam", v)
     if not lo < hi:
-        raise ValueError(f"lam_range must satisfy lam_min < lam_max; got {lam_range!r}")
+        raise AnalysisError(f"lam_range must satisfy lam_min < lam_max; got {lam_range!r}", "lam_range")
     return lo, hi
 
 
 def _window(window):
     w = DEFAULT_WINDOW if window is None else tuple(float(v) for v in window)
     if len(w) != 4 or not (w[1] > w[0] and w[3] > w[2]) or not (0 < w[2] and w[3] < np.pi):
-        raise ValueError(f"window must be (W_min, W_max, Theta_min, Theta_max) with 0 < Theta < pi; got {window!r}")
+        raise AnalysisError(
+            f"window must be (W_min, W_max, Theta_min, Theta_max) with 0 < Theta < pi; got {window!r}", "window"
+        )
     return w
 
 

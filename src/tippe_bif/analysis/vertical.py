@@ -51,6 +51,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.interrupt import check_interrupt, honour_interrupts
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, FrictionLaw, get_friction_law
 from tippe_bif.model.newton_euler import N_STATE, rhs_expressions, symbols
@@ -81,7 +82,7 @@ def _reduced_field(model: str, state: str):
     a stiff law (dry, coefficient 1/delta) without losing the slow eigenvalues in rounding.
     """
     if state not in STATES:
-        raise ValueError(f"state must be one of {STATES}; got {state!r}")
+        raise AnalysisError(f"state must be one of {STATES}; got {state!r}", "state")
     law = get_friction_law(model)
     _, p, delta = symbols()
     z = ca.SX.sym("z", len(REDUCED_NAMES))

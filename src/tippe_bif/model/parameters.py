@@ -29,9 +29,14 @@ from collections.abc import Callable
 from dataclasses import MISSING, asdict, dataclass, fields, replace
 from typing import Any, TypeVar
 
+from tippe_bif.errors import KeyedError
 
-class ParameterError(ValueError):
-    """A parameter is outside the physically admissible range (the message names it and the range)."""
+
+class ParameterError(KeyedError, ValueError):
+    """A parameter is outside the physically admissible range (the message names it and the range).
+
+    ``key``: the parameter's name as a user writes it ("lam", "alpha", ...; for a top in SI units the quantity:
+    "radius", "mass", "A", "friction_coefficient", ...), None where no single parameter is to blame."""
 
 
 # name -> (lower, lower_inclusive, upper, upper_inclusive, meaning)
@@ -56,14 +61,18 @@ def check_parameter(name: str, value) -> float:
     """Return value as float, or raise ParameterError naming the parameter and its allowed range."""
     lo, lo_in, hi, hi_in, meaning = PARAMETER_RANGES[name]
     if isinstance(value, (str, bytes, bool)):  # as in study files: numbers are not parsed from text
-        raise ParameterError(f"{name} must be a number in {describe_range(name)} ({meaning}); got {value!r}")
+        raise ParameterError(f"{name} must be a number in {describe_range(name)} ({meaning}); got {value!r}", name)
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number in {describe_range(name)} ({meaning}); got {value!r}") from None
+        raise ParameterError(
+            f"{name} must be a number in {describe_range(name)} ({meaning}); got {value!r}", name
+        ) from None
     ok = x == x and (x >= lo if lo_in else x > lo) and (x <= hi if hi_in else x < hi)
     if not ok:
-        raise ParameterError(f"{name} = {value!r} is outside the allowed range {describe_range(name)} ({meaning})")
+        raise ParameterError(
+            f"{name} = {value!r} is outside the allowed range {describe_range(name)} ({meaning})", name
+        )
     return x
 
 
@@ -146,12 +155,13 @@ def takes_top(fn: Callable[..., R]) -> Callable[..., R]:
         if top is not None:
             if not isinstance(top, TopParameters):
                 hint = " (a PhysicalTop: pass top.parameters(law))" if hasattr(top, "parameters") else ""
-                raise ParameterError(f"top must be a TopParameters; got {type(top).__name__}{hint}")
+                raise ParameterError(f"top must be a TopParameters; got {type(top).__name__}{hint}", "top")
             for n in names:
                 value = getattr(top, n)
                 if n in kwargs and kwargs[n] != value:
                     raise ParameterError(
-                        f"{n} = {kwargs[n]!r} conflicts with top.{n} = {value!r}: give the top or the keyword, not both"
+                        f"{n} = {kwargs[n]!r} conflicts with top.{n} = {value!r}: give the top or the keyword, not both",
+                        n,
                     )
                 kwargs[n] = value
         else:

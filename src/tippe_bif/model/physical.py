@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from tippe_bif.model.friction import get_friction_law
-from tippe_bif.model.parameters import PARAMETER_RANGES, TopParameters, describe_range, small_eps_note
+from tippe_bif.model.parameters import PARAMETER_RANGES, ParameterError, TopParameters, describe_range, small_eps_note
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 STANDARD_GRAVITY = 9.80665
@@ -48,28 +48,35 @@ FRICTION_COEFFICIENT_MAX = 2.0  # Coulomb coefficient k in (0, 2]: rubber on gla
 
 def _positive(name: str, value: float, unit: str) -> float:
     if isinstance(value, (str, bytes, bool)):  # as in study files: numbers are not parsed from text
-        raise ValueError(f"{name} must be a positive number ({unit}); got {value!r}")
+        raise ParameterError(f"{name} must be a positive number ({unit}); got {value!r}", name)
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number ({unit}); got {value!r}") from None
+        raise ParameterError(f"{name} must be a positive number ({unit}); got {value!r}", name) from None
     if not (math.isfinite(x) and x > 0):
-        raise ValueError(f"{name} = {value!r} must be positive and finite ({unit}), i.e. in (0, inf)")
+        raise ParameterError(f"{name} = {value!r} must be positive and finite ({unit}), i.e. in (0, inf)", name)
     return x
+
+
+def _under_key(exc: ParameterError, keys: dict[str, str]) -> ParameterError:
+    """The same error under the key the caller of `from_physical` wrote: its inputs reach the helpers by other
+    names (A as A_centre, the weight m g as load)."""
+    return ParameterError(exc.message, keys.get(exc.key or "", exc.key))
 
 
 def moments_about_centre_of_mass(A_centre: float, C_centre: float, *, mass: float, com_offset: float):
     """(A, C) about the centre of mass from the moments about the sphere's centre (parallel axes, offset a along
-    the symmetry axis): A = A_centre - m a^2, C = C_centre.  Raises ValueError if A would not be positive."""
+    the symmetry axis): A = A_centre - m a^2, C = C_centre.  Raises ParameterError if A would not be positive."""
     A_c = _positive("A_centre", A_centre, "kg m^2")
     C_c = _positive("C_centre", C_centre, "kg m^2")
     m = _positive("mass", mass, "kg")
     a = _positive("com_offset", com_offset, "m")
     A = A_c - m * a * a
     if A <= 0:
-        raise ValueError(
+        raise ParameterError(
             f"A_centre = {A_c:g} kg m^2 must exceed m a^2 = {m * a * a:g} kg m^2 (the transverse moment about the "
-            "centre of mass, A_centre - m a^2, must be positive)"
+            "centre of mass, A_centre - m a^2, must be positive)",
+            "A_centre",
         )
     return A, C_c
 
@@ -87,8 +94,9 @@ class PhysicalTop:
 
     Validated when built (directly or by `from_physical`, the study files' ``top.physical`` too): positive finite
     numbers (not text, not booleans), a < R, sigma < R, friction_coefficient in (0, 2], A / (m R^2) in
-    [0.05, 2] (`A_OVER_MR2`), and dimensionless groups in TopParameters' ranges.  ValueError otherwise, its
-    message starting with the quantity's name.
+    [0.05, 2] (`A_OVER_MR2`), and dimensionless groups in TopParameters' ranges.  ParameterError (a ValueError)
+    otherwise, its message starting with the quantity's name and its ``key`` the input to change ("C" for C/A
+    out of range, "A" for m R^2/A).
     """
 
     radius: float
@@ -111,26 +119,31 @@ class PhysicalTop:
                 object.__setattr__(self, name, _positive(name, getattr(self, name), unit))
         R, a, m = self.radius, self.com_offset, self.mass
         if a >= R:
-            raise ValueError(f"com_offset = {a:g} m must be smaller than radius = {R:g} m (a/R in (0, 1))")
+            raise ParameterError(
+                f"com_offset = {a:g} m must be smaller than radius = {R:g} m (a/R in (0, 1))", "com_offset"
+            )
         if self.contact_radius is not None and self.contact_radius >= R:
-            raise ValueError(
-                f"contact_radius = {self.contact_radius:g} m must be smaller than radius = {R:g} m (sigma/R in [0, 1))"
+            raise ParameterError(
+                f"contact_radius = {self.contact_radius:g} m must be smaller than radius = {R:g} m (sigma/R in [0, 1))",
+                "contact_radius",
             )
         k = self.friction_coefficient
         if k is not None and k > FRICTION_COEFFICIENT_MAX:
-            raise ValueError(
+            raise ParameterError(
                 f"friction_coefficient = {k:g} is implausible for a top: allowed (0, {FRICTION_COEFFICIENT_MAX:g}] "
-                "(the Coulomb coefficient; rubber on glass is about 1)"
+                "(the Coulomb coefficient; rubber on glass is about 1)",
+                "friction_coefficient",
             )
         lo, hi = A_OVER_MR2
         ratio = self.A / (m * R * R)
         if not lo <= ratio <= hi:
-            raise ValueError(
+            raise ParameterError(
                 f"A = {self.A:g} kg m^2 is implausible for a {m:g} kg top of radius {R:g} m: A/(m R^2) = {ratio:.3g}, "
-                f"allowed [{lo:g}, {hi:g}] (a solid ball has 0.4; check the unit, kg m^2)"
+                f"allowed [{lo:g}, {hi:g}] (a solid ball has 0.4; check the unit, kg m^2)",
+                "A",
             )
-        _dimensionless_in_range("lam", self.lam, f"C/A = {self.C:g}/{self.A:g}")
-        _dimensionless_in_range("mu", self.mu, "m R^2/A")
+        _dimensionless_in_range("lam", self.lam, f"C/A = {self.C:g}/{self.A:g}", "C")
+        _dimensionless_in_range("mu", self.mu, "m R^2/A", "A")
 
     # ----- dimensionless groups
     @property
@@ -175,26 +188,35 @@ class PhysicalTop:
         return self.eps_coulomb if self.eps_coulomb is not None else self.eps_viscous
 
     def eps_for(self, model: str) -> float:
-        """eps of the friction law `model`; ValueError naming the missing coefficient if it was not given."""
+        """eps of the friction law `model`; ParameterError naming (and keyed by) the missing coefficient if it was
+        not given."""
         law = get_friction_law(model)
         if law.name == "viscous":
             if self.eps_viscous is None:
-                raise ValueError("viscous_coefficient is needed for the viscous law (s/m, in (0, inf))")
+                raise ParameterError(
+                    "viscous_coefficient is needed for the viscous law (s/m, in (0, inf))", "viscous_coefficient"
+                )
             return self.eps_viscous
         if self.eps_coulomb is None:
-            raise ValueError(f"friction_coefficient is needed for the {law.name} law (dimensionless, in (0, inf))")
+            raise ParameterError(
+                f"friction_coefficient is needed for the {law.name} law (dimensionless, in (0, inf))",
+                "friction_coefficient",
+            )
         if law.has_pivot_torque and self.contact_radius is None:
-            raise ValueError(f"contact_radius is needed for the {law.name} law (m, in (0, radius))")
+            raise ParameterError(
+                f"contact_radius is needed for the {law.name} law (m, in (0, radius))", "contact_radius"
+            )
         return self.eps_coulomb
 
     def parameters(self, model: str | None = None) -> TopParameters:
         """The validated dimensionless TopParameters (eps of `model`, or `eps` when no model is named), e.g. for
-        ``top=``.  ValueError if the top has no friction coefficient to give eps (none is invented)."""
+        ``top=``.  ParameterError if the top has no friction coefficient to give eps (none is invented)."""
         eps = self.eps_for(model) if model is not None else self.eps
         if eps is None:
-            raise ValueError(
+            raise ParameterError(
                 "eps: this top has neither friction_coefficient nor viscous_coefficient, so it has no friction "
-                "constant; give one to from_physical"
+                "constant; give one to from_physical",
+                "friction_coefficient",
             )
         return TopParameters(self.lam, self.alpha, self.mu, self.rho, eps)
 
@@ -210,7 +232,7 @@ class PhysicalTop:
     def spin_dimensionless(self, *, rad_s: float | None = None, rpm: float | None = None) -> float:
         """rad/s or rpm (exactly one) to the package's dimensionless spin."""
         if (rad_s is None) == (rpm is None):
-            raise ValueError("give exactly one of rad_s and rpm")
+            raise ParameterError("give exactly one of rad_s and rpm", "rad_s")
         omega = float(rad_s) if rad_s is not None else float(rpm) / RPM_PER_RAD_S  # type: ignore[arg-type]
         return omega * self.time_unit
 
@@ -255,7 +277,7 @@ def effective_modulus(
     e2 = _positive("table_youngs_modulus", table_youngs_modulus, "Pa")
     for name, nu in (("poisson_ratio", poisson_ratio), ("table_poisson_ratio", table_poisson_ratio)):
         if not (isinstance(nu, (int, float)) and -1.0 < float(nu) < 0.5 + 1e-12):
-            raise ValueError(f"{name} = {nu!r} must be a Poisson ratio in (-1, 0.5]")
+            raise ParameterError(f"{name} = {nu!r} must be a Poisson ratio in (-1, 0.5]", name)
     return 1.0 / ((1.0 - float(poisson_ratio) ** 2) / e1 + (1.0 - float(table_poisson_ratio) ** 2) / e2)
 
 
@@ -282,27 +304,35 @@ def _contact_radius_from_materials(
     if modulus is None and all(m is None for m in materials):
         return None
     if modulus is not None and any(m is not None for m in materials):
-        raise ValueError("effective_modulus: give either effective_modulus or the four material constants, not both")
+        raise ParameterError(
+            "effective_modulus: give either effective_modulus or the four material constants, not both",
+            "effective_modulus",
+        )
     if modulus is None:
         missing = [n for n, m in zip(_MATERIAL_KEYS, materials) if m is None]
         if missing:
-            raise ValueError(
+            raise ParameterError(
                 f"{missing[0]} is needed with the other material constants ({', '.join(_MATERIAL_KEYS)}) for the "
-                "Hertz contact radius"
+                "Hertz contact radius",
+                missing[0],
             )
         modulus = effective_modulus(*materials)
-    return hertz_contact_radius(radius=radius, load=mass * g, modulus=modulus)
+    try:
+        return hertz_contact_radius(radius=radius, load=mass * g, modulus=modulus)
+    except ParameterError as exc:
+        raise _under_key(exc, {"load": "mass"}) from None
 
 
 _MATERIAL_KEYS = ("youngs_modulus", "poisson_ratio", "table_youngs_modulus", "table_poisson_ratio")
 
 
-def _dimensionless_in_range(name: str, value: float, what: str) -> None:
+def _dimensionless_in_range(name: str, value: float, what: str, key: str) -> None:
+    """A derived group in its range; the error is keyed by the SI input `key` that sets it."""
     lo, lo_in, hi, hi_in, meaning = PARAMETER_RANGES[name]
     ok = (value >= lo if lo_in else value > lo) and (value <= hi if hi_in else value < hi)
     if not ok:
-        raise ValueError(
-            f"{what} gives {name} = {value:.6g}, outside the allowed range {describe_range(name)} ({meaning})"
+        raise ParameterError(
+            f"{what} gives {name} = {value:.6g}, outside the allowed range {describe_range(name)} ({meaning})", key
         )
 
 
@@ -324,8 +354,8 @@ def from_physical(
     table_poisson_ratio: float | None = None,
     effective_modulus: float | None = None,
 ) -> PhysicalTop:
-    """A top from SI quantities (see `PhysicalTop`, which validates them); ValueError naming the quantity and its
-    range otherwise.
+    """A top from SI quantities (see `PhysicalTop`, which validates them); ParameterError (a ValueError) naming the
+    quantity and its range otherwise, its ``key`` the keyword of this call to change.
 
     A and C are the principal moments about the centre of mass (the seed's convention); with
     moments_about="sphere_centre" they are taken about the sphere's centre and converted (A - m a^2, C).
@@ -339,11 +369,16 @@ def from_physical(
     m = _positive("mass", mass, "kg")
     g_ = _positive("g", g, "m/s^2")
     if moments_about == "sphere_centre":
-        A_, C_ = moments_about_centre_of_mass(A, C, mass=m, com_offset=a)
+        try:
+            A_, C_ = moments_about_centre_of_mass(A, C, mass=m, com_offset=a)
+        except ParameterError as exc:
+            raise _under_key(exc, {"A_centre": "A", "C_centre": "C"}) from None
     elif moments_about == "centre_of_mass":
         A_, C_ = _positive("A", A, "kg m^2"), _positive("C", C, "kg m^2")
     else:
-        raise ValueError(f"moments_about must be 'centre_of_mass' or 'sphere_centre'; got {moments_about!r}")
+        raise ParameterError(
+            f"moments_about must be 'centre_of_mass' or 'sphere_centre'; got {moments_about!r}", "moments_about"
+        )
     if contact_radius is None:
         contact_radius = _contact_radius_from_materials(
             radius=R,
@@ -356,7 +391,9 @@ def from_physical(
             modulus=effective_modulus,
         )
     elif effective_modulus is not None or youngs_modulus is not None:
-        raise ValueError("contact_radius: give either contact_radius or the materials (Hertz), not both")
+        raise ParameterError(
+            "contact_radius: give either contact_radius or the materials (Hertz), not both", "contact_radius"
+        )
     top = PhysicalTop(R, a, m, A_, C_, friction_coefficient, viscous_coefficient, contact_radius, g_)  # validates
     regime = small_eps_note({"Coulomb-type laws": top.eps_coulomb, "viscous": top.eps_viscous})
     if regime:

@@ -9,6 +9,7 @@ shared by problems that differ in a parameter.
 
 from .branch import STOP_REASONS, Branch, BranchPoints, SpecialPoint, StopReason
 from .curves import DEFAULT_CURVE_SETTINGS, find_curve_components, find_curve_seeds
+from .errors import NumericsError
 from .problem import ContinuationProblem
 from .tracer import ContinuationSettings, continue_branch
 
@@ -17,6 +18,7 @@ __all__ = [
     "BranchPoints",
     "ContinuationProblem",
     "ContinuationSettings",
+    "NumericsError",
     "SpecialPoint",
     "STOP_REASONS",
     "StopReason",

@@ -28,6 +28,7 @@ from tippe_bif.interrupt import check_interrupt
 
 from . import newton as nw
 from .branch import Branch
+from .errors import NumericsError
 from .kernels import IdentityCache, as_sx, lean_function
 from .problem import ContinuationProblem, TestFunctionSpec
 from .tracer import ContinuationSettings, continue_branch
@@ -45,10 +46,10 @@ def _planar_function(f: ca.Function, params: Sequence[float] | None) -> ca.Funct
         raise TypeError("f must be a casadi.Function with one input and one output")
     n_in = int(f.size1_in(0) * f.size2_in(0))
     if int(f.size1_out(0) * f.size2_out(0)) != 1:
-        raise ValueError("f must be scalar-valued")
+        raise NumericsError("f must be scalar-valued", "f")
     p = np.zeros(0) if params is None else np.asarray(params, dtype=float).reshape(-1)
     if n_in != 2 + p.size:
-        raise ValueError(f"f takes {n_in} inputs; expected 2 + len(params) = {2 + p.size}")
+        raise NumericsError(f"f takes {n_in} inputs; expected 2 + len(params) = {2 + p.size}", "params")
     z = ca.MX.sym("z", 2)
     arg = ca.vertcat(z, ca.DM(p)) if p.size else z
     out = f(ca.reshape(arg, f.size1_in(0), f.size2_in(0)))
@@ -314,7 +315,7 @@ def find_curve_components(
     x0, x1, y0, y1 = (float(w) for w in window)
     nx, ny = (int(g) for g in grid)
     if not (x1 > x0 and y1 > y0) or nx < 2 or ny < 2:
-        raise ValueError("need x_max > x_min, y_max > y_min and at least 2 x 2 grid nodes")
+        raise NumericsError("need x_max > x_min, y_max > y_min and at least 2 x 2 grid nodes", "window")
     s = settings or DEFAULT_CURVE_SETTINGS
     f2 = _planar_function(f, params)  # checks f and params
     p = np.zeros(0) if params is None else np.asarray(params, dtype=float).reshape(-1)

@@ -16,6 +16,7 @@ from enum import StrEnum
 
 import numpy as np
 
+from .errors import NumericsError
 from .small_linalg import null_vector
 
 
@@ -56,9 +57,9 @@ class NewtonResult:
         return self.status == CONVERGED
 
     def solution(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(u, F, J) of a converged result (ValueError otherwise)."""
+        """(u, F, J) of a converged result (NumericsError, a ValueError, otherwise)."""
         if self.u is None or self.F is None or self.J is None:
-            raise ValueError(f"Newton gave no point ({self.status})")
+            raise NumericsError(f"Newton gave no point ({self.status})")
         return self.u, self.F, self.J
 
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from . import small_linalg
 from .branch import RESERVED_LABELS
+from .errors import NumericsError
 from .kernels import InPlaceFunction, kernels_for, numel_in, numel_out, numel_param
 from .kernels import as_sx as as_sx  # re-exported: the kernel compiler's helpers lived here before the split
 from .kernels import lean_function as lean_function
@@ -78,15 +79,19 @@ class ContinuationProblem:
         if not isinstance(F, ca.Function):
             raise TypeError("F must be a casadi.Function")
         if F.n_in() not in (1, 2) or F.n_out() != 1:
-            raise ValueError(f"F must have one input (or two: x, p) and one output, got {F.n_in()} and {F.n_out()}")
+            raise NumericsError(
+                f"F must have one input (or two: x, p) and one output, got {F.n_in()} and {F.n_out()}", "F"
+            )
         dim = numel_in(F)
         n = numel_out(F)
         if n < 1 or dim != n + 1:
-            raise ValueError(f"F must map R^(n+1) -> R^n, got R^{dim} -> R^{n}")
+            raise NumericsError(f"F must map R^(n+1) -> R^n, got R^{dim} -> R^{n}", "F")
         n_par = numel_param(F)
         q = np.asarray([] if parameters is None else parameters, dtype=float).reshape(-1)
         if q.shape != (n_par,) or not np.all(np.isfinite(q)):
-            raise ValueError(f"F takes {n_par} parameter value(s): pass them as `parameters` (finite numbers)")
+            raise NumericsError(
+                f"F takes {n_par} parameter value(s): pass them as `parameters` (finite numbers)", "parameters"
+            )
         self.parameters = q
         self.F = F
         self.n = n
@@ -94,12 +99,14 @@ class ContinuationProblem:
 
         self.scale = np.ones(dim) if scale is None else np.asarray(scale, dtype=float).reshape(-1)
         if self.scale.shape != (dim,) or not np.all(np.isfinite(self.scale)) or np.any(self.scale <= 0):
-            raise ValueError("scale must hold n+1 finite positive numbers")
+            raise NumericsError("scale must hold n+1 finite positive numbers", "scale")
 
         if parameter_index is not None:
             parameter_index = int(parameter_index)
             if not 0 <= parameter_index < dim:
-                raise ValueError(f"parameter_index {parameter_index} out of range for dimension {dim}")
+                raise NumericsError(
+                    f"parameter_index {parameter_index} out of range for dimension {dim}", "parameter_index"
+                )
         self.parameter_index = parameter_index
         self.detect_bp = bool(detect_bp)
 
@@ -110,9 +117,9 @@ class ContinuationProblem:
             lower = np.asarray(bounds[0], dtype=float).reshape(-1)
             upper = np.asarray(bounds[1], dtype=float).reshape(-1)
             if lower.shape != (dim,) or upper.shape != (dim,):
-                raise ValueError("bounds must be two arrays of length n+1")
+                raise NumericsError("bounds must be two arrays of length n+1", "bounds")
             if np.any(np.isnan(lower)) or np.any(np.isnan(upper)) or np.any(lower > upper):
-                raise ValueError("bounds must satisfy lower <= upper (no NaN)")
+                raise NumericsError("bounds must satisfy lower <= upper (no NaN)", "bounds")
         self.lower = lower
         self.upper = upper
         self.lower_u = lower / self.scale
@@ -125,7 +132,9 @@ class ContinuationProblem:
         self._ca_index = [k for k, _ in ca_funcs]
         for _, g in ca_funcs:
             if g.n_in() != 1 or numel_in(g) not in (dim, dim + n_par) or numel_out(g) != 1:
-                raise ValueError("each CasADi test function must map R^(n+1) -> R (or R^(n+1+p) -> R: x, then p)")
+                raise NumericsError(
+                    "each CasADi test function must map R^(n+1) -> R (or R^(n+1+p) -> R: x, then p)", "test_functions"
+                )
 
         kernels = kernels_for(F, tuple(g for _, g in ca_funcs), self.scale)
         q = self.parameters
@@ -185,9 +194,9 @@ class ContinuationProblem:
             label, g = item
             label = str(label)
             if label in RESERVED_LABELS:
-                raise ValueError(f"test-function label {label!r} is reserved")
+                raise NumericsError(f"test-function label {label!r} is reserved", "test_functions")
             if label in labels:
-                raise ValueError(f"duplicate test-function label {label!r}")
+                raise NumericsError(f"duplicate test-function label {label!r}", "test_functions")
             if not (isinstance(g, ca.Function) or callable(g)):
                 raise TypeError(f"test function {label!r} is neither a casadi.Function nor callable")
             labels.append(label)

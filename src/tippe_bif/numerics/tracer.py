@@ -46,6 +46,7 @@ from tippe_bif.interrupt import check_interrupt
 
 from . import newton as nw
 from .branch import Branch, BranchPoints, SpecialPoint, StopReason
+from .errors import NumericsError
 from .problem import ContinuationProblem, bordered_det
 from .special import TracePoint, find_sign_changes, locate_zero
 
@@ -80,15 +81,15 @@ class ContinuationSettings:
 
     def __post_init__(self) -> None:
         if not (0 < self.min_step <= self.max_step):
-            raise ValueError("need 0 < min_step <= max_step")
+            raise NumericsError("need 0 < min_step <= max_step", "min_step")
         if not (self.initial_step > 0):
-            raise ValueError("initial_step must be positive")
+            raise NumericsError("initial_step must be positive", "initial_step")
         if self.max_points < 1:
-            raise ValueError("max_points must be >= 1")
+            raise NumericsError("max_points must be >= 1", "max_points")
         if not (0 < self.step_shrink < 1 < self.step_grow):
-            raise ValueError("need 0 < step_shrink < 1 < step_grow")
+            raise NumericsError("need 0 < step_shrink < 1 < step_grow", "step_shrink")
         if not (0 < self.max_angle < math.pi / 2):
-            raise ValueError("max_angle must lie in (0, pi/2)")
+            raise NumericsError("max_angle must lie in (0, pi/2)", "max_angle")
 
     def replace(self, **changes) -> ContinuationSettings:
         return dataclasses.replace(self, **changes)
@@ -350,10 +351,10 @@ def _start_point(
 ) -> tuple[TracePoint, bool]:
     u0 = p.to_internal(x0)
     if u0.shape != (p.dim,) or not np.all(np.isfinite(u0)):
-        raise ValueError(f"start point must hold {p.dim} finite numbers")
+        raise NumericsError(f"start point must hold {p.dim} finite numbers", "start")
     ev = p.eval_FJ(u0)
     if ev is None:
-        raise ValueError("F is undefined (non-finite or outside the domain) at the start point")
+        raise NumericsError("F is undefined (non-finite or outside the domain) at the start point", "start")
     iterations = 0
     if np.max(np.abs(ev[0])) > s.ftol:
         if hold is None:
@@ -376,11 +377,11 @@ def _start_point(
                 if res.status == nw.STAGNATED
                 else ""
             )
-            raise ValueError(f"could not correct the start point onto F = 0 ({res.status}){hint}")
+            raise NumericsError(f"could not correct the start point onto F = 0 ({res.status}){hint}", "start")
         u0, F0, J0 = res.solution()
         ev, iterations = (F0, J0), res.iterations
     if not p.inside(u0):
-        raise ValueError("start point lies outside the window (bounds)")
+        raise NumericsError("start point lies outside the window (bounds)", "start")
     J = ev[1]
     t, singular = nw.null_vector(J, s.rank_tol)
     if np.ndim(direction) == 0:
@@ -530,10 +531,10 @@ def continue_branch(
     if target is not None:
         ti = int(target[0])
         if not 0 <= ti < p.dim:
-            raise ValueError("target index out of range")
+            raise NumericsError("target index out of range", "target")
         tgt = (ti, float(target[1]) / p.scale[ti])
     if hold is not None and not 0 <= int(hold) < p.dim:
-        raise ValueError("hold index out of range")
+        raise NumericsError("hold index out of range", "hold")
     start, singular = _start_point(p, s, x0, direction, None if hold is None else int(hold))
     if singular:
         n_ends = 2 if both_directions else 1

@@ -1,0 +1,3 @@
+"""The package's version, in a module of its own so that any layer can read it without importing the package root."""
+
+__version__ = "0.1.0"  # keep equal to pyproject.toml's [project] version
