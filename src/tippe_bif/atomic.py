@@ -3,8 +3,9 @@
 The bytes go to a temporary ``.<name>.tmp-*`` file in the destination folder, are flushed and fsynced, and the
 file is `os.replace`d onto its name (atomic on POSIX and on Windows within one volume); then the folder is
 fsynced.  A crash leaves the old file or the new one, plus at worst the hidden temporary, which no reader takes
-for a result.  The study's results (`tippe_bif.study.io`) and the execution layer's unit cache
-(`tippe_bif.execution`) both write this way.  This module imports nothing of the package.
+for a result.  The study's results (`tippe_bif.study.io`), the execution layer's unit cache
+(`tippe_bif.execution`) and the explorer's pages (`tippe_bif.explorer`) all write this way.  This module imports
+nothing of the package.
 """
 
 from __future__ import annotations
@@ -57,3 +58,8 @@ def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
         raise
     fsync_dir(path.parent)
     return path
+
+
+def write_text_atomic(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> Path:
+    """Write text to path atomically (`write_bytes_atomic` of its encoding)."""
+    return write_bytes_atomic(path, text.encode(encoding))

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from tippe_bif.atomic import write_text_atomic
 from tippe_bif.stored import ProductError, ProductFolder
 
 INDEX = "index.html"
@@ -154,8 +155,6 @@ def explorer_page(run_folder: str | os.PathLike, record: dict[str, Any] | None =
 
 def write_explorer(run_folder: str | os.PathLike) -> Path:
     """Write ``<run_folder>/index.html`` atomically; returns its path."""
-    from tippe_bif.study.io import write_text_atomic
-
     path = Path(run_folder) / INDEX
     write_text_atomic(path, explorer_page(run_folder))
     return path

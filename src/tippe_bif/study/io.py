@@ -29,12 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from tippe_bif.atomic import write_bytes_atomic
+from tippe_bif.atomic import write_bytes_atomic, write_text_atomic
 from tippe_bif.study.loader import OutputFolderError
-
-
-def write_text_atomic(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> Path:
-    return write_bytes_atomic(path, text.encode(encoding))
 
 
 def _cell(value: Any) -> str:
