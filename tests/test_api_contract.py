@@ -293,7 +293,7 @@ def test_parameters_of_a_top_without_a_friction_coefficient_invent_no_eps():
     ("args", "message"),
     [
         ((np.zeros(3), tb.TopParameters(lam=1.1), [0.0, 1.0]), r"^x0 must be 8 finite numbers \(V_GX, .*shape \(3,\)"),
-        ((None, {"lam": 1.1}, [0.0, 1.0]), r"^params must be a TopParameters .*got dict$"),
+        ((None, {"lam": 1.1}, [0.0, 1.0]), r"^top must be a TopParameters .*got dict$"),  # `params` until issue 19
         ((None, tb.TopParameters(lam=1.1), 3.0), r"^t_grid must be a 1-d strictly increasing array"),
         ((None, tb.TopParameters(lam=1.1), [1.0, 0.5]), r"^t_grid must be a 1-d strictly increasing array"),
     ],
@@ -313,3 +313,19 @@ def test_outcome_logs_its_progress(caplog):
         tb.outcome("viscous", lam=1.1, spin=5.0, t_max=30.0)
     lines = [r.getMessage() for r in caplog.records if r.name == "tippe_bif.analysis.outcome"]
     assert lines and all(line.startswith("outcome(viscous, lam=1.1, spin=5): t = ") for line in lines)
+
+
+def test_simulate_takes_the_top_as_every_physics_function_does():
+    x0, t = tb.launch_state(5.0, 0.1), np.linspace(0.0, 2.0, 5)
+    top = tb.TopParameters(lam=1.1, eps=0.02)
+    positional = tb.simulate("viscous", x0, top, t)
+    by_keyword = tb.simulate("viscous", x0, top=top, t_grid=t)
+    loose = tb.simulate("viscous", x0, t_grid=t, lam=1.1, eps=0.02)  # the other parameters: TOP_DEFAULTS
+    with pytest.warns(DeprecationWarning, match=r"simulate\(params=...\) is deprecated"):
+        old = tb.simulate("viscous", x0, params=top, t_grid=t)
+    for other in (by_keyword, loose, old):
+        assert np.array_equal(other.x, positional.x) and other.params == positional.params
+    with pytest.raises(tb.ParameterError, match="lam = 1.2 conflicts with top.lam = 1.1"):
+        tb.simulate("viscous", x0, top, t, lam=1.2)
+    with pytest.raises(ValueError, match="^simulate needs the top"):
+        tb.simulate("viscous", x0, t_grid=t)

@@ -27,7 +27,7 @@ from tippe_bif.model.friction import (
     CONTENSOU_TORQUE_SLIP_WEIGHT,
     CONTENSOU_TORQUE_SPIN_WEIGHT,
 )
-from tippe_bif.model.parameters import TopParameters
+from tippe_bif.model.parameters import TOP_DEFAULTS, TopParameters, takes_top
 
 PADE, EXACT = "contensou", "contensou_exact"
 
@@ -49,7 +49,8 @@ def law_comparison(s) -> dict[str, np.ndarray]:
     }
 
 
-def drift_comparison(W, theta, *, lam, alpha=0.2, mu=2.25, rho=0.07, amplitude="paper") -> dict[str, np.ndarray]:
+@takes_top
+def drift_comparison(W, theta, *, lam, alpha, mu, rho, amplitude="paper") -> dict[str, np.ndarray]:
     """Averaged drift and nutation growth of both laws on broadcast (W, Theta), and how they differ.
 
     ratio = |(dW, dTheta)_pade| / |(dW, dTheta)_exact| (the plane's own metric); angle = the signed angle in degrees
@@ -93,7 +94,8 @@ def _nearest_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return cKDTree(b).query(a)[0]
 
 
-def boundary_shift(*, lam, alpha=0.2, mu=2.25, rho=0.07, window=None, amplitude="paper") -> dict:
+@takes_top
+def boundary_shift(*, lam, alpha, mu, rho, window=None, amplitude="paper") -> dict:
     """The nutation boundaries of both laws and their distances: {"exact": [...], "pade": [...], "exact_to_pade":
     distances from each exact-boundary point to the Pade boundary, "pade_to_exact": the converse}."""
     from tippe_bif.analysis.curves import nutation_boundaries
@@ -127,7 +129,8 @@ def jellett_rate_function(model: str) -> ca.Function:
     return _JELLETT_RATE[model]
 
 
-def frictionless_orbit(W, theta, c, *, lam, alpha=0.2, mu=2.25, rho=0.07, n_samples=256) -> tuple[np.ndarray, float]:
+@takes_top
+def frictionless_orbit(W, theta, c, *, lam, alpha, mu, rho, n_samples=256) -> tuple[np.ndarray, float]:
     """One period of the frictionless nutation about (W, Theta) started at theta = Theta with Omega_x = c omega0.
 
     Returns (states on n_samples equally spaced times over [0, T), T).  c is the theta amplitude to first order.
@@ -157,13 +160,16 @@ def frictionless_orbit(W, theta, c, *, lam, alpha=0.2, mu=2.25, rho=0.07, n_samp
     return np.asarray(traj.x)[:-1], float(period)
 
 
-def orbit_mean_jellett_rate(model, states, *, lam, alpha=0.2, mu=2.25, rho=0.07) -> float:
+@takes_top
+def orbit_mean_jellett_rate(model, states, *, lam, alpha, mu, rho) -> float:
     """Time average of dL/dt / eps over equally spaced samples of one period (trapezoid rule, periodic)."""
     fn = jellett_rate_function(model).map(len(states))
     return float(np.mean(np.array(fn(states.T, [lam, alpha, mu, rho]))))
 
 
-def no_slip_curve(lam, *, alpha=0.2, theta=None) -> tuple[np.ndarray, np.ndarray]:
+# lam is positional in the three functions below (the study's friction_models product calls them so): the top's
+# other parameters default to TOP_DEFAULTS, the one set of defaults, without `takes_top`'s keyword-only lam
+def no_slip_curve(lam, *, alpha=TOP_DEFAULTS["alpha"], theta=None) -> tuple[np.ndarray, np.ndarray]:
     """Points (W, Theta) of U = 0: W^2 ((1 - lam) cos Theta + lam alpha) = 1, W > 0 (W < 0 is its mirror)."""
     theta = np.linspace(0.1, np.pi - 0.1, 40) if theta is None else np.asarray(theta, dtype=float)
     d = (1 - lam) * np.cos(theta) + lam * alpha
@@ -172,7 +178,14 @@ def no_slip_curve(lam, *, alpha=0.2, theta=None) -> tuple[np.ndarray, np.ndarray
 
 
 def spin_decay_on_no_slip_curve(
-    lam, amplitudes=(0.0, 0.05, 0.1), *, alpha=0.2, mu=2.25, rho=0.07, theta=None, W_max=5.0
+    lam,
+    amplitudes=(0.0, 0.05, 0.1),
+    *,
+    alpha=TOP_DEFAULTS["alpha"],
+    mu=TOP_DEFAULTS["mu"],
+    rho=TOP_DEFAULTS["rho"],
+    theta=None,
+    W_max=5.0,
 ) -> dict[str, np.ndarray]:
     """dL/dtau / eps along the no-slip curve (W > 0, W <= W_max) for both laws, per amplitude c.
 
@@ -198,7 +211,9 @@ def spin_decay_on_no_slip_curve(
     return {k: np.concatenate(v) for k, v in rows.items()}
 
 
-def inversion_comparison(lam, *, alpha=0.2, mu=2.25, rho=0.07, eps=0.05) -> list[dict]:
+def inversion_comparison(
+    lam, *, alpha=TOP_DEFAULTS["alpha"], mu=TOP_DEFAULTS["mu"], rho=TOP_DEFAULTS["rho"], eps=TOP_DEFAULTS["eps"]
+) -> list[dict]:
     """Whether and when a fast top started near upright inverts, under each law (same spin: the Pade default)."""
     from tippe_bif.analysis.inversion import default_spin, invert
 

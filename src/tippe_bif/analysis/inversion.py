@@ -76,7 +76,8 @@ class InversionResult:
         )
 
 
-def default_spin(model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05) -> float:
+@takes_top
+def default_spin(model, *, lam, alpha, mu, rho, eps) -> float:
     """A spin fast enough to turn the top over if it can, from the vertical thresholds (viscous values).
 
     3x the upright threshold, raised if needed so that the spin left after inversion is 1.5x the inverted

@@ -51,7 +51,7 @@ from tippe_bif.display import RowDisplay
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, get_friction_law
 from tippe_bif.model.newton_euler import newton_euler_model
-from tippe_bif.model.parameters import TopParameters, takes_top
+from tippe_bif.model.parameters import TOP_DEFAULTS, TopParameters, takes_top
 from tippe_bif.progress import progress_bar
 
 log = logging.getLogger(__name__)  # INFO: the progress of a long run, one line per simulated window
@@ -477,7 +477,9 @@ def map_cells(models, x, y, fixed) -> list[dict[str, object]]:
             for xv in map_axis_values(x):
                 kw = dict(fixed) | {"model": model, x["name"]: xv, y["name"]: yv}
                 if kw.get("spin") is None:
-                    kw["spin"] = float(default_spin("viscous", lam=kw["lam"], alpha=kw.get("alpha", 0.2)))
+                    kw["spin"] = float(
+                        default_spin("viscous", lam=kw["lam"], alpha=kw.get("alpha", TOP_DEFAULTS["alpha"]))
+                    )
                 cells.append(kw)
     return cells
 

@@ -7,6 +7,7 @@ the Euler-angle singularity sin(theta) = 0).  A run that leaves that domain stop
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -18,7 +19,7 @@ from tippe_bif.analysis.stick_slip import normal_along, simulate_stick_slip, sli
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.equations import N_STATE, STATE_NAMES, full_model, symbols
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION
-from tippe_bif.model.parameters import TopParameters
+from tippe_bif.model.parameters import TopParameters, takes_top
 
 
 @dataclass
@@ -132,20 +133,31 @@ def contact_check(normal_fn, pvec, delta, other_ok, other_reason):
     return check
 
 
-@honour_interrupts()
+@takes_top
+def _top_of(*, lam, alpha, mu, rho, eps) -> TopParameters:
+    """The simulated top from ``top=`` or the keywords: `takes_top`'s defaults and conflict checks."""
+    return TopParameters(lam, alpha, mu, rho, eps)
+
+
 def simulate(
-    model: str,
+    law: str,
     x0,
-    params: TopParameters,
-    t_grid,
+    top: TopParameters | None = None,
+    t_grid=None,
     *,
     delta: float = DEFAULT_SLIP_REGULARISATION,
     rtol: float = 1e-11,
     atol: float = 1e-12,
     max_steps: int = 200000,
     chunk: int = 50,
+    params: TopParameters | None = None,
+    **top_keywords: float,
 ) -> Trajectory:
     """Integrate the full Euler-angle equations from x0 over t_grid (increasing, t_grid[0] = start time).
+
+    The top: ``top`` (a TopParameters, also the third positional argument, as before) or the keywords lam, alpha,
+    mu, rho, eps with TopParameters' defaults, as in every physics function (a keyword that disagrees with
+    ``top`` is an error).  ``params=`` is the deprecated name of ``top``.
 
     State x (8 numbers, dimensionless; `tippe_bif.model.equations.STATE_NAMES`):
       V_GX, V_GY        horizontal velocity of the centre of mass in the space frame, in units of R/T
@@ -162,6 +174,30 @@ def simulate(
     sin(theta) are checked, and the run stops at the last good chunk with a recorded reason if contact
     is lost (N <= 0) or the Euler angles become singular (|sin theta| < 1e-6).
     """
+    if params is not None:
+        warnings.warn("simulate(params=...) is deprecated: the top is `top`", DeprecationWarning, stacklevel=2)
+        if top is not None:
+            raise TypeError("simulate() got the top twice (give it once, as `top`)")
+        top = params
+    if top is not None and not isinstance(top, TopParameters):
+        raise AnalysisError(
+            f"top must be a TopParameters (e.g. tippe_bif.TopParameters(lam=1.1)); got {type(top).__name__}", "top"
+        )
+    unknown = sorted(set(top_keywords) - set(TopParameters.__dataclass_fields__))
+    if unknown:
+        raise TypeError(f"simulate() got an unexpected keyword argument {unknown[0]!r}")
+    if top is None and "lam" not in top_keywords:
+        raise AnalysisError(
+            "simulate needs the top: top=TopParameters(...) or the keywords lam (alpha, mu, ...)", "top"
+        )
+    top = _top_of(top=top, **top_keywords)
+    return _simulate(law, x0, top, t_grid, delta=delta, rtol=rtol, atol=atol, max_steps=max_steps, chunk=chunk)
+
+
+@honour_interrupts()
+def _simulate(
+    model: str, x0, params: TopParameters, t_grid, *, delta: float, rtol: float, atol: float, max_steps: int, chunk: int
+) -> Trajectory:
     x0, t_grid = check_simulation_inputs(x0, params, t_grid, N_STATE, STATE_NAMES)
     fm = full_model(model)
     _, dae, opts = _integrator(model, rtol, atol, max_steps)
