@@ -50,11 +50,15 @@ def _tree_digest(folder: Path) -> str:
 
 
 def _interrupt_after(
-    cmd: list[str], delay: float, cwd: Path, started: Path | None = None, ready_line: str | None = None
+    cmd: list[str], cwd: Path, *, progress_lines: int | None = None, ready_line: str | None = None
 ) -> tuple[int, float, str]:
-    """Run cmd, wait until it has started computing (a `.<name>.partial-*` folder in `started`, or a line
-    `ready_line` on its stdout, if given), then `delay` seconds more, and send SIGINT; (exit status, seconds from
-    SIGINT to exit, stderr)."""
+    """Run cmd, wait until it says it is computing, and send SIGINT; (exit status, seconds from SIGINT to exit,
+    stderr).
+
+    A run of the command line is busy once it has printed `progress_lines` lines "work units k/n" on stderr (one
+    at the first unit and one every 10 %: the n-th line lands about (n - 1) tenths into the units); a script
+    once it prints `ready_line` on stdout, from inside its loop.  No fixed sleeps: where the signal lands does
+    not depend on the machine's speed."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     ready = threading.Event()
@@ -68,22 +72,20 @@ def _interrupt_after(
 
     def read_stderr():
         assert proc.stderr is not None
-        err_lines.extend(proc.stderr)
+        seen = 0
+        for line in proc.stderr:
+            err_lines.append(line)
+            if progress_lines is not None and line.startswith("work units "):
+                seen += 1
+                if seen == progress_lines:
+                    ready.set()
 
     readers = [threading.Thread(target=f, daemon=True) for f in (read_stdout, read_stderr)]
     for r in readers:
         r.start()
-    t_wait = time.monotonic()
-
-    def has_started() -> bool:
-        if ready_line is not None:
-            return ready.is_set()
-        return started is None or any(p.name.startswith(".busy.partial") for p in started.iterdir())
-
-    while not has_started():
-        assert proc.poll() is None and time.monotonic() - t_wait < 120, "the run did not start: " + "".join(err_lines)
-        time.sleep(0.05)
-    time.sleep(delay)
+    if not ready.wait(timeout=180):
+        proc.kill()
+        pytest.fail("the run did not report progress within 180 s: " + "".join(err_lines))
     assert proc.poll() is None, "the run ended before the interrupt: make the stage longer"
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
@@ -100,14 +102,14 @@ def _interrupt_after(
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    ("items", "delay"),
+    ("items", "progress_lines"),
     [
-        ("stability_chart", 4.0),  # inside the loci and threshold scans of the chart (~25 s in all)
-        ("stability_chart", 9.0),
-        ("validation", 5.0),  # inside CVODES runs of the full equations
+        ("stability_chart", 2),  # inside the loci and threshold scans of the chart (816 units, ~40 s in all)
+        ("stability_chart", 5),
+        ("validation", 2),  # inside CVODES runs of the full equations
     ],
 )
-def test_cli_stops_promptly_and_keeps_results(tmp_path, items, delay):
+def test_cli_stops_promptly_and_keeps_results(tmp_path, items, progress_lines):
     study = tmp_path / "busy.yaml"
     study.write_text(STUDY.format(items=items))
     previous = tmp_path / "out" / "busy"
@@ -116,9 +118,8 @@ def test_cli_stops_promptly_and_keeps_results(tmp_path, items, delay):
     before = _tree_digest(tmp_path / "out")
     rc, seconds, err = _interrupt_after(
         [sys.executable, "-m", "tippe_bif.cli", "run", str(study), "--out", str(tmp_path / "out")],
-        delay,
         tmp_path,
-        started=tmp_path / "out",
+        progress_lines=progress_lines,
     )
     assert rc == 130, err
     assert seconds < PROMPT_S, f"stopped {seconds:.1f} s after SIGINT"
@@ -137,9 +138,8 @@ def test_ctrl_c_in_process_prints_only_the_one_line_message(tmp_path):
     (tmp_path / "out").mkdir()
     rc, seconds, err = _interrupt_after(
         [sys.executable, "-m", "tippe_bif.cli", "run", str(study), "--out", str(tmp_path / "out"), "--workers", "1"],
-        5.0,
         tmp_path,
-        started=tmp_path / "out",
+        progress_lines=2,
     )
     assert rc == 130, err
     assert seconds < PROMPT_S
@@ -155,14 +155,15 @@ def test_api_threshold_loop_stops_promptly(tmp_path):
             """\
             import numpy as np
             import tippe_bif as tb
-            print("ready", flush=True)
-            for lam in np.linspace(0.6, 1.5, 200):
+            for i, lam in enumerate(np.linspace(0.6, 1.5, 200)):
                 for model in ("viscous", "dry", "contensou"):
                     tb.vertical_thresholds(model, lam=float(lam))
+                if i == 2:
+                    print("ready", flush=True)  # three rounds done: the loop is running
             """
         )
     )
-    rc, seconds, err = _interrupt_after([sys.executable, str(script)], 2.0, tmp_path, ready_line="ready")
+    rc, seconds, err = _interrupt_after([sys.executable, str(script)], tmp_path, ready_line="ready")
     assert rc in (-signal.SIGINT, 130, 1), err
     assert "KeyboardInterrupt" in err
     assert seconds < PROMPT_S, f"stopped {seconds:.1f} s after SIGINT"
@@ -240,13 +241,14 @@ def test_api_lambda_continuation_loop_stops_promptly(tmp_path):
             """\
             import numpy as np
             import tippe_bif as tb
-            print("ready", flush=True)
-            for L in np.tile(np.linspace(1.0, 4.0, 31), 1000):
+            for i, L in enumerate(np.tile(np.linspace(1.0, 4.0, 31), 1000)):
                 tb.lambda_continuation("viscous", L=float(L))
+                if i == 30:
+                    print("ready", flush=True)  # a sweep over L done: the loop is running
             """
         )
     )
-    rc, seconds, err = _interrupt_after([sys.executable, str(script)], 2.0, tmp_path, ready_line="ready")
+    rc, seconds, err = _interrupt_after([sys.executable, str(script)], tmp_path, ready_line="ready")
     assert rc in (-signal.SIGINT, 130, 1), err
     assert "KeyboardInterrupt" in err
     assert seconds < PROMPT_S, f"stopped {seconds:.1f} s after SIGINT"
