@@ -14,6 +14,7 @@ import functools
 import casadi as ca
 import numpy as np
 
+from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.analysis.slow_functions import slow_functions, vertical_chart_functions
 from tippe_bif.analysis.tracing import (
     LAMBDA_CONTINUATION_SETTINGS,
@@ -58,7 +59,7 @@ def lambda_continuation(
     """
     law = get_friction_law(model)
     if law.has_pivot_torque:
-        raise ValueError(f"model {law.name!r} has no rolling equilibria to continue (no Jellett integral)")
+        raise AnalysisError(f"model {law.name!r} has no rolling equilibria to continue (no Jellett integral)", "law")
     lo, hi = check_lam_range(lam_range, alpha, mu, rho)
     params = {"alpha": alpha, "mu": mu, "rho": rho, "L": float(L)}
     sf = slow_functions(law.name, lam=None, alpha=alpha, mu=mu, rho=rho, amplitude=amplitude)

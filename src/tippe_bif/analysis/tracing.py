@@ -12,6 +12,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.curve import CurvePoint
 from tippe_bif.model.averaged import VERTICAL_GUARD  # |sin Theta| below which rates are rounding noise
 from tippe_bif.model.parameters import DEFAULT_WINDOW, TopParameters
@@ -21,9 +22,11 @@ from tippe_bif.numerics import ContinuationSettings, continue_branch
 def check_window(window):
     w = tuple(float(v) for v in (window if window is not None else DEFAULT_WINDOW))
     if len(w) != 4 or not (w[0] < w[1] and w[2] < w[3]):
-        raise ValueError(f"window must be (W_min, W_max, theta_min, theta_max) with min < max; got {window!r}")
+        raise AnalysisError(
+            f"window must be (W_min, W_max, theta_min, theta_max) with min < max; got {window!r}", "window"
+        )
     if w[2] < 0 or w[3] > np.pi:
-        raise ValueError(f"window theta range must lie in [0, pi]; got {w[2]:g} .. {w[3]:g}")
+        raise AnalysisError(f"window theta range must lie in [0, pi]; got {w[2]:g} .. {w[3]:g}", "window")
     return w
 
 
@@ -115,7 +118,9 @@ def with_step_control(base: ContinuationSettings, continuation: Mapping[str, flo
         return base
     unknown = sorted(set(continuation) - set(STEP_CONTROL_KEYS))
     if unknown:
-        raise ValueError(f"continuation: unknown key(s) {unknown}; allowed: {', '.join(STEP_CONTROL_KEYS)}")
+        raise AnalysisError(
+            f"continuation: unknown key(s) {unknown}; allowed: {', '.join(STEP_CONTROL_KEYS)}", "continuation"
+        )
     values: dict = {k: (int(v) if k == "max_points" else float(v)) for k, v in continuation.items()}
     return dataclasses.replace(base, **values)
 
@@ -162,6 +167,6 @@ def trace_new_branches(
 def check_lam_range(lam_range, alpha, mu, rho):
     lo, hi = (float(v) for v in lam_range)
     if not (0 < lo < hi <= 2):
-        raise ValueError(f"lam_range must satisfy 0 < min < max <= 2; got {lam_range!r}")
+        raise AnalysisError(f"lam_range must satisfy 0 < min < max <= 2; got {lam_range!r}", "lam_range")
     TopParameters(lo, alpha, mu, rho), TopParameters(hi, alpha, mu, rho)
     return lo, hi

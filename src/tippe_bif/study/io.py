@@ -29,12 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from tippe_bif.atomic import write_bytes_atomic
+from tippe_bif.atomic import write_bytes_atomic, write_text_atomic
 from tippe_bif.study.loader import OutputFolderError
-
-
-def write_text_atomic(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> Path:
-    return write_bytes_atomic(path, text.encode(encoding))
 
 
 def _cell(value: Any) -> str:
@@ -125,7 +121,7 @@ def write_run_record(
 ) -> Path:
     """The run record: run.json at `path` (the study as run (normalised), versions, files, notes) and, beside it,
     timings.json (platform, start time, the tasks' timings, how the work units ran; see VOLATILE_RECORD_KEYS)."""
-    from tippe_bif import __version__
+    from tippe_bif._version import __version__
 
     record = {
         "tippe_bif_version": __version__,

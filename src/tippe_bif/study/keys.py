@@ -27,33 +27,12 @@ class _KeyError(ValueError):
 # ROUTING OF THE PHYSICAL TOP'S ERRORS BY THEIR TEXT (the one place that parses a message):
 # the model layer's errors say their quantity first ("mass must be ..."); this maps that word to the key of
 # top.physical.  To be replaced by the errors' own key attribute once the model layer gives them one.
-_PHYSICAL_KEY = {
-    "radius": "radius",
-    "com_offset": "com_offset",
-    "mass": "mass",
-    "A": "A",
-    "C": "C",
-    "A_centre": "A",
-    "C_centre": "C",
-    "C/A": "C",
-    "m": "A",
-    "friction_coefficient": "friction_coefficient",
-    "viscous_coefficient": "viscous_coefficient",
-    "contact_radius": "contact_radius",
-    "g": "g",
-    "effective_modulus": "effective_modulus",
-    "youngs_modulus": "youngs_modulus",
-    "poisson_ratio": "poisson_ratio",
-    "table_youngs_modulus": "table_youngs_modulus",
-    "table_poisson_ratio": "table_poisson_ratio",
-    "load": "mass",
-}
-
-
-def physical_error_key(exc: BaseException) -> str:
-    """The key of top.physical that an error of the physical top is about (its message's first word, mapped)."""
-    quantity = str(exc).split(" ", 1)[0]
-    return _PHYSICAL_KEY.get(quantity, quantity)
+def physical_error_key(exc: BaseException, prefix: str) -> str:
+    """The study key an error of the physical top is about: ``<prefix>.<key>`` with the key the model layer put on
+    the error (`tippe_bif.errors.KeyedError.key`, the keyword of top.physical), or the prefix alone when the error
+    carries none."""
+    key = getattr(exc, "key", None)
+    return f"{prefix}.{key}" if key else prefix
 
 
 def _did_you_mean(word: Any, choices: Any) -> str:

@@ -499,7 +499,7 @@ def _write_record(
     timings.json) written.  The files added."""
     page = None
     if wants_page(study):
-        from tippe_bif import __version__
+        from tippe_bif._version import __version__
         from tippe_bif.explorer import explorer_page
 
         extra["files"] = [*files, "run.log", "timings.json", "run.json", INDEX]

@@ -110,7 +110,7 @@ class Top(_Section):
         try:
             phys = self.physical.build()
         except ValueError as exc:
-            raise _KeyError(f"physical.{physical_error_key(exc)}", str(exc)) from None
+            raise _KeyError(physical_error_key(exc, "physical"), str(exc)) from None
         object.__setattr__(self, "alpha", phys.alpha)
         object.__setattr__(self, "mu", phys.mu)
         object.__setattr__(self, "rho", phys.rho)

@@ -105,7 +105,7 @@ class StudySpec(_Section):
                     phys.eps_for(model)
                 except ValueError as exc:
                     raise _KeyError(
-                        f"top.physical.{physical_error_key(exc)}", f"{exc} (model {model!r} is listed)"
+                        physical_error_key(exc, "top.physical"), f"{exc} (model {model!r} is listed)"
                     ) from None
         if self.lambdas is None and self.lambda_range is None and self.outcome_map is None and not self.parameter_chart:
             raise _KeyError(
