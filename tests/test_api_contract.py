@@ -138,6 +138,30 @@ def test_law_is_the_name_of_the_friction_law_and_model_a_deprecated_alias():
         tb.vertical_thresholds("viscous", law="dry", lam=1.1)
 
 
+def test_the_seed_top_is_written_once():
+    """Every default of the top (TopParameters, the study file's top section, the helpers that take loose
+    keywords, the figures' captions) comes from one place: no other source file spells out the seed's mu."""
+    import ast
+    import inspect
+    from pathlib import Path
+
+    from tippe_bif.analysis import outcome, vertical
+    from tippe_bif.study.schema import Top
+
+    assert Top().model_dump(include={"alpha", "mu", "rho", "eps"}) == SEED
+    assert inspect.signature(vertical.linearisation).parameters["mu"].default == SEED["mu"]
+    assert inspect.signature(outcome.threshold_rule).parameters["alpha"].default == SEED["alpha"]
+    src = Path(tb.__file__).parent
+    spelled = [
+        f"{p.relative_to(src)}:{node.lineno}"
+        for p in sorted(src.rglob("*.py"))
+        if p.name != "defaults.py"
+        for node in ast.walk(ast.parse(p.read_text(encoding="utf-8")))
+        if isinstance(node, ast.Constant) and type(node.value) is float and node.value in (2.25, 0.07)
+    ]
+    assert spelled == []
+
+
 def test_the_default_window_is_defined_once():
     from tippe_bif.analysis import curves
     from tippe_bif.plots import _common

@@ -25,6 +25,7 @@ import numpy as np
 
 from tippe_bif.analysis.chunks import integrator_failure
 from tippe_bif.analysis.errors import AnalysisError
+from tippe_bif.defaults import SEED_TOP
 from tippe_bif.interrupt import check_interrupt
 from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_field, theta_amplitude_squared
 from tippe_bif.model.evolutionary import effective_potential, precession_quantities, top_symbols
@@ -150,9 +151,9 @@ def integrate_averaged(
     c0,
     *,
     lam,
-    alpha=0.2,
-    mu=2.25,
-    rho=0.07,
+    alpha=SEED_TOP["alpha"],
+    mu=SEED_TOP["mu"],
+    rho=SEED_TOP["rho"],
     eps,
     t_grid,
     amplitude="theta",

@@ -47,6 +47,7 @@ from tippe_bif.analysis.simulation import simulate_newton_euler
 from tippe_bif.analysis.stick_slip import join_phases, phase_summary
 from tippe_bif.analysis.vertical import rolling_family_vertical_spins
 from tippe_bif.analysis.window_integrator import window_integrator
+from tippe_bif.defaults import SEED_TOP
 from tippe_bif.display import RowDisplay
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, get_friction_law
@@ -286,14 +287,14 @@ class Forecast:
     jellett: float
 
 
-def launch_invariants(*, lam, spin, tilt, alpha=0.2, mu=2.25) -> tuple[float, float]:
+def launch_invariants(*, lam, spin, tilt, alpha=SEED_TOP["alpha"], mu=SEED_TOP["mu"]) -> tuple[float, float]:
     """(E, L) of the launch state (exact, from the full model's invariants)."""
     params = TopParameters(lam=lam, alpha=alpha, mu=mu)
     e, _, _, jl = newton_euler_model("viscous").invariants(initial_state(float(spin), float(tilt)), params.vector())
     return float(e), float(jl)
 
 
-def rolling_family(theta, *, lam, alpha=0.2, sign=1.0):
+def rolling_family(theta, *, lam, alpha=SEED_TOP["alpha"], sign=1.0):
     """Closed form of the rolling precessions: (W, L, E) at theta for the branch W = sign/sqrt((1-lam)cos + lam alpha).
 
     u = W cos - 1/W, upsilon = W - cos/W, L = upsilon - alpha u, E = V(Theta; u, upsilon) = W^2 sin^2/2 + u^2/(2 lam) - cos.
@@ -391,7 +392,7 @@ MAP_COLUMNS = (
 )
 
 
-def threshold_rule(*, lam, spin, alpha=0.2) -> str:
+def threshold_rule(*, lam, spin, alpha=SEED_TOP["alpha"]) -> str:
     """The averaged theory's verdict without Jellett's L (used for a law with pivot torque): a top spun above the
     upright threshold n0 leaves upright; inside the inversion window 1/(1+alpha) < lam < 1/(1-alpha) it inverts,
     outside it ends tilted; below n0 it stays upright."""
@@ -404,7 +405,17 @@ def threshold_rule(*, lam, spin, alpha=0.2) -> str:
 
 
 def outcome_cell(
-    *, model, lam, spin, tilt, eps, alpha=0.2, mu=2.25, rho=0.07, delta=None, t_max=None
+    *,
+    model,
+    lam,
+    spin,
+    tilt,
+    eps,
+    alpha=SEED_TOP["alpha"],
+    mu=SEED_TOP["mu"],
+    rho=SEED_TOP["rho"],
+    delta=None,
+    t_max=None,
 ) -> dict[str, object]:
     """One map cell: the full motion's outcome and the theory's forecasts, as a flat row in MAP_COLUMNS order.
 

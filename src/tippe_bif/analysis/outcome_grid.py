@@ -19,6 +19,7 @@ import numpy as np
 
 from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.analysis.outcome import Outcome, outcome, predicted_final
+from tippe_bif.defaults import SEED_TOP
 from tippe_bif.display import figure_html, pandas
 from tippe_bif.progress import progress_bar
 
@@ -76,10 +77,10 @@ def outcome_grid(
     lam: Sequence[float],
     spin: Sequence[float],
     tilt=0.05,
-    alpha=0.2,
-    mu=2.25,
-    rho=0.07,
-    eps=0.05,
+    alpha=SEED_TOP["alpha"],
+    mu=SEED_TOP["mu"],
+    rho=SEED_TOP["rho"],
+    eps=SEED_TOP["eps"],
     t_max=None,
     delta=None,
     progress=None,

@@ -42,6 +42,7 @@ from tippe_bif.analysis.tracing import (
     trace_from_seeds,
     with_step_control,
 )
+from tippe_bif.defaults import SEED_TOP
 from tippe_bif.display import CurveBranch, CurveList
 from tippe_bif.model.evolutionary import jellett_from_cos, rolling_residual_from_cos
 from tippe_bif.model.friction import get_friction_law
@@ -550,7 +551,15 @@ FAR_W = 1e6  # "W -> infinity": rolling(W, x)/W = (x - 1/W^2)/lam - (x - alpha),
 
 
 def group_boundaries(
-    *, vary, ranges=None, lam=None, alpha=0.2, mu=2.25, rho=0.07, n_seeds=5, continuation=None
+    *,
+    vary,
+    ranges=None,
+    lam=None,
+    alpha=SEED_TOP["alpha"],
+    mu=SEED_TOP["mu"],
+    rho=SEED_TOP["rho"],
+    n_seeds=5,
+    continuation=None,
 ) -> list[ParameterLocus]:
     """Where the rolling family meets a vertical state at W -> infinity, i.e. where L_upright or L_inverted runs
     to infinity and a vertical state's stability stops depending on the spin: the borders of Ueda's groups.

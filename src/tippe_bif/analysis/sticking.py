@@ -23,6 +23,7 @@ import numpy as np
 
 from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.analysis.inversion import initial_state
+from tippe_bif.defaults import SEED_TOP
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.newton_euler import (
     OMEGA,
@@ -77,7 +78,9 @@ def rolling_motion(x0, params: TopParameters, t_grid, *, rtol=1e-10, atol=1e-11)
     return np.vstack([x0, out])
 
 
-def launch_stick_ratio(*, lam, spin, tilt, alpha=0.2, mu=2.25, eps=0.05, periods=20) -> float:
+def launch_stick_ratio(
+    *, lam, spin, tilt, alpha=SEED_TOP["alpha"], mu=SEED_TOP["mu"], eps=SEED_TOP["eps"], periods=20
+) -> float:
     """Largest chi along the rolling motion from the launch attitude and spin, over `periods` nutation periods.
 
     The criterion of docs/theory.md: below 1, a Coulomb top launched there stops sliding and rolls on; above 1
@@ -114,7 +117,9 @@ def gyroscopic_contact_inverse_mass(lam: float, alpha: float, mu: float) -> floa
     return (1 / mu + (1 - alpha) / lam) / alpha
 
 
-def slide_end(*, lam, spin, tilt, alpha=0.2, mu=2.25, eps=0.05, periods=20) -> tuple[float, float]:
+def slide_end(
+    *, lam, spin, tilt, alpha=SEED_TOP["alpha"], mu=SEED_TOP["mu"], eps=SEED_TOP["eps"], periods=20
+) -> tuple[float, float]:
     """(chi_slide, theta_roll) of the rolling motion a Coulomb top enters when its launch slide ends.
 
     The slide is integrated with the exact dry law (stick-slip, `tippe_bif.analysis.stick_slip`) up to

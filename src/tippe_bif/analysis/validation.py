@@ -17,6 +17,7 @@ from tippe_bif.analysis.averaged_motion import SLIDING_REASON, AveragedSolution,
 from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.analysis.projection import project, stroboscopic_samples
 from tippe_bif.analysis.simulation import simulate
+from tippe_bif.defaults import SEED_TOP
 from tippe_bif.model.averaged import AMPLITUDE_MEASURES, evaluate_field
 from tippe_bif.model.equations import regular_precession_state
 from tippe_bif.model.friction import get_friction_law
@@ -49,7 +50,9 @@ C_RESOLVED = 10.0  # ln c is compared where both amplitudes exceed C_RESOLVED * 
 DEFAULT_T_MAX_SLOW = 3.0  # t_max = this / eps: a few slow time units
 
 
-def valid_until(model, sol: AveragedSolution, *, lam, alpha=0.2, mu=2.25, rho=0.07) -> float:
+def valid_until(
+    model, sol: AveragedSolution, *, lam, alpha=SEED_TOP["alpha"], mu=SEED_TOP["mu"], rho=SEED_TOP["rho"]
+) -> float:
     """Time up to which an averaged solution stays where the comparison with the full motion is meaningful.
 
     Beyond it: a stop (domain exit, sliding set), |sin Theta| < 0.15 (the nutation of amplitude c must not
@@ -82,7 +85,16 @@ def _guard(law):
 
 
 def default_starts(
-    model, *, lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, t_max=None, c0=DEFAULT_C0, n=3
+    model,
+    *,
+    lam,
+    alpha=SEED_TOP["alpha"],
+    mu=SEED_TOP["mu"],
+    rho=SEED_TOP["rho"],
+    eps=SEED_TOP["eps"],
+    t_max=None,
+    c0=DEFAULT_C0,
+    n=3,
 ) -> list[tuple[float, float, float]]:
     """n starts (W0, Theta0, c0) spread over the window whose averaged motion stays in the theory's domain.
 
@@ -262,10 +274,10 @@ def validate_averaging(
     model,
     *,
     lam,
-    alpha=0.2,
-    mu=2.25,
-    rho=0.07,
-    eps=0.05,
+    alpha=SEED_TOP["alpha"],
+    mu=SEED_TOP["mu"],
+    rho=SEED_TOP["rho"],
+    eps=SEED_TOP["eps"],
     starts=None,
     t_max=None,
     amplitude="theta",

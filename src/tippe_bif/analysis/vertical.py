@@ -52,6 +52,7 @@ import casadi as ca
 import numpy as np
 
 from tippe_bif.analysis.errors import AnalysisError
+from tippe_bif.defaults import SEED_TOP
 from tippe_bif.interrupt import check_interrupt, honour_interrupts
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION, FrictionLaw, get_friction_law
 from tippe_bif.model.newton_euler import N_STATE, rhs_expressions, symbols
@@ -179,7 +180,16 @@ def _evaluate_scan(model, spins, state, lam, alpha, mu, rho, eps, delta):
 
 
 def linearisation(
-    model, n, *, state="upright", lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, delta=DEFAULT_SLIP_REGULARISATION
+    model,
+    n,
+    *,
+    state="upright",
+    lam,
+    alpha=SEED_TOP["alpha"],
+    mu=SEED_TOP["mu"],
+    rho=SEED_TOP["rho"],
+    eps=SEED_TOP["eps"],
+    delta=DEFAULT_SLIP_REGULARISATION,
 ):
     """(J6, J7, f7): the 6x6 Jacobian of the tilting modes, the full 7x7 reduced Jacobian, and the reduced
     field at the vertical state spinning at n (f7 vanishes except, for Contensou, its last entry: the spin decay)."""
@@ -220,10 +230,10 @@ def tilt_eigenvalues(
     *,
     state="upright",
     lam,
-    alpha=0.2,
-    mu=2.25,
-    rho=0.07,
-    eps=0.05,
+    alpha=SEED_TOP["alpha"],
+    mu=SEED_TOP["mu"],
+    rho=SEED_TOP["rho"],
+    eps=SEED_TOP["eps"],
     delta=DEFAULT_SLIP_REGULARISATION,
     polish=True,
 ) -> np.ndarray:
@@ -278,7 +288,16 @@ def _polish_many(s, a, b, c, k_inv, iters=8):
 
 
 def growth_rates(
-    model, spins, *, state="upright", lam, alpha=0.2, mu=2.25, rho=0.07, eps=0.05, delta=DEFAULT_SLIP_REGULARISATION
+    model,
+    spins,
+    *,
+    state="upright",
+    lam,
+    alpha=SEED_TOP["alpha"],
+    mu=SEED_TOP["mu"],
+    rho=SEED_TOP["rho"],
+    eps=SEED_TOP["eps"],
+    delta=DEFAULT_SLIP_REGULARISATION,
 ) -> np.ndarray:
     """`growth_rate` at every spin of `spins`: one mapped CasADi call, stacked eigenvalues and polish."""
     spins = np.asarray(spins, dtype=float)
@@ -296,7 +315,7 @@ def growth_rates(
     return np.max(ev.real, axis=1)
 
 
-def rolling_family_vertical_spins(lam, alpha=0.2) -> dict:
+def rolling_family_vertical_spins(lam, alpha=SEED_TOP["alpha"]) -> dict:
     """Closed form: where the rolling regular precessions W^2 = 1/((1-lam) cos Theta + lam alpha) meet the vertical.
 
     Theta -> 0:  W0^2 = 1/(1 - lam + lam alpha), spin |Omega_z0| = |W0 - 1/W0|/lam = (1 - alpha) |W0|;

@@ -9,7 +9,7 @@ The convention of every public physics function (`takes_top`):
 * the friction law's name is the first argument, ``law`` (positional, or ``law=``; the old keyword ``model=``
   still works and warns DeprecationWarning);
 * the top is given either as keywords ``lam, alpha, mu, rho[, eps]`` or as ``top=TopParameters(...)``; the
-  defaults of the keywords are TopParameters' (the seed's alpha = 0.2, mu = 2.25, rho = 0.07, eps = 0.05) and are
+  defaults of the keywords are TopParameters' (the seed's top, `tippe_bif.defaults.SEED_TOP`) and are
   written nowhere else; a function takes from ``top`` only the parameters it has (``lambda_continuation`` has no
   lam); a keyword that disagrees with ``top`` is an error;
 * the default (W, theta) window is `DEFAULT_WINDOW` (`tippe_bif.defaults`, which the figures may import).
@@ -29,6 +29,7 @@ from collections.abc import Callable
 from dataclasses import MISSING, asdict, dataclass, fields, replace
 from typing import Any, TypeVar
 
+from tippe_bif.defaults import SEED_TOP
 from tippe_bif.errors import KeyedError
 
 
@@ -88,10 +89,10 @@ class TopParameters:
     """
 
     lam: float
-    alpha: float = 0.2
-    mu: float = 2.25
-    rho: float = 0.07
-    eps: float = 0.05
+    alpha: float = SEED_TOP["alpha"]
+    mu: float = SEED_TOP["mu"]
+    rho: float = SEED_TOP["rho"]
+    eps: float = SEED_TOP["eps"]
 
     def __post_init__(self):
         for name in PARAMETER_RANGES:

@@ -15,6 +15,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from tippe_bif.curve import curves_from_docs
+from tippe_bif.defaults import SEED_TOP
 from tippe_bif.plots._common import (
     DEFAULT_WINDOW,
     THETA_LABEL,
@@ -85,7 +86,7 @@ def comparison_grid(
             ax.title.set_fontsize(8)
             for h in getattr(ax, "_tippe_handles", []):
                 handles.setdefault(h.get_label(), h)
-            top.setdefault("params", {k: kw.get(k, d) for k, d in (("alpha", 0.2), ("mu", 2.25), ("rho", 0.07))})
+            top.setdefault("params", {k: kw.get(k, SEED_TOP[k]) for k in ("alpha", "mu", "rho")})
     for ax in axes.flat:
         ax.label_outer()  # shared axes: only the outer labels carry text
     if suptitle is None and "params" in top:

@@ -18,6 +18,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from tippe_bif.curve import curves_from_docs
+from tippe_bif.defaults import SEED_TOP
 from tippe_bif.plots._common import (
     _CURVE_STYLE,
     _GROW_FACE,
@@ -59,9 +60,9 @@ def phase_portrait(
     *,
     field: Mapping[str, Any],
     lam,
-    alpha=0.2,
-    mu=2.25,
-    rho=0.07,
+    alpha=SEED_TOP["alpha"],
+    mu=SEED_TOP["mu"],
+    rho=SEED_TOP["rho"],
     window=None,
     equilibria=(),
     boundaries=(),

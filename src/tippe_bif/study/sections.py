@@ -13,7 +13,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from tippe_bif.model.parameters import DEFAULT_WINDOW, ParameterError, check_parameter, describe_range
+from tippe_bif.model.parameters import DEFAULT_WINDOW, TOP_DEFAULTS, ParameterError, check_parameter, describe_range
 from tippe_bif.study.keys import _KeyError, physical_error_key
 
 SLUG_PATTERN = r"^[A-Za-z0-9](?:[A-Za-z0-9_.-]{0,62}[A-Za-z0-9])?$"
@@ -87,10 +87,10 @@ class Top(_Section):
     C/A of that top, eps depends on the law (`eps_for`).
     """
 
-    alpha: float = 0.2
-    mu: float = 2.25
-    rho: float = 0.07
-    eps: float = 0.05
+    alpha: float = TOP_DEFAULTS["alpha"]
+    mu: float = TOP_DEFAULTS["mu"]
+    rho: float = TOP_DEFAULTS["rho"]
+    eps: float = TOP_DEFAULTS["eps"]
     physical: PhysicalTopSpec | None = None
 
     @field_validator("alpha", "mu", "rho", "eps")
