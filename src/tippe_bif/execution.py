@@ -471,19 +471,24 @@ def _run_on_pool(
         not_done = set(futures)
         lost: list[tuple[str, Unit]] = []
         cause = ""
-        while not_done:
-            done, not_done = wait(not_done, timeout=0.5, return_when=FIRST_COMPLETED)
-            _check_interrupt()
-            for fut in sorted(done, key=order.__getitem__):  # deterministic cache writes
-                key, unit = futures[fut]
-                exc = fut.exception()
-                if exc is None:
-                    finished(key, unit, *fut.result())
-                elif isinstance(exc, TerminatedWorkerError):
-                    cause = cause or _exit_cause(exc)
-                    lost.append((key, unit))
-                else:
-                    raise UnitError(_label(unit), exc) from exc
+        # A KeyboardInterrupt raised asynchronously inside `wait` or `result` can leave a future's lock held (it
+        # lands between the lock's acquire and the `with` that would release it); loky's manager thread then hangs
+        # on that lock when the pool is shut down.  So here a Ctrl-C only sets a mark, and the loop raises it
+        # itself, between two waits (within 0.5 s).
+        with _DeferredSigint(block=False) as sigint:
+            while not_done and not sigint.caught:
+                done, not_done = wait(not_done, timeout=0.5, return_when=FIRST_COMPLETED)
+                _check_interrupt()
+                for fut in sorted(done, key=order.__getitem__):  # deterministic cache writes
+                    key, unit = futures[fut]
+                    exc = fut.exception()
+                    if exc is None:
+                        finished(key, unit, *fut.result())
+                    elif isinstance(exc, TerminatedWorkerError):
+                        cause = cause or _exit_cause(exc)
+                        lost.append((key, unit))
+                    else:
+                        raise UnitError(_label(unit), exc) from exc
         position = {key: i for i, (key, _) in enumerate(todo)}
         return (cause, sorted(lost, key=lambda item: position[item[0]])) if lost else None
     except BaseException:
@@ -570,7 +575,13 @@ class _DeferredSigint:
 
     (Blocking alone is not enough for this process: the kernel then delivers the signal to another thread, e.g.
     a BLAS worker, and Python still raises KeyboardInterrupt in the main thread at once.)
+
+    ``block=False``: only remember (no process is forked inside); the code inside polls ``caught`` and stops at a
+    point of its choosing.
     """
+
+    def __init__(self, block: bool = True) -> None:
+        self.block = block
 
     def __enter__(self) -> _DeferredSigint:
         import signal
@@ -578,9 +589,11 @@ class _DeferredSigint:
 
         self.caught = False
         self.previous: Any = None
+        self.mask: Any = None
         if threading.current_thread() is threading.main_thread():
             self.previous = signal.signal(signal.SIGINT, self._remember)
-            self.mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+            if self.block:
+                self.mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         return self
 
     def _remember(self, signum: int, frame: Any) -> None:
@@ -591,7 +604,8 @@ class _DeferredSigint:
 
         if self.previous is None:
             return
-        signal.pthread_sigmask(signal.SIG_SETMASK, self.mask)
+        if self.mask is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, self.mask)
         signal.signal(signal.SIGINT, self.previous)  # (runs a pending handler first: _remember)
         if self.caught and exc[0] is None:
             if callable(self.previous):
