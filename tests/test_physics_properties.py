@@ -130,5 +130,7 @@ def test_the_full_equations_are_first_order_in_eps(top, x, eps, law):
     assume(np.max(np.abs(g4)) > 1e-6)  # the contact point slides: friction acts (a state at rest has none)
     d1, d2 = g1 - g2, g2 - g4
     size = float(np.max(np.abs(g4)))
-    assert np.max(np.abs(d1)) < 0.1 * size, (law, top, x, eps)  # g is nearly constant: first order in eps
-    assert np.max(np.abs(d1 - 2 * d2)) < 0.05 * np.max(np.abs(d1)) + 1e-9 * size, (law, top, x, eps)
+    # rounding: rhs(e) - rhs(0) loses the digits of rhs(0) (gravity, gyroscopic terms of order 1), divided by e/4
+    noise = 64 * np.finfo(float).eps * max(1.0, float(np.max(np.abs(f0)))) / (eps / 4)
+    assert np.max(np.abs(d1)) < 0.1 * size + noise, (law, top, x, eps)  # g is nearly constant: first order in eps
+    assert np.max(np.abs(d1 - 2 * d2)) < 0.05 * np.max(np.abs(d1)) + 1e-9 * size + noise, (law, top, x, eps)
