@@ -33,8 +33,9 @@ FORMATS, DPI = ("png", "pdf"), 150
 def baseline(entry) -> dict:
     """One figure under a constrained layout, saved by matplotlib alone."""
     from tippe_bif.plots import ProductFolder, renderer
+    from tippe_bif.study.products import RENDER_MODULES
 
-    fig = renderer(entry["renderer"])(ProductFolder(RUN), **entry["args"])
+    fig = renderer(entry["renderer"], RENDER_MODULES)(ProductFolder(RUN), **entry["args"])
     fig.set_layout_engine("constrained")
     out = {}
     for k, fmt in enumerate(FORMATS):
@@ -79,13 +80,14 @@ def rasterised(entries) -> tuple[float, int, int]:
     from matplotlib.collections import Collection
 
     from tippe_bif.plots import ProductFolder, renderer
+    from tippe_bif.study.products import RENDER_MODULES
     from tippe_bif.study.render import figure_bytes
 
     products = ProductFolder(RUN)
     seconds, sizes = [0.0, 0.0], [0, 0]
     for e in entries:
         for k in (0, 1):
-            fig = renderer(e["renderer"])(products, **e["args"])
+            fig = renderer(e["renderer"], RENDER_MODULES)(products, **e["args"])
             if k:
                 for artist in fig.findobj(Collection):
                     artist.set_rasterized(True)

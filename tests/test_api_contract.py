@@ -317,7 +317,7 @@ def test_parameters_of_a_top_without_a_friction_coefficient_invent_no_eps():
     ("args", "message"),
     [
         ((np.zeros(3), tb.TopParameters(lam=1.1), [0.0, 1.0]), r"^x0 must be 8 finite numbers \(V_GX, .*shape \(3,\)"),
-        ((None, {"lam": 1.1}, [0.0, 1.0]), r"^top must be a TopParameters .*got dict$"),  # `params` until issue 19
+        ((None, {"lam": 1.1}, [0.0, 1.0]), r"^top must be a TopParameters.*got dict$"),  # `params` until issue 19
         ((None, tb.TopParameters(lam=1.1), 3.0), r"^t_grid must be a 1-d strictly increasing array"),
         ((None, tb.TopParameters(lam=1.1), [1.0, 0.5]), r"^t_grid must be a 1-d strictly increasing array"),
     ],
@@ -347,7 +347,11 @@ def test_simulate_takes_the_top_as_every_physics_function_does():
     loose = tb.simulate("viscous", x0, t_grid=t, lam=1.1, eps=0.02)  # the other parameters: TOP_DEFAULTS
     with pytest.warns(DeprecationWarning, match=r"simulate\(params=...\) is deprecated"):
         old = tb.simulate("viscous", x0, params=top, t_grid=t)
-    for other in (by_keyword, loose, old):
+    with pytest.warns(DeprecationWarning, match=r"simulate\(model=...\) is deprecated: the friction law is `law`"):
+        old_law = tb.simulate(model="viscous", x0=x0, top=top, t_grid=t)
+    with pytest.raises(tb.ParameterError, match=r"top must be a TopParameters.*top.parameters\(law\)"):
+        tb.simulate("dry", x0, top=tb.from_physical(**DESK), t_grid=t)
+    for other in (by_keyword, loose, old, old_law):
         assert np.array_equal(other.x, positional.x) and other.params == positional.params
     with pytest.raises(tb.ParameterError, match="lam = 1.2 conflicts with top.lam = 1.1"):
         tb.simulate("viscous", x0, top, t, lam=1.2)

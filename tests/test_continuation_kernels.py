@@ -166,9 +166,3 @@ def test_problems_from_one_function_traced_in_threads_agree_with_serial():
         threaded = list(pool.map(trace, radii))
     for a, b in zip(serial, threaded):
         assert np.array_equal(a.x, b.x)
-
-
-def test_the_kernel_helpers_stay_importable_from_their_old_module():
-    from tippe_bif.numerics import kernels, problem
-
-    assert problem.pivoted_solve is kernels.pivoted_solve and problem.lean_function is kernels.lean_function

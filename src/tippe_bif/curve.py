@@ -171,7 +171,7 @@ class Curve:
         lam = f", lam {value_span(self.lam)}" if self.lam is not None else ""
         labels = ", ".join(sp.label for sp in self.special_points)
         return (
-            f"CurveBranch({self.kind!r}, {self.model!r}, {len(self)} points, W {value_span(self.W)}, theta "
+            f"{type(self).__name__}({self.kind!r}, {self.model!r}, {len(self)} points, W {value_span(self.W)}, theta "
             f"{value_span(self.theta)}{lam}, {int(np.sum(self.stable))} stable, special [{labels}], "
             f"stops {[str(r) for r in self.stop_reasons]}{', closed' if self.closed else ''})"
         )

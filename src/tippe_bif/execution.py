@@ -590,7 +590,11 @@ class _DeferredSigint:
         self.caught = False
         self.previous: Any = None
         self.mask: Any = None
-        if threading.current_thread() is threading.main_thread():
+        # (a program that ignores SIGINT keeps ignoring it: nothing to defer)
+        if (
+            threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN
+        ):
             self.previous = signal.signal(signal.SIGINT, self._remember)
             if self.block:
                 self.mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})

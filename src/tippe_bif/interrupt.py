@@ -44,7 +44,8 @@ def honour_interrupts() -> Iterator[None]:
 
     Where SIGINT has Python's default handler (main thread only), ours is installed on entry; on exit the default
     handler is back and no flag is left pending.  An interrupt that a library swallowed and no `check_interrupt`
-    saw before the call returned is raised as KeyboardInterrupt on the way out rather than lost.  Anywhere else
+    saw before the call returned is raised as KeyboardInterrupt on the way out rather than lost; so is one that a
+    library turned into an error of its own.  Anywhere else
     (the command line's handler, a user's own, a worker thread, a nested call) it does nothing.
     """
     if (
@@ -57,11 +58,17 @@ def honour_interrupts() -> Iterator[None]:
     signal.signal(signal.SIGINT, _on_sigint)
     try:
         yield
+    except Exception as exc:
+        # a Ctrl-C that a library turned into another error (CasADi: "... pass a CasADi object to a numpy
+        # function") is still a Ctrl-C: the user sees KeyboardInterrupt, with that error as its context
+        if _pending.is_set():
+            raise KeyboardInterrupt from exc
+        raise
     finally:
         signal.signal(signal.SIGINT, signal.default_int_handler)
         swallowed = _pending.is_set()
         _pending.clear()
-    if swallowed:  # only on a normal exit: an exception on its way out is left as it is
+    if swallowed:  # an interrupt swallowed on the way to a normal exit
         raise KeyboardInterrupt
 
 

@@ -27,7 +27,7 @@ from tippe_bif.analysis.chunks import integrator_failure
 from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.defaults import SEED_TOP
 from tippe_bif.interrupt import check_interrupt
-from tippe_bif.model.averaged import AMPLITUDE_MEASURES, averaged_field, theta_amplitude_squared
+from tippe_bif.model.averaged import averaged_field, check_amplitude, theta_amplitude_squared
 from tippe_bif.model.evolutionary import effective_potential, precession_quantities, top_symbols
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import TopParameters
@@ -184,8 +184,7 @@ def integrate_averaged(
     guard: optional dict of tighter limits that also stop the run (reason "left the guarded region: ..."):
     "sin_theta" (min |sin Theta|), "U" (min |U|), "spin" (min |vertical spin|), "c_theta" (max theta amplitude).
     """
-    if amplitude not in AMPLITUDE_MEASURES:
-        raise AnalysisError(f"amplitude must be one of {AMPLITUDE_MEASURES}; got {amplitude!r}", "amplitude")
+    check_amplitude(amplitude)
     if sliding not in ("rest", "stop"):
         raise AnalysisError(f"sliding must be 'rest' or 'stop'; got {sliding!r}", "sliding")
     law = get_friction_law(model)

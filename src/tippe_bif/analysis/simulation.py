@@ -140,8 +140,8 @@ def _top_of(*, lam, alpha, mu, rho, eps) -> TopParameters:
 
 
 def simulate(
-    law: str,
-    x0,
+    law: str | None = None,
+    x0=None,
     top: TopParameters | None = None,
     t_grid=None,
     *,
@@ -151,13 +151,14 @@ def simulate(
     max_steps: int = 200000,
     chunk: int = 50,
     params: TopParameters | None = None,
+    model: str | None = None,
     **top_keywords: float,
 ) -> Trajectory:
     """Integrate the full Euler-angle equations from x0 over t_grid (increasing, t_grid[0] = start time).
 
     The top: ``top`` (a TopParameters, also the third positional argument, as before) or the keywords lam, alpha,
     mu, rho, eps with TopParameters' defaults, as in every physics function (a keyword that disagrees with
-    ``top`` is an error).  ``params=`` is the deprecated name of ``top``.
+    ``top`` is an error).  ``params=`` is the deprecated name of ``top``, ``model=`` that of ``law``.
 
     State x (8 numbers, dimensionless; `tippe_bif.model.equations.STATE_NAMES`):
       V_GX, V_GY        horizontal velocity of the centre of mass in the space frame, in units of R/T
@@ -174,15 +175,18 @@ def simulate(
     sin(theta) are checked, and the run stops at the last good chunk with a recorded reason if contact
     is lost (N <= 0) or the Euler angles become singular (|sin theta| < 1e-6).
     """
+    if model is not None:
+        warnings.warn("simulate(model=...) is deprecated: the friction law is `law`", DeprecationWarning, stacklevel=2)
+        if law is not None:
+            raise TypeError("simulate() got the friction law twice (give it once, as `law`)")
+        law = model
+    if law is None or x0 is None:
+        raise TypeError(f"simulate() missing the {'friction law `law`' if law is None else 'initial state `x0`'}")
     if params is not None:
         warnings.warn("simulate(params=...) is deprecated: the top is `top`", DeprecationWarning, stacklevel=2)
         if top is not None:
             raise TypeError("simulate() got the top twice (give it once, as `top`)")
         top = params
-    if top is not None and not isinstance(top, TopParameters):
-        raise AnalysisError(
-            f"top must be a TopParameters (e.g. tippe_bif.TopParameters(lam=1.1)); got {type(top).__name__}", "top"
-        )
     unknown = sorted(set(top_keywords) - set(TopParameters.__dataclass_fields__))
     if unknown:
         raise TypeError(f"simulate() got an unexpected keyword argument {unknown[0]!r}")

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from tippe_bif.model.averaged import averaged_expressions
+from tippe_bif.model.averaged import averaged_expressions, check_amplitude
 from tippe_bif.model.equations import contact_torque_per_normal
 from tippe_bif.model.evolutionary import jellett_from_cos, precession_quantities, rolling_residual_from_cos
 from tippe_bif.model.friction import get_friction_law
@@ -37,6 +37,7 @@ from tippe_bif.model.friction import get_friction_law
 
 def _expressions(model: str, W, theta, p, amplitude: str):
     law = get_friction_law(model)
+    check_amplitude(amplitude)
     lam, alpha, _mu, _rho = ca.vertsplit(p)
     pq = precession_quantities(W, theta, p)
     _mx, my, mz = contact_torque_per_normal(-1.0, 0.0, 0.0, theta, alpha)

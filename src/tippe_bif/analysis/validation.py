@@ -14,11 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from tippe_bif.analysis.averaged_motion import SLIDING_REASON, AveragedSolution, integrate_averaged
-from tippe_bif.analysis.errors import AnalysisError
 from tippe_bif.analysis.projection import project, stroboscopic_samples
 from tippe_bif.analysis.simulation import simulate
 from tippe_bif.defaults import SEED_TOP
-from tippe_bif.model.averaged import AMPLITUDE_MEASURES, evaluate_field
+from tippe_bif.model.averaged import check_amplitude, evaluate_field
 from tippe_bif.model.equations import regular_precession_state
 from tippe_bif.model.friction import get_friction_law
 from tippe_bif.model.parameters import TopParameters
@@ -295,8 +294,7 @@ def validate_averaging(
     """
     law = get_friction_law(model)
     top = TopParameters(lam, alpha, mu, rho, eps)
-    if amplitude not in AMPLITUDE_MEASURES:
-        raise AnalysisError(f"amplitude must be one of {AMPLITUDE_MEASURES}; got {amplitude!r}", "amplitude")
+    check_amplitude(amplitude)
     t_max = DEFAULT_T_MAX_SLOW / eps if t_max is None else float(t_max)
     if starts is None:
         starts = default_starts(law.name, lam=top.lam, alpha=top.alpha, mu=top.mu, rho=top.rho, eps=eps, t_max=t_max)

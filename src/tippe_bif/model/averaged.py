@@ -41,7 +41,7 @@ from tippe_bif.interrupt import check_interrupt, honour_interrupts
 from tippe_bif.model.equations import invariant_expressions, rhs_expressions
 from tippe_bif.model.evolutionary import precession_quantities, top_symbols
 from tippe_bif.model.friction import FrictionLaw, get_friction_law
-from tippe_bif.model.parameters import TopParameters, check_parameter, takes_top
+from tippe_bif.model.parameters import ParameterError, TopParameters, check_parameter, takes_top
 from tippe_bif.model.results import ResultMapping, short
 
 AMPLITUDE_MEASURES = ("paper", "theta", "energy", "action")
@@ -261,7 +261,9 @@ def evaluate_field(model: str, W, theta, params, outputs: Sequence[str] | None =
     else:
         unknown = set(outputs) - set(OUTPUT_NAMES)
         if unknown:
-            raise ValueError(f"outputs must be among {', '.join(OUTPUT_NAMES)}; got {', '.join(sorted(unknown))}")
+            raise ParameterError(
+                f"outputs must be among {', '.join(OUTPUT_NAMES)}; got {', '.join(sorted(unknown))}", "outputs"
+            )
         wanted = set(outputs) | {"U", "spin_r"}
         names = tuple(name for name in OUTPUT_NAMES if name in wanted)
     field = averaged_field(model)
@@ -315,7 +317,17 @@ def theta_amplitude_squared(amplitude: str, a, V2, mass, omega0):
         return 2 * a / V2
     if amplitude == "action":
         return 2 * a * omega0 / V2
-    raise ValueError(f"amplitude must be one of {', '.join(map(repr, AMPLITUDE_MEASURES))}; got {amplitude!r}")
+    check_amplitude(amplitude)
+    raise AssertionError("unreachable: every amplitude measure is handled above")
+
+
+def check_amplitude(amplitude: object) -> str:
+    """The amplitude measure's name, or a ParameterError (key "amplitude") naming the allowed ones."""
+    if amplitude not in AMPLITUDE_MEASURES:
+        raise ParameterError(
+            f"amplitude must be one of {', '.join(map(repr, AMPLITUDE_MEASURES))}; got {amplitude!r}", "amplitude"
+        )
+    return str(amplitude)
 
 
 @takes_top
@@ -369,14 +381,13 @@ def averaged_rates(model, W, theta, *, lam, alpha, mu, rho, amplitude="paper", c
     everywhere in the plane (it is undefined only at zero slip and zero spin together, which U = 0 excludes), so
     all its rates are returned, on the no-slip curve too.
     """
-    if amplitude not in AMPLITUDE_MEASURES:
-        raise ValueError(f"amplitude must be one of {', '.join(map(repr, AMPLITUDE_MEASURES))}; got {amplitude!r}")
+    check_amplitude(amplitude)
     top = TopParameters(lam, alpha, mu, rho)
     if c is not None:
         c_arr = np.asarray(c, dtype=float)
         if not np.all(np.isfinite(c_arr)) or (amplitude in ("energy", "action") and np.any(c_arr < 0)):
             allowed = "[0, inf)" if amplitude in ("energy", "action") else "(-inf, inf)"
-            raise ValueError(f"c must be finite and in {allowed} for amplitude {amplitude!r}; got {c!r}")
+            raise ParameterError(f"c must be finite and in {allowed} for amplitude {amplitude!r}; got {c!r}", "c")
         W, theta, c_arr = np.broadcast_arrays(np.asarray(W, dtype=float), np.asarray(theta, dtype=float), c_arr)
     wanted = ["W", "theta", f"c_{amplitude}", "U", "L", "L_rate", "omega0"]
     if c is not None:

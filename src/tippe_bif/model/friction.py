@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 
 from tippe_bif.model.contact_disc import disc_law_coefficients
-from tippe_bif.model.parameters import check_parameter, takes_top
+from tippe_bif.model.parameters import ParameterError, check_parameter, takes_top
 
 # The Pade constants of the Contensou-Zhuravlev law for a Hertzian pressure distribution in a circular patch.
 CONTENSOU_FORCE_SPIN_WEIGHT = 8.0 / (3.0 * ca.pi)  # |v| + (8/3pi) rho |w|
@@ -159,7 +159,7 @@ def get_friction_law(model: str | FrictionLaw) -> FrictionLaw:
         return FRICTION_LAWS[model]
     except (KeyError, TypeError):
         allowed = ", ".join(repr(n) for n in FRICTION_LAWS)
-        raise ValueError(f"model must be one of {allowed}; got {model!r}") from None
+        raise ParameterError(f"law must be one of {allowed}; got {model!r}", "law") from None
 
 
 _RESULTANT_FUNCTIONS: dict[str, ca.Function] = {}

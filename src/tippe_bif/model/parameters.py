@@ -26,7 +26,7 @@ import functools
 import inspect
 import warnings
 from collections.abc import Callable
-from dataclasses import MISSING, asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Any, TypeVar
 
 from tippe_bif.defaults import SEED_TOP
@@ -119,8 +119,8 @@ PARAMETER_ORDER = ("lam", "alpha", "mu", "rho", "eps")
 
 from tippe_bif.defaults import DEFAULT_WINDOW as DEFAULT_WINDOW  # noqa: E402 - re-exported: the default window
 
-# name -> default, from TopParameters itself (lam has none): the one place the seed's top is written
-TOP_DEFAULTS: dict[str, float] = {f.name: f.default for f in fields(TopParameters) if f.default is not MISSING}
+# name -> default of TopParameters (lam has none): the seed's top, `tippe_bif.defaults.SEED_TOP` itself
+TOP_DEFAULTS: dict[str, float] = SEED_TOP
 
 _LAW_NAMES = ("law", "model")
 R = TypeVar("R")

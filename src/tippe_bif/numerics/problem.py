@@ -20,9 +20,6 @@ from . import small_linalg
 from .branch import RESERVED_LABELS
 from .errors import NumericsError
 from .kernels import InPlaceFunction, kernels_for, numel_in, numel_out, numel_param
-from .kernels import as_sx as as_sx  # re-exported: the kernel compiler's helpers lived here before the split
-from .kernels import lean_function as lean_function
-from .kernels import pivoted_solve as pivoted_solve
 
 TestFunctionSpec = Mapping[str, Any] | Sequence[tuple[str, Any]] | None
 

@@ -5,7 +5,7 @@
     result = run_study(study)                      # computes, writes results/<name>/ atomically
     render_study(study)                            # redraws results/<name>/figures from the stored products
 
-    table = compute_product(EQUILIBRIA, study, "dry", 0.9)  # one product on its own, in this process
+    out = compute_product(TASKS["equilibria"], study, "dry", 0.9)  # one product on its own, in this process
 
 The file format is documented in `tippe_bif.study.schema` and docs/study-format.md; the products and how to
 add one in `tippe_bif.study.products`.

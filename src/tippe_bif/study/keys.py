@@ -23,10 +23,6 @@ class _KeyError(ValueError):
         self.message = message
 
 
-# ---------------------------------------------------------------------------------------------
-# ROUTING OF THE PHYSICAL TOP'S ERRORS BY THEIR TEXT (the one place that parses a message):
-# the model layer's errors say their quantity first ("mass must be ..."); this maps that word to the key of
-# top.physical.  To be replaced by the errors' own key attribute once the model layer gives them one.
 def physical_error_key(exc: BaseException, prefix: str) -> str:
     """The study key an error of the physical top is about: ``<prefix>.<key>`` with the key the model layer put on
     the error (`tippe_bif.errors.KeyedError.key`, the keyword of top.physical), or the prefix alone when the error

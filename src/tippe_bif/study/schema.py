@@ -66,7 +66,7 @@ from pydantic import BaseModel, Field, create_model, model_validator
 
 from tippe_bif.study.contract import Product
 from tippe_bif.study.keys import _did_you_mean, _KeyError, _short
-from tippe_bif.study.products import PRODUCTS
+from tippe_bif.study.products import PRODUCTS, TASKS
 from tippe_bif.study.sections import (
     AMPLITUDES,
     DPI_LIMITS,
@@ -98,7 +98,7 @@ from tippe_bif.study.sections import (
 )
 from tippe_bif.study.spec import StudySpec
 
-PRODUCT_BY_NAME: dict[str, Product] = {p.name: p for p in PRODUCTS}
+PRODUCT_BY_NAME: dict[str, Product] = TASKS  # the one by-name map of the product list
 COMPUTE_ITEMS: tuple[str, ...] = tuple(PRODUCT_BY_NAME)
 # the compute items that continue curves with step control of their own (numerics.ds etc. would not reach them)
 OWN_STEP_CONTROL_ITEMS = tuple(p.name for p in PRODUCTS if p.step_control == "own")

@@ -268,7 +268,7 @@ class LambdaContinuation(_Section):
 
 class Numerics(_Section):
     grid: list[int] = Field(default_factory=lambda: [81, 81], min_length=2, max_length=2)
-    # Step control of every continuation the study runs (None: the adaptive defaults of tippe_bif.analysis.curves).
+    # Step control of every continuation the study runs (None: the adaptive defaults of tippe_bif.analysis.tracing).
     # Steps are in the continuation's scaled arclength: grid cells for curves in the (W, theta) window, the
     # scaled (W, cos theta, lam) for lam-continuation and the stability chart's loci.
     ds: float | None = None
@@ -308,7 +308,7 @@ class Numerics(_Section):
         return self
 
     def step_control(self) -> dict[str, float]:
-        """The continuation step control the study sets (keys of tippe_bif.analysis.curves.STEP_CONTROL_KEYS)."""
+        """The continuation step control the study sets (keys of tippe_bif.analysis.tracing.STEP_CONTROL_KEYS)."""
         names = {"ds": "initial_step", "ds_min": "min_step", "ds_max": "max_step", "max_points": "max_points"}
         return {names[k]: getattr(self, k) for k in names if getattr(self, k) is not None}
 

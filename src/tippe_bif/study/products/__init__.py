@@ -14,7 +14,7 @@ Module (same name in `tippe_bif.plots`)  compute items
 
 Each module's docstring lists its tables, stored products and figures; docs/study-format.md lists every column.
 ``curve_units`` holds the work units that trace curves (shared by several products) and ``_common`` the helpers
-(the top's keywords, tidy rows of curves and loci; it imports no physics, since `tippe_bif.display` uses it too).
+(the top's keywords, the curve units' common inputs; the tidy rows of curves and loci are `tippe_bif.curve_tables`).
 
 How a product flows
 -------------------
