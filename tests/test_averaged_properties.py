@@ -115,7 +115,7 @@ def test_bad_arguments_are_rejected():
         averaged_rates("viscous", 1.0, 1.0, lam=-1)
     with pytest.raises(ValueError, match="amplitude"):
         averaged_rates("viscous", 1.0, 1.0, lam=1, amplitude="bogus")
-    with pytest.raises(ValueError, match="model"):
+    with pytest.raises(ValueError, match="law must be one of"):
         averaged_rates("sticky", 1.0, 1.0, lam=1)
 
 

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from test_study_helpers import STUDIES, run_cli, snapshot
+from tippe_bif.curve_tables import curve_rows
 from tippe_bif.study import Results, load_study
 from tippe_bif.study import products as study_tasks
 from tippe_bif.study.runner import plan_tasks
@@ -161,7 +162,7 @@ def test_curve_rows_drop_non_finite_points_and_label_special_points():
         [FakePoint("EP", 0.0, 1.0, 0), FakePoint("LP", 0.5, 1.1, 1, float("nan")), FakePoint("HB", np.nan, 1.2, 2)],
     )
     null = FakeCurve("nullcline dW=0", np.array([1.0, 2.0]), np.array([0.5, 0.6]), np.zeros(2, bool))
-    points, specials, ends, notes = study_tasks.curve_rows([br, null], {"model": "viscous", "lam": 0.9})
+    points, specials, ends, notes = curve_rows([br, null], {"model": "viscous", "lam": 0.9})
     assert [r["point"] for r in points if r["kind"] == "equilibrium"] == [0, 1, 3]
     assert [r["label"] for r in points if r["kind"] == "equilibrium"] == ["EP", "LP", ""]
     assert [r["stable"] for r in points if r["kind"] == "nullcline_dW"] == [None, None]

@@ -52,4 +52,5 @@ def progress_bar(total: float, desc: str, progress: bool | None = None, unit: st
     from tqdm.auto import tqdm
 
     fmt = "{l_bar}{bar}| {n:.3g}/{total:.3g} {unit} [{elapsed}<{remaining}]" if unit != "it" else None
-    return tqdm(total=total, desc=desc, unit=unit, leave=False, bar_format=fmt, file=sys.stderr)
+    # leave: the finished bar stays (its final count is drawn on close, however fast the last updates came)
+    return tqdm(total=total, desc=desc, unit=unit, leave=True, bar_format=fmt, file=sys.stderr)

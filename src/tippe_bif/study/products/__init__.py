@@ -74,8 +74,6 @@ from tippe_bif.study.products import (
     stability_chart,
     validation,
 )
-from tippe_bif.study.products._common import curve_rows
-from tippe_bif.study.products.portraits import boundaries_of, equilibria_of, organising_of
 
 # the products, in the order of the compute section and of a run's calls
 PRODUCTS: tuple[Product, ...] = (
@@ -96,4 +94,4 @@ TASKS: dict[str, Product] = {p.name: p for p in PRODUCTS}
 # the tippe_bif.plots modules that draw the products' figures
 RENDER_MODULES: tuple[str, ...] = tuple(dict.fromkeys(m for p in PRODUCTS for m in p.renderers))
 
-__all__ = ["PRODUCTS", "RENDER_MODULES", "TASKS", "boundaries_of", "curve_rows", "equilibria_of", "organising_of"]
+__all__ = ["PRODUCTS", "RENDER_MODULES", "TASKS"]

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from tippe_bif.curve_tables import curve_rows, finite, finite_or_none
+from tippe_bif.curve import curve_docs
 from tippe_bif.execution import Unit
 from tippe_bif.study.spec import StudySpec as Study
 
@@ -46,7 +46,7 @@ def traced_curves(trace: Callable[..., Any], model: str, **kwargs: Any) -> list[
     for name in ("window", "grid", "lam_range"):
         if name in kwargs and kwargs[name] is not None:
             kwargs[name] = tuple(kwargs[name])
-    return [branch.to_doc() for branch in trace(model, **kwargs)]
+    return curve_docs(trace(model, **kwargs))
 
 
 def curve_unit(
@@ -101,11 +101,8 @@ def curve_tables(prefix: str, rows) -> dict[str, list]:
 
 __all__ = [
     "base_columns",
-    "curve_rows",
     "curve_tables",
     "curve_unit",
-    "finite",
-    "finite_or_none",
     "has_pivot_torque",
     "model_title",
     "slug_number",

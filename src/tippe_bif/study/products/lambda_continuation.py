@@ -10,11 +10,11 @@ from __future__ import annotations
 from typing import Any
 
 from tippe_bif.curve import curves_from_docs
+from tippe_bif.curve_tables import curve_rows
 from tippe_bif.execution import Unit
 from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput, with_range
 from tippe_bif.study.products._common import (
     base_columns,
-    curve_rows,
     has_pivot_torque,
     model_title,
     slug_number,

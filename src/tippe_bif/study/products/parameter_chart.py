@@ -21,9 +21,10 @@ import numpy as np
 
 from tippe_bif.analysis.classification import classify
 from tippe_bif.analysis.parameter_space import group_boundaries, locus
+from tippe_bif.curve_tables import finite_or_none
 from tippe_bif.execution import Unit
 from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput
-from tippe_bif.study.products._common import finite_or_none, has_pivot_torque, model_title, top_keywords
+from tippe_bif.study.products._common import has_pivot_torque, model_title, top_keywords
 from tippe_bif.study.spec import StudySpec as Study
 
 TABLES = ("parameter_chart", "parameter_chart_loci", "parameter_chart_points")

@@ -28,12 +28,12 @@ from typing import Any
 import numpy as np
 
 from tippe_bif.curve import Curve, curves_from_docs
+from tippe_bif.curve_tables import curve_rows
 from tippe_bif.execution import Unit
 from tippe_bif.model.averaged import averaged_rates
 from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput, needs_lambdas, with_lambdas
 from tippe_bif.study.products._common import (
     base_columns,
-    curve_rows,
     curve_tables,
     curve_unit,
     has_pivot_torque,

@@ -17,12 +17,10 @@ import numpy as np
 
 from tippe_bif.analysis.stability_chart import stability_chart
 from tippe_bif.analysis.vertical import vertical_thresholds
-from tippe_bif.curve_tables import locus_doc, locus_rows
+from tippe_bif.curve_tables import finite, finite_or_none, locus_doc, locus_rows
 from tippe_bif.execution import Unit
 from tippe_bif.study.contract import FigureSpec, Product, Results, TaskOutput, needs_range, with_range
 from tippe_bif.study.products._common import (
-    finite,
-    finite_or_none,
     has_pivot_torque,
     model_title,
     top_keywords,

@@ -10,8 +10,6 @@ and the portrait's units.
 
 from __future__ import annotations
 
-import inspect
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -26,34 +24,10 @@ from tippe_bif.study.spec import StudySpec as Study
 
 
 def validation_run(model: str, **wanted: Any) -> dict[str, Any]:
-    """WORK UNIT: validate_averaging(model, ...) with the keywords its signature names; tables and series.
-
-    The function may return a list of flat rows, a mapping table -> rows, or an object with `rows` (and
-    optionally `series`, one dict of arrays per start).
-    """
-    fn = validate_averaging
-    if "window" in wanted:
-        wanted["window"] = tuple(wanted["window"])
-    try:
-        params = inspect.signature(fn).parameters
-        if not any(p.kind is p.VAR_KEYWORD for p in params.values()):
-            wanted = {k: v for k, v in wanted.items() if k in params}
-    except (TypeError, ValueError):
-        pass
-    out = fn(model, **wanted)
-    # a validation function without the second-order run gives NaN series for it (nothing is drawn)
-    series = [
-        {k: np.asarray(s[k] if k in s else np.full(len(s["t_avg"]), np.nan), dtype=float) for k in SERIES_KEYS}
-        for s in (getattr(out, "series", None) or [])
-    ]
-    rows = out.rows if hasattr(out, "rows") else out
-    if isinstance(rows, Mapping) and all(isinstance(v, (list, tuple)) for v in rows.values()):
-        tables = {str(k): [dict(r) for r in v] for k, v in rows.items()}
-    elif isinstance(rows, (list, tuple)):
-        tables = {"validation": [dict(r) for r in rows]}
-    else:
-        raise TypeError(f"validate_averaging returned {type(rows).__name__}; expected rows (a list of dicts)")
-    return {"tables": tables, "series": series}
+    """WORK UNIT: `validate_averaging(model, ...)`: its rows (table ``validation``) and its series, as arrays."""
+    out = validate_averaging(model, **wanted)
+    series = [{k: np.asarray(s[k], dtype=float) for k in SERIES_KEYS} for s in out.series]
+    return {"tables": {"validation": [dict(r) for r in out.rows]}, "series": series}
 
 
 def _unit(study: Study, model: str, lam: float) -> Unit:
@@ -62,7 +36,6 @@ def _unit(study: Study, model: str, lam: float) -> Unit:
         "lam": lam,
         **top_keywords(study),
         "eps": study.top.eps_for(model),
-        "window": list(study.window.as_tuple()),
         "amplitude": study.numerics.amplitude,
     }
     if study.validation is not None and study.validation.starts is not None:
