@@ -122,6 +122,10 @@ BASE = "name: t\nlambdas: [0.9]\n"
         (BASE + "top: {alpah: 0.3}", "s.yaml: top.alpah: unknown key 'alpah' (did you mean 'alpha'?)"),
         (BASE + "numerics: {gird: [3, 3]}", "s.yaml: numerics.gird: unknown key 'gird' (did you mean 'grid'?)"),
         (BASE + "windw: {}", "s.yaml: windw: unknown key 'windw' (did you mean 'window'?)"),
+        (  # a key inside an item of a list section: its keys are those of the item
+            BASE + "compute: [validation]\nvalidation: {starts: [{W: 1.0, theta: 1.0, cc: 0.1}]}",
+            "s.yaml: validation.starts[0].cc: unknown key 'cc' (did you mean 'c'?); allowed: W, theta, c",
+        ),
         (BASE + "top: {mu: big}", "s.yaml: top.mu: expected a number; got 'big'"),
         (BASE + "top: {mu: '2.25'}", "s.yaml: top.mu: expected a number; got '2.25'"),
         (BASE + "top: {mu: true}", "s.yaml: top.mu: expected a number; got True"),

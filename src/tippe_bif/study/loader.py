@@ -129,7 +129,7 @@ def _loc_text(loc) -> str:
 def _allowed_keys(parent_loc) -> list[str]:
     if not parent_loc:
         return list(Study.model_fields)
-    model = SECTIONS.get(".".join(str(part) for part in parent_loc))
+    model = SECTIONS.get(".".join(str(part) for part in parent_loc if not isinstance(part, int)))
     return list(model.model_fields) if model is not None else []
 
 

@@ -60,7 +60,7 @@ booleans are not numbers, integers are accepted where a real number is expected.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, get_args
 
 from pydantic import BaseModel, Field, create_model, model_validator
 
@@ -190,25 +190,30 @@ class Study(StudySpec):
         return self
 
 
-SECTIONS: dict[str, type[BaseModel]] = {
-    "top": Top,
-    "top.physical": PhysicalTopSpec,
-    "lambda_range": LambdaRange,
-    "window": Window,
-    "compute": Compute,
-    "lambda_continuation": LambdaContinuation,
-    "validation": Validation,
-    "numerics": Numerics,
-    "output": Output,
-    "execution": Execution,
-    "outcome_map": OutcomeMap,
-    "outcome_map.x": MapAxis,
-    "outcome_map.y": MapAxis,
-    "outcome_map.refine": Refine,
-    "parameter_chart": ParameterChart,
-    "parameter_chart.x": ChartAxis,
-    "parameter_chart.y": ChartAxis,
-}
+def _model_in(annotation: Any) -> type[BaseModel] | None:
+    """The section model inside a field's annotation (``X``, ``X | None``, ``list[X] | None``), if any."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in get_args(annotation):
+        found = _model_in(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def _section_models(model: type[BaseModel], prefix: str = "") -> dict[str, type[BaseModel]]:
+    out: dict[str, type[BaseModel]] = {}
+    for name, info in model.model_fields.items():
+        section = _model_in(info.annotation)
+        if section is not None:
+            out[prefix + name] = section
+            out.update(_section_models(section, f"{prefix}{name}."))
+    return out
+
+
+# every section of a study file by its dotted key (the items of a list section under the list's key, e.g.
+# "validation.starts"), read off the models themselves: the loader's "unknown key" messages list its keys
+SECTIONS: dict[str, type[BaseModel]] = _section_models(Study)
 
 
 __all__ = [
