@@ -19,7 +19,7 @@ from tippe_bif.analysis.stick_slip import normal_along, simulate_stick_slip, sli
 from tippe_bif.interrupt import honour_interrupts
 from tippe_bif.model.equations import N_STATE, STATE_NAMES, full_model, symbols
 from tippe_bif.model.friction import DEFAULT_SLIP_REGULARISATION
-from tippe_bif.model.parameters import TopParameters, takes_top
+from tippe_bif.model.parameters import TopParameters, law_argument, takes_top
 
 
 @dataclass
@@ -175,11 +175,7 @@ def simulate(
     sin(theta) are checked, and the run stops at the last good chunk with a recorded reason if contact
     is lost (N <= 0) or the Euler angles become singular (|sin theta| < 1e-6).
     """
-    if model is not None:
-        warnings.warn("simulate(model=...) is deprecated: the friction law is `law`", DeprecationWarning, stacklevel=2)
-        if law is not None:
-            raise TypeError("simulate() got the friction law twice (give it once, as `law`)")
-        law = model
+    law = law_argument("simulate", law, model)
     if law is None or x0 is None:
         raise TypeError(f"simulate() missing the {'friction law `law`' if law is None else 'initial state `x0`'}")
     if params is not None:

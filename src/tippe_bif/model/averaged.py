@@ -309,16 +309,14 @@ def theta_amplitude_squared(amplitude: str, a, V2, mass, omega0):
     All measures are fixed by the nutation energy h = V'' c^2 / 2: paper c~^2 = h / (omega0^2 / 2) = m c^2,
     energy a = h, action a = h / omega0.  Works on numpy arrays and on CasADi expressions alike.
     """
+    check_amplitude(amplitude)
     if amplitude == "theta":
         return a**2
     if amplitude == "paper":
         return a**2 / mass
     if amplitude == "energy":
         return 2 * a / V2
-    if amplitude == "action":
-        return 2 * a * omega0 / V2
-    check_amplitude(amplitude)
-    raise AssertionError("unreachable: every amplitude measure is handled above")
+    return 2 * a * omega0 / V2  # "action"
 
 
 def check_amplitude(amplitude: object) -> str:

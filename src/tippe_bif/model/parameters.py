@@ -126,6 +126,17 @@ _LAW_NAMES = ("law", "model")
 R = TypeVar("R")
 
 
+def law_argument(qualname: str, law: Any, model: Any, stacklevel: int = 3) -> Any:
+    """The friction law given as ``law`` or as the deprecated keyword ``model`` (DeprecationWarning); TypeError
+    when both are given.  Used by `takes_top` and by the functions it cannot wrap (`simulate`)."""
+    if model is None:
+        return law
+    warnings.warn(f"{qualname}(model=...) is deprecated: the friction law is `law`", DeprecationWarning, stacklevel)
+    if law is not None:
+        raise TypeError(f"{qualname}() got the friction law twice (give it once, as `law`)")
+    return model
+
+
 def takes_top(fn: Callable[..., R]) -> Callable[..., R]:
     """Decorator of a public physics function: ``top=TopParameters(...)`` or the keywords, one set of defaults,
     ``law`` with ``model`` as a deprecated alias (see the module docstring)."""
@@ -142,16 +153,11 @@ def takes_top(fn: Callable[..., R]) -> Callable[..., R]:
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> R:
-        if law_first:
-            given = [k for k in _LAW_NAMES if k in kwargs]
-            if "model" in kwargs:
-                warnings.warn(
-                    f"{qualname}(model=...) is deprecated: the friction law is `law`", DeprecationWarning, stacklevel=2
-                )
-            if len(given) + bool(args) > 1:
+        if law_first and ("law" in kwargs or "model" in kwargs):
+            named = law_argument(qualname, kwargs.pop("law", None), kwargs.pop("model", None))
+            if args:
                 raise TypeError(f"{qualname}() got the friction law twice (give it once, as `law`)")
-            if given:
-                args = (kwargs.pop(given[0]), *args)
+            args = (named,)
         top = kwargs.pop("top", None)
         if top is not None:
             if not isinstance(top, TopParameters):

@@ -64,7 +64,6 @@ from typing import TYPE_CHECKING, Any, get_args
 
 from pydantic import BaseModel, Field, create_model, model_validator
 
-from tippe_bif.study.contract import Product
 from tippe_bif.study.keys import _did_you_mean, _KeyError, _short
 from tippe_bif.study.products import PRODUCTS, TASKS
 from tippe_bif.study.sections import (
@@ -98,8 +97,7 @@ from tippe_bif.study.sections import (
 )
 from tippe_bif.study.spec import StudySpec
 
-PRODUCT_BY_NAME: dict[str, Product] = TASKS  # the one by-name map of the product list
-COMPUTE_ITEMS: tuple[str, ...] = tuple(PRODUCT_BY_NAME)
+COMPUTE_ITEMS: tuple[str, ...] = tuple(TASKS)
 # the compute items that continue curves with step control of their own (numerics.ds etc. would not reach them)
 OWN_STEP_CONTROL_ITEMS = tuple(p.name for p in PRODUCTS if p.step_control == "own")
 # the compute items whose continuations take numerics.ds, ds_min, ds_max, max_points
@@ -229,7 +227,6 @@ __all__ = [
     "OWN_STEP_CONTROL_ITEMS",
     "PAGE_FORMAT",
     "PHYSICAL_AXIS_NAMES",
-    "PRODUCT_BY_NAME",
     "REFINE_LEVELS_LIMIT",
     "SECTIONS",
     "SLUG_PATTERN",

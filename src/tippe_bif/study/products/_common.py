@@ -60,7 +60,15 @@ def curve_unit(
 ) -> Unit:
     """The unit `work` (a curve work unit of `tippe_bif.study.products.curve_units`) at (model, λ); name: its
     label (the physics function it calls)."""
-    study.top_parameters(lam)  # validates the whole parameter set (ParameterError -> exit 2) before anything runs
+    kwargs = plane_inputs(study, model, lam, amplitude=amplitude)
+    return Unit(work, with_continuation(kwargs, study), label=f"{name} ({model}, lam={lam:g})")
+
+
+def plane_inputs(study: Study, model: str, lam: float, *, amplitude: bool = True) -> dict[str, Any]:
+    """The inputs of a unit over the study's (W, Θ) window at (model, λ): the law, the top, the window, the grid
+    and (if `amplitude`) the amplitude measure; the whole parameter set is validated first (ParameterError ->
+    exit 2 before anything runs)."""
+    study.top_parameters(lam)
     kwargs: dict[str, Any] = {
         "model": model,
         "lam": lam,
@@ -70,7 +78,7 @@ def curve_unit(
     }
     if amplitude:
         kwargs["amplitude"] = study.numerics.amplitude
-    return Unit(work, with_continuation(kwargs, study), label=f"{name} ({model}, lam={lam:g})")
+    return kwargs
 
 
 def with_continuation(kwargs: dict[str, Any], study: Study) -> dict[str, Any]:
@@ -103,6 +111,7 @@ __all__ = [
     "base_columns",
     "curve_tables",
     "curve_unit",
+    "plane_inputs",
     "has_pivot_torque",
     "model_title",
     "slug_number",

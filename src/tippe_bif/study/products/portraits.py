@@ -38,6 +38,7 @@ from tippe_bif.study.products._common import (
     curve_unit,
     has_pivot_torque,
     model_title,
+    plane_inputs,
     slug_number,
     top_keywords,
 )
@@ -67,16 +68,7 @@ def averaged_field(
 
 
 def field_unit(study: Study, model: str, lam: float) -> Unit:
-    study.top_parameters(lam)
-    kwargs = {
-        "model": model,
-        "lam": lam,
-        **top_keywords(study),
-        "window": list(study.window.as_tuple()),
-        "grid": list(study.numerics.grid),
-        "amplitude": study.numerics.amplitude,
-    }
-    return Unit(averaged_field, kwargs, label=f"averaged field ({model}, lam={lam:g})")
+    return Unit(averaged_field, plane_inputs(study, model, lam), label=f"averaged field ({model}, lam={lam:g})")
 
 
 def equilibria_unit(study: Study, model: str, lam: float) -> Unit | None:
